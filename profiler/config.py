@@ -1,0 +1,84 @@
+"""The float configuration: everything the brain believes about the float (DESIGN.md §4).
+
+Never the plant file: that is the simulated truth, which a real float does not reveal.
+Defaults are the paper's identified float and Table 1's gains.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+
+from hal.errors import InputError
+
+from hal.params import ActuatorParams, BodyParams, Params, SensorParams
+from profiler import yamlfile
+
+
+class PaperGains(Params):
+    """The paper's cascade (Figure 9), Table 1. Signs as in the paper: e = z_t - z, a positive
+    error (float above target) asks for less volume (piston in, x_ref down)."""
+
+    inner_kp_v_per_mm: float = Field(15.44, gt=0, description="C_x proportional gain, V/mm (Table 1)")
+    kp_mm_per_m: float = Field(-9.71, description="C_z proportional gain, mm/m (Table 1)")
+    ki_mm_per_m_s: float = Field(-0.06475, description="C_z integral gain, mm/(m s) (Table 1)")
+    kd_mm_s_per_m: float = Field(-32.27, description="C_z derivative gain (PID only), mm s/m (Table 1)")
+
+
+class Limits(Params):
+    """Mission limits; a mission's own `limits:` override these."""
+
+    max_depth_m: float = Field(100.0, gt=0, description="abort deeper than this, m (§2: the float's 100 m rating)")
+    max_duration_s: float = Field(3600.0, gt=0, description="abort a mission running longer, s")
+
+
+class Settle(Params):
+    """When a dive is done: inside the band with a slow estimated speed for a while."""
+
+    band_fraction: float = Field(0.05, gt=0, lt=1, description="band half-width / target depth (§4.2: ±5 %)")
+    max_speed_m_s: float = Field(0.01, gt=0, description="estimated |w| below this, m/s (DESIGN §4)")
+    duration_s: float = Field(10.0, ge=0, description="both true for this long, s (DESIGN §4)")
+
+
+class Estimation(Params):
+    """Tuning of the constant-velocity filters on depth and piston (profiler.estimation)."""
+
+    depth_accel_psd_m2_s3: float = Field(
+        1e-5, gt=0, description="white vertical acceleration, m²/s³: about 2 mm/s of speed noise at 2 mm depth noise")
+    piston_accel_psd_mm2_s3: float = Field(
+        100.0, gt=0, description="white piston acceleration, mm²/s³: follows a 90 ms actuator")
+
+
+class FloatConfig(Params):
+    """What the brain believes (`--config FLOAT.yaml`); every key optional."""
+
+    model: Literal["identified", "physical"] = Field("identified", description="model the parameters describe")
+    actuator: ActuatorParams = ActuatorParams()
+    body: BodyParams = BodyParams()
+    sensors: SensorParams = SensorParams()
+    neutral_offset_mm: float = Field(0.0, description="believed x_n at the surface before calibration, mm (the paper assumes 0)")
+    neutral_drift_mm_per_m: float = Field(0.0, description="believed d x_n / dz, mm/m")
+    estimation: Estimation = Estimation()
+    paper: PaperGains = PaperGains()
+    limits: Limits = Limits()
+    settle: Settle = Settle()
+    surface_threshold_m: float = Field(0.2, gt=0, description="at the surface when shallower, m (DESIGN §4)")
+    surface_duration_s: float = Field(10.0, ge=0, description="... for this long, s (DESIGN §4)")
+    water_density_kg_m3: float = Field(997.0, gt=900, lt=1100, description="turns pressure into depth, kg/m³ (fresh water, the pool)")
+    dive_timeout_s: float = Field(600.0, gt=0, description="timeout of a dive that gives none, s")
+    surface_timeout_s: float = Field(600.0, gt=0, description="timeout of a surface segment that gives none, s")
+    link_timeout_s: float = Field(0.2, gt=0, description="abort after no depth reading for this long, s (DESIGN §5: a few ticks)")
+    calibration: str | None = Field(None, description="calibration file, relative to this file")
+
+
+def load_config(path: str | Path | None) -> tuple[FloatConfig, str]:
+    """The float configuration at `path` (the paper's float when None), and its text."""
+    if path is None:
+        return FloatConfig(), ""
+    doc = yamlfile.load(path)
+    if doc.data is None or doc.data == {}:
+        return FloatConfig(), doc.text
+    if not isinstance(doc.data, dict):
+        raise InputError(doc.problem((), "a float configuration must be a mapping of keys"))
+    return yamlfile.validate(FloatConfig, doc), doc.text

@@ -1,0 +1,239 @@
+"""The executive: an explicit state machine that runs a mission's segments (DESIGN.md §4).
+
+States and the triggers that move between them are all in TRANSITIONS below. A segment state
+is named after its segment's kind; NEXT means "the next segment's kind, or done after the
+last". Whatever state the float is in, an abort leads to ABORT (full buoyancy until it has
+surfaced) and then ABORTED. The executive reads no clock: time comes from the samples.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+from profiler.config import FloatConfig
+from profiler.mission import Dive, Hold, Mission, Profile, Segment, Surface
+
+
+class State(StrEnum):
+    IDLE = "idle"          # before the first sample
+    DIVE = "dive"
+    HOLD = "hold"
+    PROFILE = "profile"
+    SURFACE = "surface"
+    ABORT = "abort"        # aborted: full buoyancy until surfaced
+    DONE = "done"          # final: the mission completed (exit 0)
+    ABORTED = "aborted"    # final: aborted and surfaced, or surfacing timed out (exit 3)
+
+
+class Trigger(StrEnum):
+    START = "start"                # the first sample arrived
+    SEGMENT_DONE = "segment_done"  # settled, duration elapsed, or surfaced
+    ABORT = "abort"                # a limit, a timeout, silence, or a stop request
+    SURFACED = "surfaced"          # after an abort: at the surface (or gave up waiting)
+
+
+NEXT = "next"
+SEGMENT_STATES = (State.DIVE, State.HOLD, State.PROFILE, State.SURFACE)
+TRANSITIONS: dict[State, dict[Trigger, State | str]] = {
+    State.IDLE: {Trigger.START: NEXT, Trigger.ABORT: State.ABORT},
+    **{s: {Trigger.SEGMENT_DONE: NEXT, Trigger.ABORT: State.ABORT} for s in SEGMENT_STATES},
+    State.ABORT: {Trigger.SURFACED: State.ABORTED},
+    State.DONE: {},
+    State.ABORTED: {},
+}
+FINAL = (State.DONE, State.ABORTED)
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    t_s: float
+    kind: str
+    from_state: str
+    to_state: str
+    reason: str
+    segment: int | None
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """What the controller should do this tick."""
+
+    state: State
+    segment: int | None
+    target_depth_m: float | None     # the segment's goal; None when none (surface, abort)
+    reference_depth_m: float | None  # what the controller tracks now; None = full buoyancy
+    reference_reset: bool            # the reference jumped this tick (no derivative kick)
+
+
+class Executive:
+    """Runs the segments. `step` once per tick with the estimates; read `events` after."""
+
+    def __init__(self, mission: Mission, config: FloatConfig):
+        self.mission = mission
+        self.config = config
+        self.state = State.IDLE
+        self.index: int | None = None
+        self.events: list[Event] = []
+        self.abort_reason: str | None = None
+        self._t0 = 0.0
+        self._seg_t0 = 0.0
+        self._target: float | None = None
+        self._ref_start = 0.0
+        self._since: float | None = None   # when the done condition became continuously true
+        self._last_depth_t: float | None = None
+        self._stop_reason: str | None = None
+        self._reset = False
+
+    # -- transitions -------------------------------------------------------------------
+    def _fire(self, trigger: Trigger, t_s: float, reason: str, depth_m: float | None) -> None:
+        nxt = TRANSITIONS[self.state].get(trigger)
+        if nxt is None:
+            raise RuntimeError(f"no transition from {self.state} on {trigger}")  # a bug of ours
+        from_state, from_index = self.state, self.index
+        if nxt == NEXT:
+            i = 0 if self.index is None else self.index + 1
+            if i < len(self.mission.segments):
+                self._begin(self.mission.segments[i], t_s, depth_m)
+                nxt = self.state
+            else:
+                self.state = State.DONE
+                nxt = State.DONE
+        else:
+            self.state = State(nxt)
+            if self.state == State.ABORT:
+                self.abort_reason = reason
+                self._target = None
+                self._since = None
+                self._seg_t0 = t_s
+        # A segment_done event names the segment that ended; the others the current one.
+        segment = from_index if trigger == Trigger.SEGMENT_DONE else self.index
+        self.events.append(Event(t_s, trigger.value, from_state.value, str(nxt), reason, segment))
+
+    def _begin(self, seg: Segment, t_s: float, depth_m: float | None) -> None:
+        previous = self._target if self._target is not None else depth_m
+        self.index = seg.index
+        self.state = State(seg.kind)
+        self._seg_t0 = t_s
+        self._since = None
+        spec = seg.spec
+        if isinstance(spec, Dive):
+            self._target = spec.depth_m
+        elif isinstance(spec, Hold):
+            self._target = spec.depth_m if spec.depth_m is not None else previous
+        elif isinstance(spec, Profile):
+            self._ref_start = previous if previous is not None else 0.0
+            self._target = spec.to_depth_m
+        else:
+            self._target = None
+        self._reset = True
+
+    def request_abort(self, reason: str) -> None:
+        """Abort at the next tick (a signal, a supervisor outside the executive)."""
+        if self._stop_reason is None:
+            self._stop_reason = reason
+
+    @property
+    def finished(self) -> bool:
+        return self.state in FINAL
+
+    # -- the tick ----------------------------------------------------------------------
+    def _timeout_s(self, seg: Segment) -> float | None:
+        spec = self.mission.segments[seg.index].spec
+        if isinstance(spec, Dive):
+            return spec.timeout_s or self.config.dive_timeout_s
+        if isinstance(spec, Profile):
+            return spec.timeout_s or 1.5 * abs(spec.to_depth_m - self._ref_start) / spec.speed_m_s + 60.0
+        if isinstance(spec, Surface):
+            return spec.timeout_s or self.config.surface_timeout_s
+        return None
+
+    def _held(self, condition: bool, t_s: float, duration_s: float) -> bool:
+        """True once `condition` has held continuously for duration_s."""
+        if not condition:
+            self._since = None
+            return False
+        if self._since is None:
+            self._since = t_s
+        return t_s - self._since >= duration_s
+
+    def step(self, t_s: float, depth_m: float | None, velocity_m_s: float | None,
+             depth_valid: bool) -> Decision:
+        """Advance with this tick's estimates (depth_m None until a first reading)."""
+        self.events = []
+        self._reset = False
+        cfg = self.config
+        if depth_valid:
+            self._last_depth_t = t_s
+        if self.state == State.IDLE:
+            self._t0 = t_s
+            self._last_depth_t = t_s
+            self._fire(Trigger.START, t_s, f"mission {self.mission.name} started", depth_m)
+        if self.state not in FINAL and self.state != State.ABORT:
+            reason = self._abort_cause(t_s, depth_m)
+            if reason:
+                self._fire(Trigger.ABORT, t_s, reason, depth_m)
+        # One segment may finish and the next begin in the same tick.
+        while self.state in SEGMENT_STATES:
+            seg = self.mission.segments[self.index]  # type: ignore[index]
+            done = self._segment_done(seg, t_s, depth_m, velocity_m_s)
+            if done:
+                self._fire(Trigger.SEGMENT_DONE, t_s, done, depth_m)
+                continue
+            limit = self._timeout_s(seg)
+            if limit is not None and t_s - self._seg_t0 > limit:
+                self._fire(Trigger.ABORT, t_s, f"segment {seg.index} ({seg.describe()}) timed out "
+                                               f"after {limit:g} s", depth_m)
+            break
+        if self.state == State.ABORT:
+            surfaced = depth_m is not None and depth_valid and self._held(
+                depth_m < cfg.surface_threshold_m, t_s, cfg.surface_duration_s)
+            if surfaced:
+                self._fire(Trigger.SURFACED, t_s, f"surfaced after abort: {self.abort_reason}", depth_m)
+            elif t_s - self._seg_t0 > cfg.surface_timeout_s:
+                self._fire(Trigger.SURFACED, t_s, f"surfacing not confirmed after "
+                                                  f"{cfg.surface_timeout_s:g} s", depth_m)
+        return Decision(self.state, self.index, self._target, self._reference(t_s), self._reset)
+
+    def _abort_cause(self, t_s: float, depth_m: float | None) -> str | None:
+        limits = self.mission.limits
+        if self._stop_reason:
+            return self._stop_reason
+        if depth_m is not None and depth_m > limits.max_depth_m:
+            return f"depth {depth_m:.3f} m beyond max_depth_m {limits.max_depth_m:g} m"
+        if t_s - self._t0 > limits.max_duration_s:
+            return f"mission over max_duration_s {limits.max_duration_s:g} s"
+        if self._last_depth_t is not None and t_s - self._last_depth_t > self.config.link_timeout_s:
+            return f"no depth reading for {t_s - self._last_depth_t:.2f} s"
+        return None
+
+    def _segment_done(self, seg: Segment, t_s: float, depth_m: float | None,
+                      velocity_m_s: float | None) -> str | None:
+        cfg = self.config
+        spec = seg.spec
+        elapsed = t_s - self._seg_t0
+        if isinstance(spec, Hold):
+            return f"held for {spec.duration_s:g} s" if elapsed >= spec.duration_s else None
+        if isinstance(spec, Surface):
+            up = depth_m is not None and self._held(depth_m < cfg.surface_threshold_m, t_s,
+                                                    cfg.surface_duration_s)
+            return f"at the surface after {elapsed:.1f} s" if up else None
+        target = self._target
+        assert target is not None
+        if isinstance(spec, Profile) and self._reference(t_s) != target:
+            return None  # the reference is still moving
+        s = cfg.settle
+        settled = (depth_m is not None and velocity_m_s is not None
+                   and abs(depth_m - target) <= s.band_fraction * target
+                   and abs(velocity_m_s) < s.max_speed_m_s)
+        return f"settled at {target:g} m after {elapsed:.1f} s" if self._held(settled, t_s, s.duration_s) else None
+
+    def _reference(self, t_s: float) -> float | None:
+        if self.state == State.PROFILE:
+            spec = self.mission.segments[self.index].spec  # type: ignore[index]
+            assert isinstance(spec, Profile) and self._target is not None
+            travelled = spec.speed_m_s * (t_s - self._seg_t0)
+            dz = self._target - self._ref_start
+            if travelled >= abs(dz):
+                return self._target
+            return self._ref_start + (travelled if dz > 0 else -travelled)
+        return self._target if self.state in SEGMENT_STATES else None

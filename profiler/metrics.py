@@ -1,0 +1,155 @@
+"""How each segment went, with DESIGN.md §2's definitions.
+
+Settling band: ±5 % of the target depth. Settling time: the last time the depth is outside
+the band, counted from the start of the step. Overshoot: the largest excursion past the
+target, as a percentage of the step. In simulation these are measured on the truth, on the
+float on the estimate. A hold that follows a dive at the same target continues that dive's
+step, so the dive's overshoot and settling include what happened while holding.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class StepMetrics:
+    """A depth step from `start_depth_m` to `target_m`, measured from `start_t_s`."""
+
+    start_t_s: float
+    start_depth_m: float
+    target_m: float
+    band_fraction: float = 0.05
+    overshoot_m: float = 0.0
+    last_outside_t_s: float | None = None
+    final_error_m: float = math.nan
+
+    def update(self, t_s: float, depth_m: float) -> None:
+        err = depth_m - self.target_m
+        direction = 1.0 if self.target_m >= self.start_depth_m else -1.0
+        past = direction * err
+        if past > self.overshoot_m:
+            self.overshoot_m = past
+        if abs(err) > self.band_fraction * self.target_m:
+            self.last_outside_t_s = t_s
+        self.final_error_m = err
+
+    @property
+    def step_m(self) -> float:
+        return abs(self.target_m - self.start_depth_m)
+
+    @property
+    def overshoot_pct(self) -> float:
+        return 100.0 * self.overshoot_m / self.step_m if self.step_m > 0 else 0.0
+
+    @property
+    def settling_s(self) -> float:
+        """0 if never outside the band; measured to the last sample seen."""
+        if self.last_outside_t_s is None:
+            return 0.0
+        return self.last_outside_t_s - self.start_t_s
+
+
+def step_metrics(t_s: np.ndarray, depth_m: np.ndarray, start_depth_m: float, target_m: float,
+                 band_fraction: float = 0.05) -> StepMetrics:
+    """The same numbers from whole arrays (t_s from the step's start)."""
+    m = StepMetrics(float(t_s[0]), start_depth_m, target_m, band_fraction)
+    err = depth_m - target_m
+    direction = 1.0 if target_m >= start_depth_m else -1.0
+    m.overshoot_m = max(0.0, float(np.max(direction * err)))
+    outside = np.nonzero(np.abs(err) > band_fraction * target_m)[0]
+    m.last_outside_t_s = float(t_s[outside[-1]]) if outside.size else None
+    m.final_error_m = float(err[-1])
+    return m
+
+
+@dataclass
+class SegmentReport:
+    index: int
+    kind: str
+    description: str
+    start_t_s: float
+    start_depth_m: float
+    target_m: float | None
+    end_t_s: float = math.nan
+    outcome: str = "running"   # done | aborted | running (the run ended inside it)
+    reason: str = ""
+    step: StepMetrics | None = None
+    sq_error_sum: float = 0.0
+    max_abs_error_m: float = 0.0
+    samples: int = 0
+    piston_travel_mm: float = 0.0
+    final_depth_m: float = math.nan
+    final_integrator_mm: float = math.nan
+    _last_piston_mm: float | None = field(default=None, repr=False)
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_t_s - self.start_t_s
+
+    @property
+    def rms_error_m(self) -> float:
+        return math.sqrt(self.sq_error_sum / self.samples) if self.samples else math.nan
+
+    @property
+    def travel_mm_per_min(self) -> float:
+        return 60.0 * self.piston_travel_mm / self.duration_s if self.duration_s > 0 else math.nan
+
+    def as_dict(self) -> dict:
+        d = {"segment": self.index, "kind": self.kind, "description": self.description,
+             "outcome": self.outcome, "reason": self.reason, "start_t_s": self.start_t_s,
+             "duration_s": self.duration_s, "target_depth_m": self.target_m,
+             "final_depth_m": self.final_depth_m, "piston_travel_mm_per_min": self.travel_mm_per_min,
+             "final_integrator_mm": self.final_integrator_mm}
+        if self.target_m is not None:
+            d.update(rms_error_m=self.rms_error_m, max_abs_error_m=self.max_abs_error_m,
+                     final_error_m=self.final_depth_m - self.target_m)
+        if self.step is not None:
+            d.update(overshoot_pct=self.step.overshoot_pct, settling_s=self.step.settling_s)
+        return d
+
+
+class MissionMetrics:
+    """Streams ticks into one SegmentReport per segment."""
+
+    def __init__(self, band_fraction: float = 0.05):
+        self.band_fraction = band_fraction
+        self.segments: list[SegmentReport] = []
+        self._step: StepMetrics | None = None
+
+    def update(self, t_s: float, segment: int | None, kind: str, description: str,
+               target_m: float | None, depth_m: float, piston_mm: float, integrator_mm: float) -> None:
+        cur = self.segments[-1] if self.segments else None
+        if segment is None:
+            return
+        if cur is None or cur.index != segment:
+            if cur is not None and cur.outcome == "running":
+                cur.outcome = "done"
+            cur = SegmentReport(segment, kind, description, t_s, depth_m, target_m)
+            if kind in ("dive", "profile") and target_m is not None:
+                self._step = StepMetrics(t_s, depth_m, target_m, self.band_fraction)
+                cur.step = self._step
+            elif not (kind == "hold" and self._step is not None and self._step.target_m == target_m):
+                self._step = None
+            self.segments.append(cur)
+        if self._step is not None:
+            self._step.update(t_s, depth_m)
+        if target_m is not None:
+            err = depth_m - target_m
+            cur.sq_error_sum += err * err
+            cur.max_abs_error_m = max(cur.max_abs_error_m, abs(err))
+            cur.samples += 1
+        if cur._last_piston_mm is not None:
+            cur.piston_travel_mm += abs(piston_mm - cur._last_piston_mm)
+        cur._last_piston_mm = piston_mm
+        cur.end_t_s = t_s
+        cur.final_depth_m = depth_m
+        cur.final_integrator_mm = integrator_mm
+
+    def end_segment(self, segment: int, outcome: str, reason: str) -> None:
+        for s in reversed(self.segments):
+            if s.index == segment:
+                s.outcome, s.reason = outcome, reason
+                return

@@ -1,0 +1,200 @@
+"""Mission files (DESIGN.md §4): a name, an optional controller, limits and segments.
+
+Loading validates everything before anything moves: unknown or duplicate keys, wrong types,
+negative, infinite or impossible values (a depth beyond max_depth_m), each reported with the
+line and column of the offending key. `repeat` blocks are unrolled here, so the executive and
+the log see one flat list of segments.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, Union
+
+from pydantic import Field, ValidationError
+
+from hal.errors import InputError, Problem
+from hal.params import Params
+from profiler import yamlfile
+from profiler.config import FloatConfig, Limits
+
+
+class Dive(Params):
+    """Go to depth_m (down or up); done once settled; the timeout aborts."""
+
+    depth_m: float = Field(gt=0, description="target depth, m")
+    timeout_s: float | None = Field(None, gt=0, description="abort if not settled by then, s")
+
+
+class Hold(Params):
+    """Stay at depth_m (default: the previous target, else where the float is) for duration_s."""
+
+    depth_m: float | None = Field(None, gt=0, description="depth to hold, m")
+    duration_s: float = Field(gt=0, description="from the segment's start, s")
+
+
+class Profile(Params):
+    """Move the reference from the current target to to_depth_m at speed_m_s, then settle."""
+
+    to_depth_m: float = Field(gt=0, description="end depth, m")
+    speed_m_s: float = Field(gt=0, le=1.0, description="vertical speed of the reference, m/s")
+    timeout_s: float | None = Field(None, gt=0, description="default 1.5 |dz| / speed + 60 s")
+
+
+class Surface(Params):
+    """Full buoyancy until the depth stays under the surface threshold."""
+
+    timeout_s: float | None = Field(None, gt=0, description="abort if not surfaced by then, s")
+
+
+SegmentSpec = Union[Dive, Hold, Profile, Surface]
+KINDS: dict[str, type[Params]] = {"dive": Dive, "hold": Hold, "profile": Profile, "surface": Surface}
+
+
+class MissionLimits(Params):
+    max_depth_m: float | None = Field(None, gt=0, description="abort deeper than this, m")
+    max_duration_s: float | None = Field(None, gt=0, description="abort after this long, s")
+
+
+class MissionHead(Params):
+    """The mission's keys other than its segments."""
+
+    name: str = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
+                      description="used in log file names: letters, digits, . _ -")
+    controller: Literal["pi", "pid"] | None = Field(
+        None, description="the paper's PI or PID (Table 1); left out: the project's best")
+    limits: MissionLimits = MissionLimits()
+    segments: Any = Field(description="checked segment by segment, see _segments")
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One unrolled segment: its kind, parameters and where it is written."""
+
+    index: int
+    kind: Literal["dive", "hold", "profile", "surface"]
+    spec: SegmentSpec
+    line: int | None
+
+    def describe(self) -> str:
+        s = self.spec
+        if isinstance(s, Dive):
+            return f"dive to {s.depth_m:g} m"
+        if isinstance(s, Hold):
+            at = f" at {s.depth_m:g} m" if s.depth_m is not None else ""
+            return f"hold{at} for {s.duration_s:g} s"
+        if isinstance(s, Profile):
+            return f"profile to {s.to_depth_m:g} m at {s.speed_m_s:g} m/s"
+        return "surface"
+
+
+@dataclass(frozen=True)
+class Mission:
+    name: str
+    controller: Literal["pi", "pid"] | None
+    limits: Limits
+    segments: tuple[Segment, ...]
+    file: str
+    text: str
+
+
+MAX_SEGMENTS = 100_000  # an unrolled mission longer than this is a typo in a repeat count
+
+
+def _segments(items: Any, loc: tuple, doc: yamlfile.Document, problems: list[Problem],
+              out: list[tuple[str, SegmentSpec, tuple]]) -> None:
+    if not isinstance(items, tuple) or not items:
+        problems.append(doc.problem(loc, "segments must be a non-empty list"))
+        return
+    for i, item in enumerate(items):
+        here = loc + (i,)
+        if not isinstance(item, dict):
+            problems.append(doc.problem(here, f"a segment must be a mapping such as "
+                                              f"'dive: {{depth_m: 1.5}}', not {item!r}"))
+            continue
+        if "repeat" in item:
+            extra = sorted(set(item) - {"repeat", "segments"}, key=str)
+            for key in extra:
+                problems.append(doc.problem(here + (key,), f"unknown key {key!r} in a repeat block "
+                                                           "(it takes 'repeat' and 'segments')"))
+            count = item["repeat"]
+            if not isinstance(count, int) or isinstance(count, bool) or count < 1:
+                problems.append(doc.problem(here + ("repeat",),
+                                            f"repeat must be a whole number >= 1, got {count!r}"))
+                continue
+            if "segments" not in item:
+                problems.append(doc.problem(here, "a repeat block needs 'segments'"))
+                continue
+            block: list[tuple[str, SegmentSpec, tuple]] = []
+            _segments(item["segments"], here + ("segments",), doc, problems, block)
+            if len(out) + count * len(block) > MAX_SEGMENTS:
+                problems.append(doc.problem(here + ("repeat",), f"repeat {count} unrolls to more than "
+                                                                f"{MAX_SEGMENTS} segments"))
+                continue
+            out.extend(block * count)
+            continue
+        if len(item) != 1:
+            problems.append(doc.problem(here, f"a segment has exactly one kind "
+                                              f"({', '.join(KINDS)}), got {', '.join(map(str, item))}"))
+            continue
+        (kind, body), = item.items()
+        if kind not in KINDS:
+            problems.append(doc.problem(here + (kind,), f"unknown segment {kind!r} "
+                                                        f"(one of {', '.join(KINDS)}, repeat)"))
+            continue
+        body = {} if body is None else body
+        if not isinstance(body, dict):
+            problems.append(doc.problem(here + (kind,), f"{kind} takes a mapping of parameters, "
+                                                        f"got {body!r}"))
+            continue
+        try:
+            out.append((kind, KINDS[kind].model_validate(body), here + (kind,)))
+        except ValidationError as e:
+            problems.extend(yamlfile.problems_from(e, doc, here + (kind,)))
+
+
+def _limits_alone(doc: yamlfile.Document) -> MissionLimits:
+    """The mission's own limits when the rest of its head is wrong, to check depths anyway."""
+    try:
+        return MissionLimits.model_validate(doc.data.get("limits") or {})
+    except ValidationError:
+        return MissionLimits()
+
+
+def parse_mission(doc: yamlfile.Document, config: FloatConfig) -> Mission:
+    """Validate a parsed mission file against the float configuration."""
+    if not isinstance(doc.data, dict):
+        raise InputError(doc.problem((), "a mission must be a mapping with name and segments"))
+    problems: list[Problem] = []
+    head: MissionHead | None = None
+    try:
+        head = yamlfile.validate(MissionHead, doc)
+    except InputError as e:  # report the segments' problems too, all in one go
+        problems.extend(e.problems)
+    flat: list[tuple[str, SegmentSpec, tuple]] = []
+    if "segments" in doc.data:
+        _segments(doc.data["segments"], ("segments",), doc, problems, flat)
+    own = head.limits if head else _limits_alone(doc)
+    limits = Limits(max_depth_m=own.max_depth_m or config.limits.max_depth_m,
+                    max_duration_s=own.max_duration_s or config.limits.max_duration_s)
+    seen: set[tuple] = set()
+    for kind, spec, loc in flat:
+        if loc in seen:
+            continue  # a repeated block's segment: report its problems once
+        seen.add(loc)
+        for key in ("depth_m", "to_depth_m"):
+            depth = getattr(spec, key, None)
+            if depth is not None and depth > limits.max_depth_m:
+                problems.append(doc.problem(loc + (key,), f"{kind}.{key}: {depth:g} m is beyond "
+                                                          f"max_depth_m {limits.max_depth_m:g} m"))
+    if problems:
+        raise InputError(problems)
+    segments = tuple(Segment(i, kind, spec, doc.place(loc)[0])  # type: ignore[arg-type]
+                     for i, (kind, spec, loc) in enumerate(flat))
+    assert head is not None
+    return Mission(head.name, head.controller, limits, segments, doc.file, doc.text)
+
+
+def load_mission(path: str | Path, config: FloatConfig) -> Mission:
+    """Read and validate a mission file; InputError lists every problem with its place."""
+    return parse_mission(yamlfile.load(path), config)
