@@ -1,0 +1,119 @@
+"""Fault models of the plant file (DESIGN.md §4, "Faults (simulation)").
+
+Each fault has a `kind` (the discriminator), a start time `at_s` on the HAL clock (the same
+clock as the log's t_s) and, for the ones that end, an optional `duration_s` (None: until
+the end of the run). Reading faults are applied by `sim.sensors`, plant faults
+(piston_stall, leak) by `sim.plant`.
+"""
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import Field
+
+from hal.params import Params
+
+#: Tolerance, s, when comparing a fault time with a sample time: sample times are k / rate,
+#: which is not exact in binary, and a fault at 100 s must start at the tick of 100 s.
+TIME_TOLERANCE_S = 1e-9
+
+
+def _at() -> Any:
+    return Field(ge=0, description="start time, s on the HAL clock (log t_s)")
+
+
+def _duration() -> Any:
+    return Field(None, gt=0, description="how long it lasts, s; None: until the end (DESIGN §4)")
+
+
+class Fault(Params):
+    """Common part of every fault."""
+
+    at_s: float
+
+    def active(self, t_s: float) -> bool:
+        """True while the fault acts at time t_s (s); a fault starts at the tick of at_s."""
+        if t_s + TIME_TOLERANCE_S < self.at_s:
+            return False
+        end_s = self.end_s
+        return end_s is None or t_s + TIME_TOLERANCE_S < end_s
+
+    @property
+    def end_s(self) -> float | None:
+        """End time, s, or None when the fault never ends."""
+        duration_s = getattr(self, "duration_s", None)
+        return None if duration_s is None else self.at_s + duration_s
+
+
+class DepthDropout(Fault):
+    """No depth readings (None) while active."""
+
+    kind: Literal["depth_dropout"]
+    at_s: float = _at()
+    duration_s: float | None = _duration()
+
+
+class DepthFrozen(Fault):
+    """The depth reading stops changing: the last reading before at_s is repeated."""
+
+    kind: Literal["depth_frozen"]
+    at_s: float = _at()
+    duration_s: float | None = _duration()
+
+
+class DepthSpike(Fault):
+    """One wild sample: the first depth reading at or after at_s is offset by magnitude_m."""
+
+    kind: Literal["depth_spike"]
+    at_s: float = _at()
+    magnitude_m: float = Field(description="offset of the one bad reading, m (positive deeper)")
+
+
+class DepthDrift(Fault):
+    """A slowly growing bias on the depth reading: rate_m_per_s * (t - at_s)."""
+
+    kind: Literal["depth_drift"]
+    at_s: float = _at()
+    rate_m_per_s: float = Field(description="bias growth, m/s (positive reads deeper)")
+
+
+class PistonFrozen(Fault):
+    """The piston position reading is stuck at its last value before at_s."""
+
+    kind: Literal["piston_frozen"]
+    at_s: float = _at()
+    duration_s: float | None = _duration()
+
+
+class PistonStall(Fault):
+    """The piston stops moving (v = 0, x held) whatever the voltage."""
+
+    kind: Literal["piston_stall"]
+    at_s: float = _at()
+    duration_s: float | None = _duration()
+
+
+class Leak(Fault):
+    """Water leaks in: the neutral piston position x_n creeps outward (positive x)."""
+
+    kind: Literal["leak"]
+    at_s: float = _at()
+    rate_mm_per_min: float = Field(gt=0, description="growth of x_n, mm/min (DESIGN §4 example: 0.5)")
+
+
+class LinkSilence(Fault):
+    """No samples at all: every sample is marked missing while active."""
+
+    kind: Literal["link_silence"]
+    at_s: float = _at()
+    duration_s: float | None = _duration()
+
+
+AnyFault = Annotated[
+    Union[DepthDropout, DepthFrozen, DepthSpike, DepthDrift, PistonFrozen, PistonStall, Leak,
+          LinkSilence],
+    Field(discriminator="kind"),
+]
+
+#: Kinds that change the plant (the others change only the readings).
+PLANT_FAULT_KINDS = frozenset({"piston_stall", "leak"})

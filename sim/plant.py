@@ -1,0 +1,456 @@
+"""The simulated float: the plant file (DESIGN.md §4) and the identified model (eq. 9, 10).
+
+Identified model, z positive down, w = dz/dt positive sinking, x positive out (float rises):
+
+    tau_x dv/dt + v = K_x u,   v = dx/dt,  |u| <= max_voltage_v              (eq. 9)
+    tau_b dw/dt + w = -K_b (x - x_n(z)),   x_n(z) = x_n0 + d z + leak(t)     (eq. 10)
+
+Between samples the voltage is held (zero-order hold), so the system is linear with constant
+input and is integrated exactly: with the augmented state s = [v, x, w, z, L, u, 1],
+ds/dt = A s and s(t + h) = expm(A h) s(t). Contacts make it hybrid: the piston is free, at
+its low stop or at its high stop (or stalled by a fault); the body is free, resting at the
+surface or resting on the bottom. A resting component has zero rows in A. Every guard is a
+linear functional of s; a guard violated at the end of a step is located by bisection (to
+under 1e-9 s, over a cached ladder of expm(A h / 2^j)), the mode is switched there and the
+rest of the step propagated, possibly through further events.
+"""
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
+from scipy.linalg import expm
+
+from hal.params import ActuatorParams, BodyParams, Params, SensorParams
+from sim.faults import PLANT_FAULT_KINDS, TIME_TOLERANCE_S, AnyFault, Leak, PistonStall
+
+# --------------------------------------------------------------------------- plant file
+
+
+class WaterParams(Params):
+    """The water column."""
+
+    bottom_m: float = Field(
+        5.0, gt=0, description="depth of the bottom, m (§2: 5 m test pool); the float rests on it")
+
+
+class InitialParams(Params):
+    """The float at t = 0, at rest (v = 0, w = 0)."""
+
+    depth_m: float = Field(0.0, ge=0, description="initial depth, m, within [0, water.bottom_m]")
+    piston_mm: float = Field(0.0, description="initial piston position, mm, within actuator.travel_mm")
+
+
+class PlantConfig(Params):
+    """The plant file: the simulated truth (DESIGN.md §4). Defaults are the paper's identified
+    float (eq. 9, 10), neutral at the centre, in the 5 m pool, starting at rest at the surface."""
+
+    model: Literal["identified"] = Field(
+        "identified", description="plant model: identified (eq. 9-10); physical (eq. 3-4) not yet")
+    actuator: ActuatorParams = Field(default_factory=ActuatorParams, description="eq. 9")
+    body: BodyParams = Field(default_factory=BodyParams, description="eq. 10")
+    neutral_offset_mm: float = Field(
+        0.0, description="true x_n at the surface, mm (the paper assumes 0)")
+    neutral_drift_mm_per_m: float = Field(
+        0.0, description="d in x_n(z) = neutral_offset_mm + d z, mm/m (hull deformation, §1; 0 in eq. 10)")
+    sensors: SensorParams = Field(default_factory=SensorParams, description="§2, §4.2")
+    water: WaterParams = Field(default_factory=WaterParams, description="the water column")
+    initial: InitialParams = Field(default_factory=InitialParams, validate_default=True,
+                                   description="state at t = 0")
+    faults: tuple[AnyFault, ...] = Field((), description="injected faults (DESIGN §4), none by default")
+
+    @field_validator("model", mode="before")
+    @classmethod
+    def _known_model(cls, value: object) -> object:
+        if isinstance(value, str) and value != "identified":
+            if value == "physical":
+                raise ValueError("model 'physical' (eq. 3-4) is not implemented yet; use 'identified'")
+            raise ValueError(f"unknown model {value!r}; the known model is 'identified' (eq. 9-10)")
+        return value
+
+    @field_validator("initial")
+    @classmethod
+    def _initial_inside(cls, initial: InitialParams, info: ValidationInfo) -> InitialParams:
+        # info.data holds only the fields that validated, so a bad water or actuator key
+        # reports its own error instead of a confusing one here.
+        water = info.data.get("water")
+        if water is not None and initial.depth_m > water.bottom_m:
+            raise ValueError(f"initial depth_m {initial.depth_m} m is below the bottom "
+                             f"(water.bottom_m {water.bottom_m} m)")
+        actuator = info.data.get("actuator")
+        if actuator is not None:
+            lo_mm, hi_mm = actuator.travel_mm
+            if not lo_mm <= initial.piston_mm <= hi_mm:
+                raise ValueError(f"initial piston_mm {initial.piston_mm} mm is outside "
+                                 f"actuator.travel_mm [{lo_mm}, {hi_mm}]")
+        return initial
+
+
+# --------------------------------------------------------------------------- state
+
+PISTON_FREE = "free"
+PISTON_LOW = "low"          # at the low end stop: x = travel low, v = 0
+PISTON_HIGH = "high"        # at the high end stop: x = travel high, v = 0
+PISTON_STALLED = "stalled"  # piston_stall fault: x held, v = 0, whatever the voltage
+BODY_FREE = "free"
+BODY_SURFACE = "surface"    # resting at the surface: z = 0, w = 0
+BODY_BOTTOM = "bottom"      # resting on the bottom: z = bottom_m, w = 0
+
+PistonMode = Literal["free", "low", "high", "stalled"]
+BodyMode = Literal["free", "surface", "bottom"]
+
+
+@dataclass(frozen=True, slots=True)
+class PlantState:
+    """The simulated float at time t_s (s). modes = (piston mode, body mode)."""
+
+    t_s: float
+    piston_velocity_mm_s: float
+    piston_mm: float
+    velocity_m_s: float
+    depth_m: float
+    leak_offset_mm: float
+    modes: tuple[PistonMode, BodyMode]
+
+
+# Guards tolerate this much violation before an event is declared, so that rounding at a
+# contact (a state projected exactly onto a stop) does not raise spurious events.
+_EPS_MM = 1e-12
+_EPS_M = 1e-12
+_BISECTION_TOLERANCE_S = 1e-9
+_MAX_EVENTS_PER_STEP = 1000
+_MAX_CACHE_ENTRIES = 512
+# Entries of expm(A h) that the fast path assumes zero (the piston does not feel the body;
+# the leak offset grows with time only). Checked on every new propagator.
+_STRUCTURAL_ZEROS = ((0, 1), (0, 2), (0, 3), (0, 4), (0, 6), (1, 2), (1, 3), (1, 4), (1, 6),
+                     (4, 0), (4, 1), (4, 2), (4, 3), (4, 5))
+
+
+class IdentifiedPlant:
+    """The identified model (eq. 9, 10) integrated exactly, with end stops, surface, bottom
+    and the plant faults (piston_stall, leak). Stateless apart from caches: `step` is a pure
+    function of its arguments."""
+
+    def __init__(self, config: PlantConfig):
+        if config.model != "identified":
+            raise ValueError(f"IdentifiedPlant needs model 'identified', got {config.model!r}")
+        self.config = config
+        act, body = config.actuator, config.body
+        self._tau_x_s = act.time_constant_s
+        self._k_x = act.gain_mm_per_s_per_v
+        self._tau_b_s = body.time_constant_s
+        self._k_b = body.gain_m_per_s_per_mm
+        self._max_voltage_v = act.max_voltage_v
+        self._lo_mm, self._hi_mm = act.travel_mm
+        self._bottom_m = config.water.bottom_m
+        self._offset_mm = config.neutral_offset_mm
+        self._drift_mm_per_m = config.neutral_drift_mm_per_m
+        self._neutral_bottom_mm = self._offset_mm + self._drift_mm_per_m * self._bottom_m
+        # Plant faults as a piecewise-constant schedule: flags[i] hold on [times[i-1], times[i]).
+        plant_faults = [f for f in config.faults if f.kind in PLANT_FAULT_KINDS]
+        times = sorted({t for f in plant_faults for t in (f.at_s, f.end_s) if t is not None})
+        self._fault_times: tuple[float, ...] = tuple(times)
+        probes = [(times[0] - 1.0) if times else 0.0] + times
+        self._fault_flags: tuple[tuple[bool, float], ...] = tuple(
+            (any(isinstance(f, PistonStall) and f.active(t) for f in plant_faults),
+             sum(f.rate_mm_per_min / 60.0 for f in plant_faults if isinstance(f, Leak) and f.active(t)))
+            for t in probes)
+        self._a_cache: dict[tuple, np.ndarray] = {}
+        self._m_cache: dict[tuple, np.ndarray] = {}
+        self._coef_cache: dict[tuple, tuple[float, ...]] = {}
+        self._ladder_cache: dict[tuple, tuple[np.ndarray, ...]] = {}
+
+    # ----------------------------------------------------------------------- public
+
+    def initial_state(self) -> PlantState:
+        """At rest at config.initial, at t = 0; resting at the surface or bottom if there
+        and the buoyancy keeps it there."""
+        init = self.config.initial
+        x_mm, z_m = init.piston_mm, init.depth_m
+        stalled, _, _ = self._faults_at(0.0)
+        pm = PISTON_STALLED if stalled else self._rest_piston_mode(x_mm, 0.0)
+        return PlantState(0.0, 0.0, x_mm, 0.0, z_m, 0.0, (pm, self._body_mode_on_contact(x_mm, z_m, 0.0)))
+
+    def neutral_piston_mm(self, state: PlantState) -> float:
+        """x_n at the current true depth, mm: offset + drift z + leak (eq. 10, DESIGN §4)."""
+        return self._offset_mm + self._drift_mm_per_m * state.depth_m + state.leak_offset_mm
+
+    def step(self, state: PlantState, voltage_v: float, dt_s: float,
+             t_s: float | None = None) -> PlantState:
+        """Advance by dt_s (s) with voltage_v (V, clamped to ±max_voltage_v) held.
+
+        t_s, if given, is the end time stamped on the new state (a caller that counts ticks
+        passes k * period so that time does not accumulate rounding); default state.t_s + dt_s.
+        Raises ValueError for a NaN voltage or a dt_s that is not positive and finite.
+        """
+        u = voltage_v
+        if not -self._max_voltage_v <= u <= self._max_voltage_v:
+            if u > self._max_voltage_v:
+                u = self._max_voltage_v
+            elif u < -self._max_voltage_v:
+                u = -self._max_voltage_v
+            else:
+                raise ValueError(f"voltage_v must be a finite number, got {voltage_v!r}")
+        t0_s = state.t_s
+        t1_s = t0_s + dt_s if t_s is None else t_s
+        v, x, w, z, leak = (state.piston_velocity_mm_s, state.piston_mm, state.velocity_m_s,
+                            state.depth_m, state.leak_offset_mm)
+        modes = state.modes
+        pm, bm = modes
+        leak_rate_mm_s = 0.0
+        split = False
+        if self._fault_times:
+            stalled, leak_rate_mm_s, next_s = self._faults_at(t0_s)
+            split = next_s is not None and next_s < t0_s + dt_s - TIME_TOLERANCE_S
+            if stalled:
+                pm, v = PISTON_STALLED, 0.0
+            elif pm == PISTON_STALLED:
+                pm = self._rest_piston_mode(x, u)
+        # A piston at a stop leaves it when the voltage pushes away; u is constant in the step.
+        if pm == PISTON_LOW:
+            if u > 0.0:
+                pm = PISTON_FREE
+        elif pm == PISTON_HIGH:
+            if u < 0.0:
+                pm = PISTON_FREE
+        if pm != modes[0]:
+            modes = (pm, bm)
+
+        if not split:
+            key = (pm, bm, leak_rate_mm_s, dt_s)
+            c = self._coef_cache.get(key)
+            if c is None:
+                c = self._coefficients(key)
+            (a00, a05, a10, a11, a15, b0, b1, b2, b3, b4, b5, b6,
+             c0, c1, c2, c3, c4, c5, c6, l6) = c
+            # One cached propagator row by row (faster than numpy for a 7-vector).
+            x1 = a10 * v + a11 * x + a15 * u
+            leak1 = leak + l6
+            w1 = b0 * v + b1 * x + b2 * w + b3 * z + b4 * leak + b5 * u + b6
+            z1 = c0 * v + c1 * x + c2 * w + c3 * z + c4 * leak + c5 * u + c6
+            # Guards; a violation within the tolerance is rounding: snap onto the contact.
+            ok = True
+            if pm == PISTON_FREE and not self._lo_mm <= x1 <= self._hi_mm:
+                if self._lo_mm - _EPS_MM <= x1 <= self._hi_mm + _EPS_MM:
+                    x1 = min(max(x1, self._lo_mm), self._hi_mm)
+                else:
+                    ok = False
+            if bm == BODY_FREE:
+                if not 0.0 <= z1 <= self._bottom_m:
+                    if -_EPS_M <= z1 <= self._bottom_m + _EPS_M:
+                        z1 = min(max(z1, 0.0), self._bottom_m)
+                    else:
+                        ok = False
+            elif bm == BODY_SURFACE:
+                if x1 - self._offset_mm - leak1 < -_EPS_MM:
+                    ok = False
+            elif x1 - self._neutral_bottom_mm - leak1 > _EPS_MM:
+                ok = False
+            if ok:
+                return PlantState(t1_s, a00 * v + a05 * u, x1, w1, z1, leak1, modes)
+
+        s = np.array([v, x, w, z, leak, u, 1.0])
+        s, pm, bm = self._evolve(s, pm, bm, u, t0_s, dt_s)
+        v, x, w, z, leak = s[:5].tolist()
+        # Within the guard tolerance, snap onto the contact: never above the surface, never
+        # past the bottom or a stop.
+        x = min(max(x, self._lo_mm), self._hi_mm)
+        z = min(max(z, 0.0), self._bottom_m)
+        return PlantState(t1_s, v, x, w, z, leak, (pm, bm))
+
+    # ----------------------------------------------------------------------- modes
+
+    def _rest_piston_mode(self, x_mm: float, u_v: float) -> str:
+        """Piston mode at rest (v = 0) at x_mm with u_v applied."""
+        if x_mm <= self._lo_mm + _EPS_MM and u_v <= 0.0:
+            return PISTON_LOW
+        if x_mm >= self._hi_mm - _EPS_MM and u_v >= 0.0:
+            return PISTON_HIGH
+        return PISTON_FREE
+
+    def _body_mode_on_contact(self, x_mm: float, z_m: float, leak_mm: float) -> str:
+        """Body mode at rest (w = 0) at z_m: resting where the buoyancy presses it against the
+        contact (or is exactly neutral), free otherwise."""
+        if z_m <= _EPS_M and x_mm - self._offset_mm - leak_mm >= -_EPS_MM:
+            return BODY_SURFACE
+        if z_m >= self._bottom_m - _EPS_M and x_mm - self._neutral_bottom_mm - leak_mm <= _EPS_MM:
+            return BODY_BOTTOM
+        return BODY_FREE
+
+    def _faults_at(self, t_s: float) -> tuple[bool, float, float | None]:
+        """(stalled, leak rate mm/s, next fault boundary s or None) at time t_s."""
+        i = bisect_right(self._fault_times, t_s + TIME_TOLERANCE_S)
+        stalled, rate_mm_s = self._fault_flags[i] if self._fault_times else (False, 0.0)
+        return stalled, rate_mm_s, self._fault_times[i] if i < len(self._fault_times) else None
+
+    def _violated(self, pm: str, bm: str, s: np.ndarray) -> bool:
+        """Whether any guard of mode (pm, bm) is violated by state s."""
+        return self._piston_violated(pm, s[1]) or self._body_violated(bm, s[1], s[3], s[4])
+
+    def _piston_violated(self, pm: str, x_mm: float) -> bool:
+        """A free piston past a stop (the other piston modes have no guard: u is constant)."""
+        return pm == PISTON_FREE and not self._lo_mm - _EPS_MM <= x_mm <= self._hi_mm + _EPS_MM
+
+    def _body_violated(self, bm: str, x_mm: float, z_m: float, leak_mm: float) -> bool:
+        """A free body above the surface or below the bottom; a resting body no longer
+        pressed against its contact (x < x_n(0) at the surface, x > x_n(bottom) on it)."""
+        if bm == BODY_FREE:
+            return not -_EPS_M <= z_m <= self._bottom_m + _EPS_M
+        if bm == BODY_SURFACE:
+            return x_mm - self._offset_mm - leak_mm < -_EPS_MM
+        return x_mm - self._neutral_bottom_mm - leak_mm > _EPS_MM
+
+    def _on_event(self, pm: str, bm: str, s: np.ndarray, u: float) -> tuple[str, str]:
+        """Switch modes for every guard violated by s (in place: contacts are inelastic)."""
+        if pm == PISTON_FREE:
+            if s[1] < self._lo_mm - _EPS_MM:
+                s[0], s[1] = 0.0, self._lo_mm
+                pm = self._rest_piston_mode(self._lo_mm, u)
+            elif s[1] > self._hi_mm + _EPS_MM:
+                s[0], s[1] = 0.0, self._hi_mm
+                pm = self._rest_piston_mode(self._hi_mm, u)
+        if bm == BODY_FREE:
+            if s[3] < -_EPS_M:
+                s[2], s[3] = 0.0, 0.0
+                bm = self._body_mode_on_contact(s[1], 0.0, s[4])
+            elif s[3] > self._bottom_m + _EPS_M:
+                s[2], s[3] = 0.0, self._bottom_m
+                bm = self._body_mode_on_contact(s[1], self._bottom_m, s[4])
+        elif self._body_violated(bm, s[1], s[3], s[4]):
+            # No longer pressed against the contact: leaves it from rest (w = 0 already).
+            bm = BODY_FREE
+        return pm, bm
+
+    # ----------------------------------------------------------------------- propagation
+
+    def _a_matrix(self, pm: str, bm: str, leak_rate_mm_s: float) -> np.ndarray:
+        """A of ds/dt = A s, s = [v, x, w, z, L, u, 1] (eq. 9, 10); resting parts have zero rows."""
+        key = (pm, bm, leak_rate_mm_s)
+        a = self._a_cache.get(key)
+        if a is None:
+            a = np.zeros((7, 7))
+            if pm == PISTON_FREE:
+                a[0, 0] = -1.0 / self._tau_x_s
+                a[0, 5] = self._k_x / self._tau_x_s
+                a[1, 0] = 1.0
+            if bm == BODY_FREE:
+                g = self._k_b / self._tau_b_s
+                a[2, 1] = -g
+                a[2, 2] = -1.0 / self._tau_b_s
+                a[2, 3] = g * self._drift_mm_per_m
+                a[2, 4] = g
+                a[2, 6] = g * self._offset_mm
+                a[3, 2] = 1.0
+            a[4, 6] = leak_rate_mm_s
+            a.setflags(write=False)
+            self._a_cache[key] = a
+        return a
+
+    def _propagator(self, pm: str, bm: str, leak_rate_mm_s: float, h_s: float) -> np.ndarray:
+        """expm(A h), cached per (mode, h)."""
+        key = (pm, bm, leak_rate_mm_s, h_s)
+        m = self._m_cache.get(key)
+        if m is None:
+            if not (h_s > 0.0 and math.isfinite(h_s)):
+                raise ValueError(f"dt_s must be positive and finite, got {h_s!r}")
+            m = expm(self._a_matrix(pm, bm, leak_rate_mm_s) * h_s)
+            m.setflags(write=False)
+            self._m_cache[_bounded(self._m_cache, key)] = m
+        return m
+
+    def _coefficients(self, key: tuple) -> tuple[float, ...]:
+        """The entries of expm(A h) that the fast path of `step` uses."""
+        m = self._propagator(*key)
+        if any(m[i, j] != 0.0 for i, j in _STRUCTURAL_ZEROS):
+            raise RuntimeError("expm(A h) lost its block structure; the fast path would be wrong")
+        c = (m[0, 0], m[0, 5], m[1, 0], m[1, 1], m[1, 5], *m[2, :7], *m[3, :7], m[4, 6])
+        c = tuple(float(e) for e in c)
+        self._coef_cache[_bounded(self._coef_cache, key)] = c
+        return c
+
+    def _ladder(self, pm: str, bm: str, leak_rate_mm_s: float, h_s: float) -> tuple[np.ndarray, ...]:
+        """expm(A q 2^j) for j = 0 .. levels-1, q = h / 2^levels <= the bisection tolerance.
+
+        Bisection over a step then costs one matrix-vector product per halving instead of one
+        expm, and any whole number of quanta is a product of rungs (its binary digits)."""
+        key = (pm, bm, leak_rate_mm_s, h_s)
+        ladder = self._ladder_cache.get(key)
+        if ladder is None:
+            levels = _levels(h_s)
+            quantum_s = h_s / 2.0**levels   # exact: a power of two
+            a = self._a_matrix(pm, bm, leak_rate_mm_s)
+            ladder = tuple(expm(a * (quantum_s * 2.0**j)) for j in range(levels))
+            self._ladder_cache[_bounded(self._ladder_cache, key)] = ladder
+        return ladder
+
+    def _evolve(self, s: np.ndarray, pm: str, bm: str, u: float, t0_s: float,
+                h_s: float) -> tuple[np.ndarray, str, str]:
+        """Propagate s over h_s from t0_s through every fault boundary and contact event."""
+        done_s = 0.0
+        events = 0
+        while h_s - done_s > TIME_TOLERANCE_S:
+            t_s = t0_s + done_s
+            stalled, rate_mm_s, next_s = self._faults_at(t_s)
+            if stalled:
+                if pm != PISTON_STALLED:
+                    pm, s[0] = PISTON_STALLED, 0.0
+            elif pm == PISTON_STALLED:
+                pm = self._rest_piston_mode(s[1], u)
+            seg_s = h_s - done_s
+            if next_s is not None and next_s - t_s < seg_s - TIME_TOLERANCE_S:
+                seg_s = next_s - t_s
+            # The segment in quanta of seg_s / 2^levels; `left` quanta remain.
+            left = 1 << _levels(seg_s)
+            whole = True
+            while left:
+                if (pm == PISTON_LOW and u > 0.0) or (pm == PISTON_HIGH and u < 0.0):
+                    pm = PISTON_FREE
+                if whole:
+                    # Cache only whole-step propagators: partial segments (fault
+                    # boundaries inside a step) are rare and of arbitrary length.
+                    m = (self._propagator(pm, bm, rate_mm_s, seg_s) if seg_s == h_s
+                         else expm(self._a_matrix(pm, bm, rate_mm_s) * seg_s))
+                    s1 = m @ s
+                else:
+                    ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
+                    s1 = s
+                    for j in range(left.bit_length()):
+                        if left >> j & 1:
+                            s1 = ladder[j] @ s1
+                if not self._violated(pm, bm, s1):
+                    s = s1
+                    break
+                # Bisection for the first crossing: the guards hold at 0 quanta (a valid mode)
+                # and not at `left`; find the last quantum where they still hold.
+                ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
+                at = 0
+                for j in range(left.bit_length() - 1, -1, -1):
+                    if at + (1 << j) < left:
+                        s_try = ladder[j] @ s
+                        if not self._violated(pm, bm, s_try):
+                            s, at = s_try, at + (1 << j)
+                s = ladder[0] @ s   # one quantum (<= 1e-9 s) past the crossing
+                left -= at + 1
+                pm, bm = self._on_event(pm, bm, s, u)
+                whole = False
+                events += 1
+                if events > _MAX_EVENTS_PER_STEP:
+                    raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} events in one step of {h_s} s")
+            done_s += seg_s
+        return s, pm, bm
+
+
+def _levels(h_s: float) -> int:
+    """Halvings of h_s (s) down to the bisection tolerance."""
+    return max(1, math.ceil(math.log2(h_s / _BISECTION_TOLERANCE_S)))
+
+
+def _bounded(cache: dict, key: tuple) -> tuple:
+    """key, after emptying cache if it has grown large (a caller varying dt_s)."""
+    if len(cache) >= _MAX_CACHE_ENTRIES:
+        cache.clear()
+    return key

@@ -1,0 +1,86 @@
+"""SimHal: the Hal protocol over the simulated plant and sensors. The HAL is the clock
+(DESIGN.md §3): each `read()` after the first advances the plant by one sample period."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hal.errors import HalError
+from hal.types import Sample, Truth
+from sim.plant import IdentifiedPlant, PlantConfig, PlantState
+from sim.sensors import Sensors
+
+
+class SimHal:
+    """A simulated float behind the Hal protocol, as fast as the CPU allows.
+
+    Sample k is at t_s = k / rate (counted, not accumulated). The first `read()` returns the
+    initial state at t_s = 0; each later one first applies the last commanded voltage
+    (0 V until the first command) over one period. Deterministic for a seed.
+    """
+
+    def __init__(self, config: PlantConfig, seed: int = 0):
+        self.config = config
+        self._plant = IdentifiedPlant(config)
+        self._sensors = Sensors(config.sensors, config.faults, np.random.default_rng(seed))
+        self._period_s = 1.0 / config.sensors.rate_hz
+        self._max_voltage_v = config.actuator.max_voltage_v
+        self._state: PlantState = self._plant.initial_state()
+        self._tick = -1          # index of the last sample; -1 before the first read
+        self._voltage_v = 0.0
+        self._failsafe = False
+        self._closed = False
+
+    @property
+    def sample_period_s(self) -> float:
+        """1 / sensors.rate_hz, s."""
+        return self._period_s
+
+    @property
+    def state(self) -> PlantState:
+        """The plant at the last sample (simulation only, for tests and tools)."""
+        return self._state
+
+    def read(self) -> Sample:
+        """The next sample: t_s = 0 first, then one period later each call."""
+        if self._closed:
+            raise HalError("read() on a closed SimHal")
+        tick = self._tick + 1
+        self._tick = tick
+        state = self._state
+        if tick:
+            state = self._state = self._plant.step(state, self._voltage_v, self._period_s,
+                                                   tick * self._period_s)
+        return self._sensors.measure(state.t_s, state.depth_m, state.piston_mm)
+
+    def command(self, voltage_v: float) -> None:
+        """Voltage (V, clamped to ±max_voltage_v) applied over the next period; ignored after
+        failsafe(), which holds full buoyancy."""
+        if self._closed:
+            raise HalError("command() on a closed SimHal")
+        if not math.isfinite(voltage_v):
+            raise ValueError(f"voltage_v must be finite, got {voltage_v!r}")
+        if not self._failsafe:
+            self._voltage_v = min(max(voltage_v, -self._max_voltage_v), self._max_voltage_v)
+
+    def failsafe(self) -> None:
+        """+max_voltage_v from now on: piston out to its stop, full buoyancy (the firmware's
+        watchdog action). Never raises, so that it is safe in error paths."""
+        self._failsafe = True
+        self._voltage_v = self._max_voltage_v
+
+    def truth(self) -> Truth:
+        """The true float at the instant of the last sample (the initial state before any)."""
+        s = self._state
+        return Truth(s.t_s, s.depth_m, s.velocity_m_s, s.piston_mm, self._plant.neutral_piston_mm(s))
+
+    def close(self) -> None:
+        """Idempotent."""
+        self._closed = True
+
+    def __enter__(self) -> "SimHal":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
