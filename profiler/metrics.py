@@ -120,7 +120,10 @@ class MissionMetrics:
         self._step: StepMetrics | None = None
 
     def update(self, t_s: float, segment: int | None, kind: str, description: str,
-               target_m: float | None, depth_m: float, piston_mm: float, integrator_mm: float) -> None:
+               target_m: float | None, reference_m: float | None, depth_m: float, piston_mm: float,
+               integrator_mm: float) -> None:
+        """One tick. RMS and largest errors are against the reference the controller tracks
+        (a profile's moving depth); the step's overshoot and settling against the target."""
         cur = self.segments[-1] if self.segments else None
         if segment is None:
             return
@@ -136,8 +139,8 @@ class MissionMetrics:
             self.segments.append(cur)
         if self._step is not None:
             self._step.update(t_s, depth_m)
-        if target_m is not None:
-            err = depth_m - target_m
+        if reference_m is not None:
+            err = depth_m - reference_m
             cur.sq_error_sum += err * err
             cur.max_abs_error_m = max(cur.max_abs_error_m, abs(err))
             cur.samples += 1

@@ -84,7 +84,7 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
             if tick.segment is not None and tick.state != State.ABORT.value:
                 seg = segments[tick.segment]
                 metrics.update(tick.t_s, tick.segment, seg.kind, seg.describe(), tick.target_depth_m,
-                               depth, piston, tick.integrator_mm)
+                               tick.reference_depth_m, depth, piston, tick.integrator_mm)
             if on_tick is not None:
                 on_tick(tick)
     except BaseException:

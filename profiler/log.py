@@ -1,0 +1,628 @@
+"""The run log: one MCAP file per run, JSON messages with jsonschema schemas (DESIGN.md §4).
+
+`RunLog` writes it, `read_log` reads it back (also a truncated one). Topics:
+
+- `/float/state`  every tick: what the brain measured, believed and commanded
+- `/sim/truth`    every tick in simulation: what the simulated plant really did
+- `/mission/event` each transition or fault
+
+A float that is NaN or infinite is written as null, so every message is valid JSON. The
+schemas mark the fields that are null by contract (a missing reading, no target); a null
+anywhere else means a non-finite value was logged, which checkers are meant to flag.
+
+Time: in simulation MCAP log_time = publish_time = round(t_s * 1e9) and nothing in the file
+comes from the wall clock, so equal runs give byte-identical files. On the float both are
+UTC nanoseconds at the write: the UTC time at open plus the monotonic clock since, so that an
+NTP step of the system clock mid-run cannot make log_time go backwards.
+
+Crash safety: the file is chunked (zstd) and every chunk is handed to the OS once
+`flush_period_s` of log time has passed since the last flush, and at every event, attachment
+and metadata record, so a SIGKILL loses at most about `flush_period_s` of log.
+
+Speed: the file is written by `_McapFile`, a small MCAP writer whose per-message cost is one
+struct.pack (mcap's Writer costs ~3 µs of Python per message), and the JSON text comes from
+precompiled format strings, not dicts and json.dumps.
+"""
+from __future__ import annotations
+
+import json
+import os
+import struct
+import time
+import zlib
+from dataclasses import dataclass, field
+from itertools import chain
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any, NamedTuple
+
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.exceptions import InvalidMagic
+from mcap.opcode import Opcode
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+from mcap.stream_reader import StreamReader
+
+from hal.errors import InputError, Problem
+
+__all__ = ["FLOAT_STATE", "MISSION_EVENT", "SIM_TRUTH", "LogContents", "RunLog", "read_log"]
+
+FLOAT_STATE = "/float/state"
+SIM_TRUTH = "/sim/truth"
+MISSION_EVENT = "/mission/event"
+
+_MAGIC = b"\x89MCAP0\r\n"
+_LIBRARY = "profiler.log"  # no version: a simulated file must not change with our version
+# Flushing bounds a chunk long before this; the cap only matters for a huge flush period.
+_CHUNK_SIZE_BYTES = 256 * 1024
+_ZSTD_LEVEL = 3
+# State and kind names are few; a bound keeps odd callers from growing the cache forever.
+_STRING_CACHE_SIZE = 4096
+# module-level so that tests can substitute the clocks
+_wall_ns = time.time_ns
+_monotonic_ns = time.monotonic_ns
+
+
+class _Field(NamedTuple):
+    name: str
+    kind: str  # number | nullable | string | segment | bool
+    description: str
+    exact: bool = False  # a replay input: always written so that it round-trips
+
+
+_JSON_TYPES = {"number": "number", "nullable": ["number", "null"], "string": "string",
+               "segment": ["integer", "null"], "bool": "boolean"}
+_T_S = _Field("t_s", "number", "HAL sample time since the first sample, s", exact=True)
+
+# Order is JSON order: exact numbers, other numbers, then the rest (see _Topic).
+_STATE_FIELDS = (
+    _T_S,
+    _Field("depth_m", "nullable", "measured depth (positive down), m; null when missing or "
+           "invalid", exact=True),
+    _Field("piston_mm", "nullable", "measured piston position, mm; null when missing or invalid",
+           exact=True),
+    _Field("depth_est_m", "number", "estimated depth, m"),
+    _Field("velocity_est_m_s", "number", "estimated vertical velocity (positive down), m/s"),
+    _Field("piston_est_mm", "number", "estimated piston position, mm"),
+    _Field("piston_ref_mm", "number", "piston position the depth controller asks for, mm"),
+    _Field("voltage_v", "number", "voltage commanded to the piston motor, V"),
+    _Field("target_depth_m", "nullable", "the segment's goal depth, m; null when none"),
+    _Field("reference_depth_m", "nullable",
+           "the moving reference depth the controller tracks, m; null when none"),
+    _Field("integrator_mm", "number", "depth controller integrator (neutral piston estimate), mm"),
+    _Field("p_mm", "number", "depth controller proportional term, mm"),
+    _Field("i_mm", "number", "depth controller integral term, mm"),
+    _Field("d_mm", "number", "depth controller derivative term, mm"),
+    _Field("state", "string", "executive state"),
+    _Field("segment", "segment", "index of the mission segment (0-based); null when none"),
+    _Field("saturated", "bool", "the controller output was clipped to its limits"),
+)
+_TRUTH_FIELDS = (
+    _T_S,
+    _Field("depth_m", "number", "true depth (positive down), m"),
+    _Field("velocity_m_s", "number", "true vertical velocity (positive down), m/s"),
+    _Field("piston_mm", "number", "true piston position, mm"),
+    _Field("neutral_piston_mm", "number",
+           "piston position of neutral buoyancy at the true depth (drift and leak included), mm"),
+)
+_EVENT_FIELDS = (
+    _T_S,
+    _Field("kind", "string", "what happened (transition, fault, abort, ...)"),
+    _Field("from_state", "string", "executive state before the event"),
+    _Field("to_state", "string", "executive state after the event"),
+    _Field("reason", "string", "why, in words"),
+    _Field("segment", "segment", "index of the mission segment (0-based); null when none"),
+)
+
+
+def _schema(title: str, description: str, fields: tuple[_Field, ...]) -> bytes:
+    doc = {"title": title, "description": description, "type": "object",
+           "properties": {f.name: {"type": _JSON_TYPES[f.kind], "description": f.description}
+                          for f in fields},
+           "required": [f.name for f in fields]}
+    return json.dumps(doc, indent=1).encode()
+
+
+class _Topic:
+    """One topic's schema and its precompiled JSON templates.
+
+    The numbers open the object and are formatted in one `%` operation: exact fields with
+    `%.17g` (always enough to round-trip a double), the others with `%.<digits>g`. `%g`
+    takes anything float() takes, so no input can print as e.g. "True" or "np.float64(..)".
+    `tail` holds the strings, segment and flags.
+    """
+
+    def __init__(self, topic: str, title: str, description: str, fields: tuple[_Field, ...],
+                 float_digits: int | None):
+        self.topic = topic
+        self.schema_name = title
+        self.schema = _schema(title, description, fields)
+        numbers = [f for f in fields if f.kind in ("number", "nullable")]
+        others = fields[len(numbers):]
+        if any(f.kind in ("number", "nullable") for f in others):
+            raise AssertionError(f"{topic}: numbers must come first")
+        self.number_names = tuple(f.name for f in numbers)
+        self.specs = tuple("%.17g" if f.exact or float_digits is None else f"%.{float_digits}g"
+                           for f in numbers)
+        self.fast = "{" + ",".join(f"{json.dumps(f.name)}:{spec}"
+                                   for f, spec in zip(numbers, self.specs))
+        self.slow = "{" + ",".join(f"{json.dumps(f.name)}:%s" for f in numbers)
+        self.tail = "".join(f",{json.dumps(f.name)}:%s" for f in others) + "}"
+        self.channel_id = 0
+
+
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ").pack  # opcode, length, channel, sequence, 2 times
+_MESSAGE_INDEX_HEAD = struct.Struct("<BQHI").pack  # opcode, length, channel, entries' bytes
+
+
+class _McapFile:
+    """A minimal chunked MCAP writer (https://mcap.dev/spec) tuned for the per-message path.
+
+    mcap's Writer spends about 3 µs of Python per message (a dataclass, statistics, index
+    bookkeeping, six struct calls): a third of the simulated tick's budget for two topics.
+    Here a message costs one struct.pack and two list appends; every other record is written
+    with mcap's own record classes, and the tests read the files back with mcap's readers.
+    Schemas and channels go in the data section at registration, before any message uses
+    them, so a stream reader of a cut file always has them.
+    """
+
+    def __init__(self, file: IO[bytes], profile: str):
+        self._file = file
+        self._offset = 0  # bytes handed to `file` so far
+        self._builder = RecordBuilder()
+        self._zstd = zstandard.ZstdCompressor(level=_ZSTD_LEVEL)  # reused: saves ~15 µs/chunk
+        self._schemas: list[Schema] = []
+        self._channels: list[Channel] = []
+        self._indexes: list[list[tuple[int, int]]] = [[]]  # per channel id (from 1) in the chunk
+        self._parts: list[bytes] = []  # the open chunk's records, uncompressed
+        self._chunk_size = 0
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._attachment_indexes: list[AttachmentIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._message_counts: dict[int, int] = {}
+        self._first_ns: int | None = None
+        self._last_ns = 0
+        self._write(_MAGIC)
+        self._write_record(Header(profile=profile, library=_LIBRARY))
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
+        self._schemas.append(schema)
+        self._write_record(schema)
+        return schema.id
+
+    def register_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
+        channel = Channel(id=len(self._channels) + 1, topic=topic,
+                          message_encoding=message_encoding, schema_id=schema_id, metadata={})
+        self._channels.append(channel)
+        self._indexes.append([])
+        self._write_record(channel)
+        return channel.id
+
+    def add_message(self, channel_id: int, log_ns: int, data: bytes) -> None:
+        """Add a message to the open chunk, publish time = log time."""
+        self._indexes[channel_id].append((log_ns, self._chunk_size))
+        head = _MESSAGE_HEAD(Opcode.MESSAGE, 22 + len(data), channel_id, 0, log_ns, log_ns)
+        self._parts.append(head)
+        self._parts.append(data)
+        self._chunk_size += 31 + len(data)
+        if self._chunk_size > _CHUNK_SIZE_BYTES:
+            self._finish_chunk()
+
+    def add_attachment(self, name: str, media_type: str, data: bytes, time_ns: int) -> None:
+        length = self._write_record(Attachment(create_time=time_ns, log_time=time_ns, name=name,
+                                               media_type=media_type, data=data))
+        self._attachment_indexes.append(AttachmentIndex(
+            offset=self._offset - length, length=length, create_time=time_ns, log_time=time_ns,
+            data_size=len(data), name=name, media_type=media_type))
+
+    def add_metadata(self, name: str, values: dict[str, str]) -> None:
+        length = self._write_record(Metadata(name=name, metadata=values))
+        self._metadata_indexes.append(MetadataIndex(offset=self._offset - length, length=length,
+                                                    name=name))
+
+    def flush(self) -> None:
+        """Close the open chunk and hand everything to the OS."""
+        self._finish_chunk()
+        self._file.flush()
+
+    def finish(self) -> None:
+        """Close the data section, write the summary and footer (the file stays open)."""
+        self._finish_chunk()
+        self._write_record(DataEnd(data_section_crc=0))
+        summary_start = self._offset
+        b = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+
+        def group(opcode: Opcode, records: list) -> None:
+            start = b.count
+            for r in records:
+                r.write(b)
+            if records:
+                offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + start,
+                                             group_length=b.count - start))
+
+        counts = {cid: self._message_counts[cid] for cid in sorted(self._message_counts)}
+        group(Opcode.SCHEMA, self._schemas)
+        group(Opcode.CHANNEL, self._channels)
+        group(Opcode.STATISTICS, [Statistics(
+            message_count=sum(counts.values()), schema_count=len(self._schemas),
+            channel_count=len(self._channels), attachment_count=len(self._attachment_indexes),
+            metadata_count=len(self._metadata_indexes), chunk_count=len(self._chunk_indexes),
+            message_start_time=self._first_ns or 0, message_end_time=self._last_ns,
+            channel_message_counts=counts)])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.ATTACHMENT_INDEX, self._attachment_indexes)
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        summary_offset_start = summary_start + b.count
+        for o in offsets:
+            o.write(b)
+        summary = b.end()
+        # the footer's CRC covers the summary and the footer up to this field (spec)
+        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start,
+                                     summary_offset_start), zlib.crc32(summary))
+        self._write(summary)
+        self._write_record(Footer(summary_start=summary_start,
+                                  summary_offset_start=summary_offset_start, summary_crc=crc))
+        self._write(_MAGIC)
+        self._file.flush()
+
+    def _finish_chunk(self) -> None:
+        if not self._parts:
+            return
+        raw = b"".join(self._parts)
+        times = [t for index in self._indexes for t, _ in index]
+        start_ns, end_ns = min(times), max(times)
+        compressed = self._zstd.compress(raw)
+        b = self._builder
+        Chunk(compression="zstd", data=compressed, message_start_time=start_ns,
+              message_end_time=end_ns, uncompressed_crc=zlib.crc32(raw),
+              uncompressed_size=len(raw)).write(b)
+        chunk_record = b.end()
+        chunk_offset = self._offset
+        index_offsets: dict[int, int] = {}
+        index_parts: list[bytes] = []
+        at = chunk_offset + len(chunk_record)
+        for channel_id, index in enumerate(self._indexes):
+            if index:
+                # packed at once: MessageIndex.write costs two struct calls per message
+                entries = struct.pack(f"<{2 * len(index)}Q", *chain.from_iterable(index))
+                index_offsets[channel_id] = at
+                part = _MESSAGE_INDEX_HEAD(Opcode.MESSAGE_INDEX, 6 + len(entries), channel_id,
+                                           len(entries)) + entries
+                index_parts.append(part)
+                at += len(part)
+                self._message_counts[channel_id] = self._message_counts.get(channel_id, 0) + len(index)
+        index_records = b"".join(index_parts)
+        self._chunk_indexes.append(ChunkIndex(
+            message_start_time=start_ns, message_end_time=end_ns, chunk_start_offset=chunk_offset,
+            chunk_length=len(chunk_record), message_index_offsets=index_offsets,
+            message_index_length=len(index_records), compression="zstd",
+            compressed_size=len(compressed), uncompressed_size=len(raw)))
+        self._write(chunk_record + index_records)
+        self._first_ns = start_ns if self._first_ns is None else min(self._first_ns, start_ns)
+        self._last_ns = max(self._last_ns, end_ns)
+        self._parts = []
+        self._chunk_size = 0
+        self._indexes = [[] for _ in self._indexes]
+
+    def _write_record(self, record: Any) -> int:
+        record.write(self._builder)
+        data = self._builder.end()
+        self._write(data)
+        return len(data)
+
+    def _write(self, data: bytes) -> None:
+        self._file.write(data)
+        self._offset += len(data)
+
+
+class RunLog:
+    """Writes one run's MCAP log; use as a context manager so it is closed on every path.
+
+    Floats a replay needs (t_s, measured depth and piston) are written with 17 significant
+    digits, so they round-trip exactly; the others with `float_digits` (12: a relative 1e-12,
+    far below any sensor), about half the cost for full-precision doubles; None writes every
+    float exactly. Readers see the same values a repr would give (0.1 reads back as 0.1),
+    though the text may be longer, and an integral value is written without a point, so it
+    may read back as an int.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, simulated: bool, profile: str = "",
+                 flush_period_s: float = 0.5, float_digits: int | None = 12):
+        if not flush_period_s > 0:
+            raise ValueError(f"flush_period_s must be > 0, got {flush_period_s!r}")
+        if float_digits is not None and not 1 <= float_digits <= 17:
+            raise ValueError(f"float_digits must be 1..17 or None, got {float_digits!r}")
+        self.path = Path(path)
+        self.simulated = simulated
+        self._flush_period_ns = round(flush_period_s * 1e9)
+        self._strings: dict[object, str] = {}
+        self._state_topic = _Topic(FLOAT_STATE, "profiler.FloatState",
+                                   "One tick of the float's brain.", _STATE_FIELDS, float_digits)
+        self._truth_topic = _Topic(SIM_TRUTH, "profiler.SimTruth",
+                                   "The simulated plant's true state, same instant as /float/state.",
+                                   _TRUTH_FIELDS, float_digits)
+        self._event_topic = _Topic(MISSION_EVENT, "profiler.MissionEvent",
+                                   "A state transition or fault.", _EVENT_FIELDS, float_digits)
+        self._closed = False
+        try:
+            # Buffered: a flush hands the buffer to the OS, where it survives SIGKILL, and no
+            # syscall is made per record in between.
+            self._file = open(self.path, "wb")
+        except OSError as e:
+            raise InputError(Problem(f"cannot write the log: {e.strerror or e}",
+                                     str(self.path))) from None
+        try:
+            self._writer = _McapFile(self._file, profile)
+            self._register(self._state_topic)
+            self._register(self._event_topic)
+            if simulated:
+                self._register(self._truth_topic)
+            self._writer.add_metadata("profiler.log", {
+                "time": "sim: log_time = t_s * 1e9 ns" if simulated else
+                        "utc: log_time = UTC ns at open + monotonic ns since",
+                "format": "1"})
+            self._writer.flush()
+        except BaseException:
+            self._file.close()
+            raise
+        self._add = self._writer.add_message
+        self._utc_minus_monotonic_ns = 0 if simulated else _wall_ns() - _monotonic_ns()
+        self._last_flush_ns = self._now_ns()
+
+    def __enter__(self) -> RunLog:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Write the summary and close the file (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._add = _closed_add
+        try:
+            self._writer.finish()
+        finally:
+            self._file.close()
+
+    def state(self, t_s: float, depth_m: float | None, depth_est_m: float,
+              velocity_est_m_s: float, piston_mm: float | None, piston_est_mm: float,
+              piston_ref_mm: float, voltage_v: float, target_depth_m: float | None,
+              reference_depth_m: float | None, integrator_mm: float, state: str,
+              segment: int | None, p_mm: float, i_mm: float, d_mm: float,
+              saturated: bool) -> None:
+        """Log one tick on /float/state (None or a non-finite float is written as null)."""
+        topic = self._state_topic
+        text = self._numbers(topic, (t_s, depth_m, piston_mm, depth_est_m, velocity_est_m_s,
+                                     piston_est_mm, piston_ref_mm, voltage_v, target_depth_m,
+                                     reference_depth_m, integrator_mm, p_mm, i_mm, d_mm))
+        text += topic.tail % (self._string(state),
+                              "null" if segment is None else "%d" % segment,
+                              "true" if saturated else "false")
+        self._put(topic.channel_id, t_s, text.encode())
+
+    def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
+              neutral_piston_mm: float) -> None:
+        """Log the simulated plant's true state on /sim/truth."""
+        topic = self._truth_topic
+        if not topic.channel_id:  # a float-time run on a simulated plant (run --hal sim)
+            self._register(topic)
+        text = self._numbers(topic, (t_s, depth_m, velocity_m_s, piston_mm, neutral_piston_mm))
+        self._put(topic.channel_id, t_s, (text + topic.tail).encode())
+
+    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
+              segment: int | None) -> None:
+        """Log a transition or fault on /mission/event and hand it to the OS at once."""
+        topic = self._event_topic
+        text = self._numbers(topic, (t_s,))
+        text += topic.tail % (self._string(kind), self._string(from_state),
+                              self._string(to_state), json.dumps(_as_text(reason)),
+                              "null" if segment is None else "%d" % segment)
+        ns = self._put(topic.channel_id, t_s, text.encode())
+        self._flush(ns)
+
+    def attach(self, name: str, text: str | bytes, media_type: str = "application/yaml") -> None:
+        """Embed a file (mission, configuration, calibration, plant) as an MCAP attachment."""
+        self._check_open()
+        data = text.encode() if isinstance(text, str) else bytes(text)
+        # no wall clock in a simulated file, so that equal runs give equal bytes
+        ns = self._now_ns()
+        self._writer.add_attachment(name, media_type, data, ns)
+        self._flush(self._last_flush_ns)
+
+    def metadata(self, name: str, values: dict[str, str]) -> None:
+        """Embed key-value metadata (e.g. name "run": seed, command line, version)."""
+        self._check_open()
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})
+        self._flush(self._last_flush_ns)
+
+    # -- the per-message path --------------------------------------------------------------
+
+    def _numbers(self, topic: _Topic, values: tuple) -> str:
+        """The opening of the JSON object: every number field, formatted."""
+        try:
+            # One C-level sum screens the whole tuple: None or a string raises TypeError, and
+            # a NaN or infinity anywhere makes the sum non-finite (an overflowing sum of
+            # finite values also lands here, harmlessly: the slow path is only slower).
+            total = sum(values)
+            if total - total == 0.0:
+                return topic.fast % values
+        except (TypeError, OverflowError):
+            pass
+        return topic.slow % self._number_texts(topic, values)
+
+    @staticmethod
+    def _number_texts(topic: _Topic, values: tuple) -> tuple[str, ...]:
+        out = []
+        for name, spec, x in zip(topic.number_names, topic.specs, values):
+            if x is None:
+                out.append("null")
+                continue
+            if isinstance(x, (str, bytes, bytearray)):
+                raise TypeError(f"{topic.topic} {name}: expected a number or None, got {x!r}")
+            try:
+                v = float(x)
+            except OverflowError:
+                out.append("null")
+                continue
+            out.append(spec % v if v - v == 0.0 else "null")
+        return tuple(out)
+
+    def _string(self, s: object) -> str:
+        text = self._strings.get(s)
+        if text is None:
+            text = json.dumps(_as_text(s))
+            if len(self._strings) < _STRING_CACHE_SIZE:
+                self._strings[s] = text
+        return text
+
+    def _put(self, channel_id: int, t_s: float, data: bytes) -> int:
+        if self.simulated:
+            ns = round(t_s * 1e9)
+            if ns < 0:
+                raise ValueError(f"t_s must be >= 0 in a simulated log, got {t_s!r}")
+        else:
+            ns = self._utc_minus_monotonic_ns + _monotonic_ns()
+        # Flushing before the add keeps messages of one instant (a tick's state and truth)
+        # in one chunk; what is in memory still spans less than a flush period.
+        if ns - self._last_flush_ns >= self._flush_period_ns:
+            self._flush(ns)
+        self._add(channel_id, ns, data)
+        return ns
+
+    def _now_ns(self) -> int:
+        """Log time now: 0 in simulation (no wall clock in the file), else UTC ns."""
+        return 0 if self.simulated else self._utc_minus_monotonic_ns + _monotonic_ns()
+
+    def _flush(self, ns: int) -> None:
+        self._writer.flush()
+        self._last_flush_ns = ns
+
+    def _register(self, topic: _Topic) -> None:
+        self._check_open()
+        schema_id = self._writer.register_schema(topic.schema_name, "jsonschema", topic.schema)
+        topic.channel_id = self._writer.register_channel(topic.topic, "json", schema_id)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ValueError(f"{self.path}: the log is closed")
+
+
+def _closed_add(*_: Any) -> None:
+    raise ValueError("the log is closed")
+
+
+def _as_text(s: object) -> str:
+    """A caller's string; None is "" and anything else its str(), so logging never fails."""
+    if isinstance(s, str):
+        return s
+    return "" if s is None else str(s)
+
+
+# -- reading ---------------------------------------------------------------------------------
+
+@dataclass
+class LogContents:
+    """Everything `read_log` found in a log, per topic in file order."""
+
+    path: str
+    profile: str = ""
+    messages: dict[str, list[dict]] = field(default_factory=dict)
+    log_times_ns: dict[str, list[int]] = field(default_factory=dict)
+    publish_times_ns: dict[str, list[int]] = field(default_factory=dict)
+    schemas: dict[str, dict] = field(default_factory=dict)  # topic -> parsed jsonschema
+    attachments: dict[str, str] = field(default_factory=dict)
+    attachment_media_types: dict[str, str] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    message_count: int = 0  # complete messages read (before the cut, if truncated)
+    truncated: bool = False  # the file ends before its footer (e.g. the writer was killed)
+    error: str | None = None  # why reading stopped early
+
+    def topic(self, name: str) -> list[dict]:
+        """The decoded messages of one topic ([] if it has none)."""
+        return self.messages.get(name, [])
+
+
+def read_log(path: str | os.PathLike[str]) -> LogContents:
+    """Read a log as a stream, so a truncated one gives every complete chunk before the cut.
+
+    Messages on channels that are not JSON are counted but not decoded. Raises InputError
+    if the file cannot be read or is not MCAP at all.
+    """
+    name = str(path)
+    try:
+        f = open(path, "rb")
+    except OSError as e:
+        raise InputError(Problem(f"cannot read the log: {e.strerror or e}", name)) from None
+    with f:
+        if f.read(len(_MAGIC)) != _MAGIC:
+            raise InputError(Problem("not an MCAP file (it does not start with the MCAP magic)",
+                                     name))
+        f.seek(0)
+        out = LogContents(name)
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, Channel] = {}
+        # StreamReader is what NonSeekingReader wraps; used directly it yields messages,
+        # attachments and metadata in one pass (NonSeekingReader allows one query per file).
+        records = StreamReader(f, validate_crcs=True).records
+        complete = False
+        try:
+            for record in records:
+                if isinstance(record, Message):
+                    channel = channels.get(record.channel_id)
+                    out.message_count += 1
+                    if channel is None or channel.message_encoding != "json":
+                        continue
+                    try:
+                        msg = json.loads(record.data)
+                    except ValueError as e:
+                        raise InputError(Problem(f"{channel.topic}: message {out.message_count} "
+                                                 f"is not valid JSON: {e}", name)) from None
+                    out.messages.setdefault(channel.topic, []).append(msg)
+                    out.log_times_ns.setdefault(channel.topic, []).append(record.log_time)
+                    out.publish_times_ns.setdefault(channel.topic, []).append(record.publish_time)
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                    schema = schemas.get(record.schema_id)
+                    if schema is not None and schema.encoding == "jsonschema":
+                        out.schemas[record.topic] = json.loads(schema.data)
+                elif isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Attachment):
+                    out.attachments[record.name] = record.data.decode("utf-8", errors="replace")
+                    out.attachment_media_types[record.name] = record.media_type
+                elif isinstance(record, Metadata):
+                    out.metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Header):
+                    out.profile = record.profile
+                elif isinstance(record, Footer):
+                    complete = True
+        except InputError:
+            raise
+        except InvalidMagic as e:
+            out.error = f"damaged after {out.message_count} messages: {e}"
+        except Exception as e:  # noqa: BLE001 - a cut can surface as any decoding error
+            out.error = (f"truncated after {out.message_count} messages: "
+                         f"{type(e).__name__}: {e}")
+        # the closing magic follows the footer: without it the file was cut
+        out.truncated = not complete or out.error is not None
+        return out
