@@ -1,0 +1,239 @@
+"""`profiler simulate` end to end: summary, exit statuses, and the log it leaves."""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from hal.types import Sample
+from profiler.brain import Brain
+from profiler.cli import main
+from profiler.config import FloatConfig
+from profiler.log import read_log
+from profiler.mission import parse_mission
+from profiler.runner import fly
+from profiler.yamlfile import parse
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
+
+SHORT = """\
+name: short
+controller: pid
+limits: {max_depth_m: 4.5}
+segments:
+  - dive: {depth_m: 1.0, timeout_s: 300}
+  - hold: {duration_s: 20}
+  - surface: {timeout_s: 300}
+"""
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def check_log(path: Path) -> None:
+    if not CHECK_LOG.exists():
+        pytest.skip(f"{CHECK_LOG} not found (shared/ is beside the repository)")
+    r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), "--sim"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_simulate_completes_prints_a_summary_and_logs(tmp_path, capsys):
+    mission = write(tmp_path, "m.yaml", SHORT)
+    log = tmp_path / "run.mcap"
+    assert main(["simulate", str(mission), "--log", str(log), "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert lines[1].split()[:5] == ["0", "dive", "to", "1", "m"] and "reached" in lines[1]
+    assert "surfaced" in lines[3]
+    assert "mission short completed" in lines[-1] and "seed 3" in lines[-1]
+    check_log(log)
+
+    contents = read_log(log)
+    assert not contents.truncated
+    states = contents.topic("/float/state")
+    truth = contents.topic("/sim/truth")
+    events = contents.topic("/mission/event")
+    assert len(states) == len(truth) > 1000
+    assert [s["t_s"] for s in states[:3]] == [0.0, 0.02, 0.04]
+    assert [e["kind"] for e in events] == ["start", "segment_done", "segment_done", "segment_done"]
+    assert events[-1]["to_state"] == "done"
+    assert {s["state"] for s in states} == {"dive", "hold", "surface", "done"}
+    assert states[-1]["state"] == "done"
+    assert states[-1]["segment"] == 2
+    assert all(s["target_depth_m"] is None for s in states if s["state"] == "surface")
+    assert contents.attachments["mission.yaml"] == SHORT
+    assert contents.metadata["run"]["seed"] == "3"
+
+    # The mcap library's own seeking reader reads it, log_time is t_s in nanoseconds.
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        topics = {c.topic for c in reader.get_summary().channels.values()}
+        assert topics == {"/float/state", "/sim/truth", "/mission/event"}
+        first = next(reader.iter_messages(topics=["/float/state"]))
+        assert first[2].log_time == 0
+        assert [a.name for a in reader.iter_attachments()] == ["mission.yaml", "float.yaml", "plant.yaml"]
+
+
+def test_same_seed_same_file_other_seed_other_noise(tmp_path):
+    mission = write(tmp_path, "m.yaml", SHORT)
+    a, b, c = tmp_path / "a.mcap", tmp_path / "b.mcap", tmp_path / "c.mcap"
+    for log, seed in ((a, "0"), (b, "0"), (c, "1")):
+        assert main(["simulate", str(mission), "--log", str(log), "--seed", seed, "--quiet"]) == 0
+    assert a.read_bytes() == b.read_bytes()
+    assert a.read_bytes() != c.read_bytes()
+
+
+def test_default_log_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    mission = write(tmp_path, "m.yaml", SHORT)
+    assert main(["simulate", str(mission), "--quiet"]) == 0
+    logs = list((tmp_path / "logs").glob("short-*Z.mcap"))
+    assert len(logs) == 1
+
+
+def test_abort_on_max_depth_surfaces_and_exits_3(tmp_path, capsys):
+    # The paper's PI overshoots a 2 m dive by about a third: past a 2.3 m limit.
+    mission = write(tmp_path, "m.yaml", "name: deep\ncontroller: pi\nlimits: {max_depth_m: 2.3}\n"
+                                        "segments:\n  - dive: {depth_m: 2.0}\n  - surface: {}\n")
+    log = tmp_path / "run.mcap"
+    assert main(["simulate", str(mission), "--log", str(log)]) == 3
+    assert "ABORTED (surfaced after abort: depth 2.3" in capsys.readouterr().out
+    check_log(log)
+    contents = read_log(log)
+    events = contents.topic("/mission/event")
+    assert [(e["kind"], e["to_state"]) for e in events] == [
+        ("start", "dive"), ("abort", "abort"), ("surfaced", "aborted")]
+    states = contents.topic("/float/state")
+    after = [s for s in states if s["t_s"] >= events[1]["t_s"]]
+    assert all(s["piston_ref_mm"] == 25.0 for s in after)  # full buoyancy from the abort on
+    assert contents.topic("/sim/truth")[-1]["depth_m"] < 0.2
+
+
+@pytest.mark.parametrize("files, args, message", [
+    ({}, ["missing.yaml"], "missing.yaml: no such file"),
+    ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "p.yaml": "actuator: {gain: 1}\n"},
+     ["m.yaml", "--plant", "p.yaml"], "p.yaml:1:12: unknown key 'gain'"),
+    ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "p.yaml": "sensors: {rate_hz: -5}\n"},
+     ["m.yaml", "--plant", "p.yaml"], "p.yaml:1:11: sensors.rate_hz: input should be greater than 0 (got -5)"),
+    ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "p.yaml": "faults:\n  - {kind: leek, at_s: 3}\n"},
+     ["m.yaml", "--plant", "p.yaml"], "p.yaml:2:5:"),
+    ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "f.yaml": "limits: {max_depth_m: 0.5}\n"},
+     ["m.yaml", "--config", "f.yaml"], "m.yaml:3:12: dive.depth_m: 1 m is beyond max_depth_m 0.5 m"),
+    ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1\n"}, ["m.yaml"], "m.yaml:4:1: YAML syntax error"),
+])
+def test_bad_input_exits_2_with_the_place_and_starts_nothing(tmp_path, monkeypatch, capsys, files, args, message):
+    monkeypatch.chdir(tmp_path)
+    for name, text in files.items():
+        write(tmp_path, name, text)
+    assert main(["simulate", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and "Traceback" not in err
+    assert not (tmp_path / "logs").exists()
+
+
+def test_bad_option_exits_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["simulate"])
+    assert e.value.code == 2
+
+
+class FakeHal:
+    """Samples at a fixed depth; raises on a chosen tick."""
+
+    sample_period_s = 0.02
+
+    def __init__(self, fail_at: int | None = None):
+        self.k, self.fail_at, self.failsafe_called, self.voltages = 0, fail_at, False, []
+
+    def read(self):
+        if self.k == self.fail_at:
+            raise RuntimeError("boom")
+        s = Sample(10.0 + self.k * 0.02, 1.0, 0.0)  # HAL time need not start at 0
+        self.k += 1
+        return s
+
+    def command(self, voltage_v):
+        self.voltages.append(voltage_v)
+
+    def failsafe(self):
+        self.failsafe_called = True
+
+    def truth(self):
+        return None
+
+
+class ListLog:
+    def __init__(self):
+        self.states, self.events = [], []
+
+    def state(self, *fields):
+        self.states.append(fields)
+
+    def truth(self, *fields):
+        raise AssertionError("no truth on hardware")
+
+    def event(self, *fields):
+        self.events.append(fields)
+
+
+def brain(text="name: a\nsegments:\n  - hold: {depth_m: 1.0, duration_s: 5}\n"):
+    return Brain(parse_mission(parse(text), FloatConfig()), FloatConfig())
+
+
+def test_fly_rebases_time_and_completes():
+    hal, log = FakeHal(), ListLog()
+    outcome = fly(hal, brain(), log)
+    assert outcome.completed and log.states[0][0] == 0.0
+    assert outcome.duration_s == pytest.approx(5.0)
+    assert not hal.failsafe_called and len(hal.voltages) == len(log.states)
+
+
+def test_an_exception_in_the_loop_commands_the_failsafe():
+    hal = FakeHal(fail_at=100)
+    with pytest.raises(RuntimeError):
+        fly(hal, brain(), ListLog())
+    assert hal.failsafe_called
+
+
+def test_a_stop_request_aborts_to_the_surface():
+    hal, log = FakeHal(), ListLog()
+    calls = iter([None] * 10 + ["stopped by SIGINT"] * 100000)
+    b = brain("name: a\nsegments:\n  - hold: {depth_m: 1.0, duration_s: 500}\n")
+    b.config  # noqa: B018
+    outcome = fly(hal, b, log, stop_requested=lambda: next(calls))
+    # The fake float never rises, so the abort ends when surfacing is not confirmed.
+    assert not outcome.completed
+    assert log.events[1][1] == "abort" and log.events[1][4] == "stopped by SIGINT"
+    assert log.events[-1][1] == "surfaced"
+
+
+def test_sigint_on_a_running_simulation_surfaces_and_exits_3(tmp_path):
+    """A real signal, delivered by the process to itself at a fixed tick (no sleeps)."""
+    mission = write(tmp_path, "m.yaml", "name: long\nsegments:\n  - dive: {depth_m: 2.0}\n"
+                                        "  - hold: {duration_s: 3000}\n  - surface: {}\n")
+    log = tmp_path / "run.mcap"
+    code = f"""
+import os, signal, sys
+import profiler.runner as r
+from profiler.cli import main
+fly = r.fly
+def fly_and_signal(hal, brain, log, **kw):
+    ticks = [0]
+    def on_tick(tick):
+        ticks[0] += 1
+        if ticks[0] == 5000:
+            os.kill(os.getpid(), signal.SIGINT)
+    return fly(hal, brain, log, on_tick=on_tick, **kw)
+r.fly = fly_and_signal
+sys.exit(main(["simulate", {str(mission)!r}, "--log", {str(log)!r}]))
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 3, res.stdout + res.stderr
+    assert "ABORTED (surfaced after abort: stopped by SIGINT)" in res.stdout
+    events = read_log(log).topic("/mission/event")
+    assert events[-2]["reason"] == "stopped by SIGINT" and events[-1]["to_state"] == "aborted"
