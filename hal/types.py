@@ -6,17 +6,46 @@ from typing import Protocol, runtime_checkable
 
 
 @dataclass(frozen=True, slots=True)
+class LinkStatus:
+    """The health of a serial link to the I/O board, as of one Sample (hal.serial_hal).
+
+    Counters are totals since the HAL was opened (the device's own u8/u16 counters are
+    unwrapped), so a supervisor compares them over a window of its choice.
+    """
+
+    connected: bool            # the port is open (False while unplugged and reconnecting)
+    frames_ok: int             # valid telemetry frames received
+    frames_bad: int            # corrupted frames received (CRC, COBS, length, version, ...)
+    frames_lost: int           # frames the device sent that never arrived intact (sequence gaps)
+    frames_late: int           # telemetry that came after its sample had been declared missing
+    samples_missing: int       # samples read() returned as missing (silence)
+    remote_bad: int            # bad frames the device received (its count)
+    remote_ok: int             # valid frames the device received (its count)
+    commands_sent: int         # MOTOR frames written
+    write_errors: int          # writes that failed or timed out
+    device_resets: int         # firmware restarts seen (its clock started again)
+    reconnects: int            # times the port was opened again after a loss
+    failsafe: bool             # the firmware's watchdog has taken over the motor
+    watchdog_trips: int        # times the firmware's watchdog took over (its count)
+    device_status: int         # the raw status flags of the last telemetry (hal.wire.Status)
+    loop_latency_s: float | None  # device-measured: telemetry sent -> the command answering it received, s
+    temperature_c: float | None   # the pressure sensor's temperature, °C
+
+
+@dataclass(frozen=True, slots=True)
 class Sample:
     """One reading of the sensors, at HAL time t_s (s).
 
     A reading that is missing or invalid is None; a whole sample that did not arrive in its
-    period has `missing` set and both readings None, so the brain sees silence.
+    period has `missing` set and both readings None, so the brain sees silence. `link` is
+    the state of the serial link when there is one (None in simulation).
     """
 
     t_s: float
     depth_m: float | None
     piston_mm: float | None
     missing: bool = False
+    link: LinkStatus | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,3 +88,12 @@ class Hal(Protocol):
     def __enter__(self) -> "Hal": ...
 
     def __exit__(self, *exc: object) -> None: ...
+
+
+@runtime_checkable
+class Timed(Protocol):
+    """A HAL that knows when its last sample became available on the host's monotonic clock
+    (time.monotonic, s): the runner measures its loop latency against it."""
+
+    @property
+    def received_s(self) -> float | None: ...

@@ -10,14 +10,14 @@ from dataclasses import dataclass
 
 from hal.types import Sample
 from profiler.config import FloatConfig
-from profiler.control import PidState, inner_voltage, pid_step
-from profiler.estimation import Kinematic, kinematic_gains, kinematic_step
+from profiler.control import PidState, clamp, inner_voltage, pid_step
+from profiler.estimation import LinearFilter, depth_design, piston_design
 from profiler.executive import Event, Executive, State
 from profiler.mission import Mission
+from profiler.tracking import TrackingController
 
-# Until the project's own controller lands, a mission that names none gets the paper's PID:
-# the better damped of the two (17 % against 34 % overshoot, DESIGN.md §2).
-DEFAULT_CONTROLLER = "pid"
+# A mission that names no controller gets ours ("tracking"); "pi" and "pid" are the paper's.
+DEFAULT_CONTROLLER = "tracking"
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,24 +49,26 @@ def _valid(reading: float | None) -> float | None:
 
 
 class Brain:
-    """Estimator + executive + controller for one mission."""
+    """Estimators + executive + controller for one mission."""
 
-    def __init__(self, mission: Mission, config: FloatConfig, *, integrator_mm: float | None = None):
+    def __init__(self, mission: Mission, config: FloatConfig, *, neutral_mm: float | None = None):
         self.mission = mission
         self.config = config
         self.controller = mission.controller or DEFAULT_CONTROLLER
-        sensors = config.sensors
-        dt = sensors.dt_s
-        quant = sensors.depth_resolution_m / math.sqrt(12.0)  # uniform quantisation noise
-        self._depth_gains = kinematic_gains(dt, math.hypot(sensors.depth_noise_m, quant),
-                                            config.estimation.depth_accel_psd_m2_s3)
-        self._piston_gains = kinematic_gains(dt, sensors.piston_noise_mm,
-                                             config.estimation.piston_accel_psd_mm2_s3)
-        self._depth: Kinematic | None = None
-        self._piston: Kinematic | None = None
-        start = config.neutral_offset_mm if integrator_mm is None else integrator_mm
-        self._pid = PidState(start, None)
+        est = config.estimation
+        self.piston_filter = LinearFilter(
+            piston_design(config.actuator, config.sensors, est.piston_accel_psd_mm2_s3),
+            est.gate_sigma, est.reacquire_after)
+        self.depth_filter = LinearFilter(
+            depth_design(config.body, config.sensors, config.neutral_drift_mm_per_m,
+                         est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s),
+            est.gate_sigma, est.reacquire_after)
+        # What the brain believes x_n at the surface is before it has seen anything.
+        self._neutral0 = config.neutral_offset_mm if neutral_mm is None else neutral_mm
+        self._pid = PidState(self._neutral0, None)
+        self._tracking = TrackingController(config) if self.controller == "tracking" else None
         self._last_t: float | None = None
+        self._last_u = 0.0
         self.executive = Executive(mission, config)
 
     @property
@@ -80,42 +82,84 @@ class Brain:
     def request_abort(self, reason: str) -> None:
         self.executive.request_abort(reason)
 
+    def _estimate(self, depth: float | None, piston: float | None) -> tuple[
+            float | None, float | None, float | None, float | None, float | None]:
+        """(z, w, x_n at the surface, x, v) estimates; None until a first reading."""
+        pf, df = self.piston_filter, self.depth_filter
+        lo, hi = self.config.actuator.travel_mm
+        x_before = pf.x[0] if pf.x is not None else None
+        if pf.x is None:
+            if piston is not None:
+                pf.initialise([piston, 0.0])
+        else:
+            pf.step(piston, self._last_u)
+            # The end stops hold the piston whatever the model predicts.
+            if pf.x[0] > hi or pf.x[0] < lo:
+                pf.x = [clamp(pf.x[0], lo, hi), 0.0]
+        x = v = None
+        if pf.x is not None:
+            x, v = pf.x
+        # The body moved with the piston as it was over the last period.
+        x_body = self._neutral0 if x is None else x if x_before is None else 0.5 * (x + x_before)
+        if df.x is None:
+            if depth is not None:
+                df.initialise([depth, 0.0, self._neutral0])
+        else:
+            df.step(depth, x_body)
+        if df.x is None:
+            return None, None, None, x, v
+        z, w, b = df.x
+        return z, w, b, x, v
+
     def tick(self, sample: Sample) -> Tick:
         cfg = self.config
         depth = _valid(sample.depth_m)
         piston = _valid(sample.piston_mm)
-        self._depth = kinematic_step(self._depth, depth, self._depth_gains)
-        self._piston = kinematic_step(self._piston, piston, self._piston_gains)
-        z_est = self._depth.position if self._depth else None
-        w_est = self._depth.velocity if self._depth else None
-        x_est = self._piston.position if self._piston else None
+        z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
 
         decision = self.executive.step(sample.t_s, z_est, w_est, depth is not None)
         dt = sample.t_s - self._last_t if self._last_t is not None else cfg.sensors.dt_s
         self._last_t = sample.t_s
         travel = cfg.actuator.travel_mm
-        # The paper's controller acts on the raw readings (§4.1); the estimate stands in for
-        # a reading that is missing.
-        z = depth if depth is not None else z_est
-        x = piston if piston is not None else x_est
         ref = decision.reference_depth_m
-        if ref is None or z is None or dt <= 0:
+        p = d = 0.0
+        saturated = False
+        if self._tracking is not None:
+            # Ours acts on the estimates only.
+            z, x = z_est, x_est
+        else:
+            # The paper's acts on the raw readings (§4.1); the estimate stands in for a
+            # reading that is missing.
+            z = depth if depth is not None else z_est
+            x = piston if piston is not None else x_est
+        if ref is None or z is None or x is None or dt <= 0:
             # Full buoyancy (surface, abort) or nothing to control on: the integrator keeps
             # its value, it is the neutral position the next dive starts from.
-            p = d = 0.0
             piston_ref = travel[1]
-            saturated = False
             self._pid = PidState(self._pid.integral_mm, None)
+            voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
+            integrator = self._pid.integral_mm if self._tracking is None else (
+                b_est + cfg.neutral_drift_mm_per_m * z_est if b_est is not None and z_est is not None
+                else self._neutral0)
+        elif self._tracking is not None:
+            assert z_est is not None and w_est is not None and b_est is not None and v_est is not None
+            target = decision.target_depth_m if decision.target_depth_m is not None else ref
+            terms = self._tracking.step(sample.t_s, target, decision.speed_m_s, z_est, w_est,
+                                        b_est, x, v_est)
+            p, d, saturated = terms.p_mm, terms.d_mm, terms.saturated
+            piston_ref, voltage, integrator = terms.piston_ref_mm, terms.voltage_v, terms.i_mm
+            ref = terms.reference_depth_m
         else:
             if decision.reference_reset:
                 self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
             self._pid, terms = pid_step(self._pid, ref - z, cfg.paper, self.controller == "pid",
                                         travel, dt)
             p, d, piston_ref, saturated = terms.p_mm, terms.d_mm, terms.piston_ref_mm, terms.saturated
-        voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
-        if self.finished:
-            voltage = 0.0 if decision.state == State.DONE else voltage
-        i = self._pid.integral_mm
+            voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator)
+            integrator = self._pid.integral_mm
+        if decision.state == State.DONE:
+            voltage = 0.0
+        self._last_u = voltage
         return Tick(sample.t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
-                    decision.target_depth_m, ref, i, decision.state.value, decision.segment,
-                    p, i, d, saturated, tuple(self.executive.events))
+                    decision.target_depth_m, ref, integrator, decision.state.value, decision.segment,
+                    p, integrator, d, saturated, tuple(self.executive.events))

@@ -8,21 +8,28 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 import time
 import traceback
 from contextlib import contextmanager
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Iterator, TextIO
+from typing import TYPE_CHECKING, Callable, Iterator, TextIO
 
 from hal.errors import InputError, Problem, ProfilerError
 from profiler.config import FloatConfig, load_config
 from profiler.mission import Mission, load_mission
 
+if TYPE_CHECKING:
+    from profiler.brain import Brain, Tick
+    from profiler.log import LogContents
+
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_ABORTED, EXIT_NO_RESULT = 0, 1, 2, 3, 4
+DEFAULT_PORT = "/dev/ttyACM0"  # an Uno on USB (its ATmega16U2 is a CDC ACM device)
 
 
 def _version() -> str:
@@ -45,9 +52,22 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
     s.add_argument("--quiet", action="store_true", help="print nothing on success")
 
+    r = sub.add_parser("run", help="fly a mission in real time: on the float (--hal serial, the default) "
+                                   "or on the simulator paced as on the float (--hal sim)")
+    r.add_argument("mission", metavar="MISSION.yaml")
+    r.add_argument("--hal", choices=("serial", "sim"),
+                   help="serial: the Arduino I/O board (default); sim: the simulator in real time (--plant implies it)")
+    r.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL")
+    r.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
+    r.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
+    r.add_argument("--seed", type=int, default=0, help="with --hal sim: random seed of the sensor noise (default 0)")
+    r.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
+    r.add_argument("--quiet", action="store_true", help="no live status line, no summary on success")
+
     v = sub.add_parser("validate", help="check a mission file against the float configuration")
     v.add_argument("mission", metavar="MISSION.yaml")
     v.add_argument("--config", metavar="FLOAT.yaml")
+    _log_tool_parsers(sub)
     return p
 
 
@@ -62,11 +82,15 @@ def _default_log_path(mission: Mission) -> Path:
 
 
 @contextmanager
-def _stop_on_signals() -> Iterator[list[str]]:
-    """SIGINT and SIGTERM become a stop request (abort to the surface), not a crash."""
+def _stop_on_signals(second_interrupts: bool = False) -> Iterator[list[str]]:
+    """SIGINT and SIGTERM become a stop request (abort to the surface), not a crash. With
+    second_interrupts (a real-time run, where surfacing takes a while) a second signal stops
+    at once: KeyboardInterrupt, the failsafe, the log closed, exit 3."""
     requests: list[str] = []
 
     def handler(signum: int, _frame: object) -> None:
+        if second_interrupts and requests:
+            raise KeyboardInterrupt(f"{signal.Signals(signum).name} while surfacing")
         requests.append(f"stopped by {signal.Signals(signum).name}")
 
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -84,56 +108,127 @@ def _fmt(value: float | None, spec: str = ".2f", unit: str = "") -> str:
 
 
 def print_summary(outcome, out: TextIO) -> None:
-    """One line per segment: what it asked and what happened."""
+    """One line per segment: what it asked and what happened. `outcome` is a runner.Outcome or
+    a report.LogReport: anything with the SegmentReports as `.segments`."""
     print(f"{'seg':>3}  {'segment':<34} {'result':<8} {'time':>8} {'settle':>8} {'overshoot':>9} "
-          f"{'final err':>9} {'rms err':>8} {'piston':>10}", file=out)
+          f"{'final err':>9} {'rms err':>8} {'piston':>10} {'neutral':>8}", file=out)
     for s in outcome.segments:
         step = s.step
         final_err = s.final_depth_m - s.target_m if s.target_m is not None else None
-        result = {"done": "reached" if s.kind in ("dive", "profile") else "done"}.get(s.outcome, s.outcome)
-        if s.kind == "surface" and s.outcome == "done":
-            result = "surfaced"
-        print(f"{s.index:>3}  {s.description:<34} {result:<8} {_fmt(s.duration_s, '.1f', ' s'):>8} "
+        print(f"{s.index:>3}  {s.description:<34} {s.result:<8} {_fmt(s.duration_s, '.1f', ' s'):>8} "
               f"{_fmt(step.settling_s if step else None, '.1f', ' s'):>8} "
               f"{_fmt(step.overshoot_pct if step else None, '.1f', ' %'):>9} "
               f"{_fmt(final_err * 1000 if final_err is not None else None, '+.0f', ' mm'):>9} "
               f"{_fmt(s.rms_error_m * 1000 if s.target_m is not None else None, '.1f', ' mm'):>8} "
-              f"{_fmt(s.travel_mm_per_min, '.1f', ' mm/min'):>10}", file=out)
+              f"{_fmt(s.travel_mm_per_min, '.1f', ' mm/min'):>10} "
+              f"{_fmt(s.final_integrator_mm, '+.2f', ' mm'):>8}", file=out)
 
 
-def _simulate(args: argparse.Namespace) -> int:
-    from profiler import yamlfile
+def build_brain(mission: Mission, config: FloatConfig) -> "Brain":
+    """The brain for a mission: the one place where simulate, run and replay build it, so a
+    replay runs exactly what a live run runs."""
     from profiler.brain import Brain
-    from profiler.log import RunLog
-    from profiler.runner import fly
-    from sim.plant import PlantConfig  # only the CLI may import the simulator
-    from sim.simhal import SimHal
+
+    return Brain(mission, config)
+
+
+@contextmanager
+def _progress(mission: Mission, enabled: bool) -> Iterator[Callable[["Tick"], None] | None]:
+    """A progress bar on stderr when it is a terminal and tqdm (the `progress` extra) is
+    installed; otherwise None: no bar, nothing printed, no cost per tick."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        yield None
+        return
+    from profiler.status import status_line
+
+    total = len(mission.segments)
+    with tqdm(total=total, desc=mission.name, file=sys.stderr, leave=False, dynamic_ncols=True,
+              bar_format="{desc} {percentage:3.0f}%|{bar:24}| segment {n_fmt}/{total_fmt} "
+                         "[{elapsed}]{postfix}") as bar:
+        next_t_s, next_wall_s = 0.0, 0.0
+
+        def on_tick(tick: "Tick") -> None:
+            nonlocal next_t_s, next_wall_s
+            if tick.t_s < next_t_s:
+                return  # look at the wall clock once per simulated second, not every tick
+            next_t_s = tick.t_s + 1.0
+            now = time.monotonic()
+            if now < next_wall_s and tick.state not in ("done", "aborted"):
+                return  # redraw at most 10 times a second
+            next_wall_s = now + 0.1
+            bar.n = total if tick.state in ("done", "aborted") else (tick.segment or 0)
+            bar.set_postfix_str(f"t {tick.t_s:.0f} s  {status_line(tick, total)}", refresh=False)
+            bar.refresh()
+
+        yield on_tick
+
+
+@dataclass
+class _Setup:
+    """What simulate and run both start from: validated inputs, the log's path, the brain."""
+
+    config: FloatConfig
+    config_text: str
+    mission: Mission
+    plant: object | None        # sim.plant.PlantConfig when the simulator flies, else None
+    plant_text: str
+    log_path: Path
+    brain: "Brain"
+
+
+def _setup(args: argparse.Namespace, *, simulated_plant: bool) -> _Setup:
+    """Load and check every input (InputError, nothing started) and prepare the log folder."""
+    from profiler import yamlfile
 
     config, config_text = load_config(args.config)
     mission = load_mission(args.mission, config)
-    plant_text = ""
-    if args.plant:
-        doc = yamlfile.load(args.plant)
-        plant = yamlfile.validate(PlantConfig, doc, {} if doc.data is None else doc.data)
-        plant_text = doc.text
-    else:
-        plant = PlantConfig()
+    plant, plant_text = None, ""
+    if simulated_plant:
+        from sim.plant import PlantConfig  # only the CLI may import the simulator
+
+        if args.plant:
+            doc = yamlfile.load(args.plant)
+            plant = yamlfile.validate(PlantConfig, doc, {} if doc.data is None else doc.data)
+            plant_text = doc.text
+        else:
+            plant = PlantConfig()
     log_path = Path(args.log) if args.log else _default_log_path(mission)
     try:
         log_path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(Problem(f"cannot create the log's folder: {e}", str(log_path))) from None
+    return _Setup(config, config_text, mission, plant, plant_text, log_path, build_brain(mission, config))
 
-    brain = Brain(mission, config)
+
+def _start_log(log, setup: _Setup, run: dict[str, str]) -> None:
+    """The run's metadata and the files that let the log be replayed alone."""
+    log.metadata("run", {**run, "profiler": _version(), "mission": setup.mission.name,
+                         "controller": setup.brain.controller})
+    log.attach("mission.yaml", setup.mission.text)
+    log.attach("float.yaml", setup.config_text or "# the default float configuration (the paper's float)\n")
+    if setup.plant is not None:
+        log.attach("plant.yaml", setup.plant_text or "# the default plant (the paper's identified float)\n")
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from profiler.log import RunLog
+    from profiler.runner import fly
+    from sim.simhal import SimHal  # only the CLI may import the simulator
+
+    setup = _setup(args, simulated_plant=True)
+    mission, brain, plant, log_path = setup.mission, setup.brain, setup.plant, setup.log_path
     wall0 = time.perf_counter()
     with _stop_on_signals() as stops, SimHal(plant, seed=args.seed) as hal, \
-            RunLog(log_path, simulated=True) as log:
-        log.metadata("run", {"command": "simulate", "seed": str(args.seed), "profiler": _version(),
-                             "mission": mission.name, "controller": brain.controller})
-        log.attach("mission.yaml", mission.text)
-        log.attach("float.yaml", config_text or "# the default float configuration (the paper's float)\n")
-        log.attach("plant.yaml", plant_text or "# the default plant (the paper's identified float)\n")
-        outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None)
+            RunLog(log_path, simulated=True) as log, \
+            _progress(mission, enabled=not args.quiet) as on_tick:
+        _start_log(log, setup, {"command": "simulate", "seed": str(args.seed)})
+        extra = {"on_tick": on_tick} if on_tick else {}  # no bar: no per-tick call at all
+        outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None, **extra)
     wall = time.perf_counter() - wall0
     if not args.quiet or not outcome.completed:
         print_summary(outcome, sys.stdout)
@@ -141,6 +236,140 @@ def _simulate(args: argparse.Namespace) -> int:
         speed = outcome.duration_s / wall if wall > 0 else math.inf
         print(f"mission {mission.name} {what}: {outcome.duration_s:.1f} s simulated in {wall:.2f} s "
               f"({speed:.0f}x real time), controller {brain.controller}, seed {args.seed}; log {log_path}")
+    return EXIT_OK if outcome.completed else EXIT_ABORTED
+
+
+# -- profiler run: real time, on the float or on the simulator paced like it ----------------
+
+@contextmanager
+def _live_status(mission: Mission, enabled: bool, extra: Callable[[], str]) -> Iterator[Callable[["Tick"], None] | None]:
+    """A status line rewritten in place on stderr, when it is a terminal: state, depth,
+    piston, and `extra()` (the link, the loop's timing). At most 5 redraws a second."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    from profiler.status import status_line
+
+    total = len(mission.segments)
+    next_wall_s = 0.0
+    width = [0]
+
+    def on_tick(tick: "Tick") -> None:
+        nonlocal next_wall_s
+        now = time.monotonic()
+        if now < next_wall_s:
+            return
+        next_wall_s = now + 0.2
+        line = f"t {tick.t_s:7.1f} s  {status_line(tick, total)}  u {tick.voltage_v:+5.1f} V  {extra()}"
+        sys.stderr.write("\r" + line.ljust(width[0]))
+        width[0] = len(line)
+        sys.stderr.flush()
+
+    try:
+        yield on_tick
+    finally:
+        if width[0]:
+            sys.stderr.write("\r" + " " * width[0] + "\r")
+            sys.stderr.flush()
+
+
+@contextmanager
+def _opened(hal) -> Iterator[object]:
+    """Enter a HAL; a link that cannot be set up (hal.errors.LinkError) is bad input."""
+    from hal.errors import LinkError
+
+    try:
+        hal.__enter__()  # a serial HAL opens the port, configures the board, measures the surface
+    except LinkError as e:
+        raise InputError(Problem(str(e).removeprefix(f"{e.port}: "), e.port)) from None
+    try:
+        yield hal
+    finally:
+        hal.__exit__(None, None, None)
+
+
+def _serial_hal(args: argparse.Namespace, config: FloatConfig):
+    from hal.serial_hal import SerialHal
+
+    return SerialHal(args.port or DEFAULT_PORT, config.serial,
+                     water_density_kg_m3=config.water_density_kg_m3,
+                     sample_period_s=config.sensors.dt_s, travel_mm=config.actuator.travel_mm,
+                     max_voltage_v=config.actuator.max_voltage_v)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from hal.errors import LinkLost
+    from profiler.log import RunLog
+    from profiler.runner import fly
+    from profiler.timing import TickTimer
+
+    kind = args.hal or ("sim" if args.plant else "serial")
+    if args.plant and kind != "sim":
+        raise InputError("--plant is the simulated float: it needs --hal sim (or no --hal)")
+    if args.port and kind != "serial":
+        raise InputError("--port is the board's serial port: it needs --hal serial")
+    setup = _setup(args, simulated_plant=kind == "sim")
+    mission, brain, config, log_path = setup.mission, setup.brain, setup.config, setup.log_path
+    if kind == "sim":
+        from hal.paced import PacedHal
+        from sim.simhal import SimHal  # only the CLI may import the simulator
+
+        hal = PacedHal(SimHal(setup.plant, seed=args.seed))
+        run_meta = {"command": "run", "hal": "sim", "seed": str(args.seed)}
+    else:
+        hal = _serial_hal(args, config)
+        run_meta = {"command": "run", "hal": "serial", "port": hal.port}
+    timer = TickTimer(config.sensors.dt_s)
+
+    def extra() -> str:
+        link = hal.link_status() if kind == "serial" else None
+        text = f"late {timer.missed}"
+        if link is not None:
+            text = (f"link {'up' if link.connected else 'DOWN'} bad {link.frames_bad} lost {link.frames_lost}"
+                    f"{' FAILSAFE' if link.failsafe else ''}  " + text)
+        return text
+
+    outcome = None
+    lost: LinkLost | None = None
+    wall0 = time.monotonic()
+    # the HAL first: a port that cannot be opened or a board that does not answer is bad
+    # input, with nothing started and no log
+    with _stop_on_signals(second_interrupts=True) as stops, _opened(hal), \
+            RunLog(log_path, simulated=False) as log, \
+            _live_status(mission, not args.quiet, extra) as on_tick:
+        if kind == "serial":
+            info = hal.info
+            run_meta |= {"surface_pressure_pa": f"{hal.surface_pressure_pa:.0f}",
+                         "firmware": f"{info.firmware_version >> 8}.{info.firmware_version & 0xFF}"
+                         if info else "?"}
+        _start_log(log, setup, run_meta)
+        extra_kw = {"on_tick": on_tick} if on_tick else {}
+        try:
+            outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None,
+                          timer=timer, **extra_kw)
+        except LinkLost as e:
+            lost = e
+    wall = time.monotonic() - wall0
+    summary = timer.summary()
+    if lost is not None:
+        print(f"profiler: {lost}: the firmware's watchdog drives the float to full buoyancy; "
+              f"surfacing not confirmed; timing: {summary.describe()}; log {log_path}", file=sys.stderr)
+        return EXIT_ABORTED
+    assert outcome is not None
+    if not args.quiet or not outcome.completed:
+        print_summary(outcome, sys.stdout)
+        what = "completed" if outcome.completed else f"ABORTED ({outcome.reason})"
+        where = "the simulator in real time" if kind == "sim" else f"the float on {run_meta['port']}"
+        print(f"mission {mission.name} {what}: {outcome.duration_s:.1f} s on {where} in {wall:.1f} s, "
+              f"controller {brain.controller}; log {log_path}")
+        print(f"timing: {summary.describe()}")
+        if kind == "serial":
+            ls = hal.link_status()
+            lat = "-" if ls.loop_latency_s is None else f"{ls.loop_latency_s * 1e3:.2f} ms"
+            print(f"link: {ls.frames_ok} frames ok, {ls.frames_bad} bad, {ls.frames_lost} lost, "
+                  f"{ls.frames_late} late, {ls.samples_missing} samples missing; the board rejected "
+                  f"{ls.remote_bad} frames; {ls.reconnects} reconnects, {ls.device_resets} firmware "
+                  f"restarts, {ls.watchdog_trips} watchdog trips; last loop latency {lat}")
     return EXIT_OK if outcome.completed else EXIT_ABORTED
 
 
@@ -153,6 +382,174 @@ def _validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# -- looking at logs: plot, report, export, replay (issue 8) ---------------------------------
+
+def _log_tool_parsers(sub: "argparse._SubParsersAction") -> None:
+    pl = sub.add_parser("plot", help="figures of a run log: depth, piston, voltage, integrator, states")
+    pl.add_argument("source", metavar="LOG.mcap")
+    pl.add_argument("-o", "--out", metavar="FIG.png",
+                    help="figure file, format from its suffix (default: LOG.png beside the log)")
+    pl.add_argument("--split", action="store_true",
+                    help="one file per panel (FIG-depth.png, FIG-piston.png, ...) instead of one page")
+    pl.add_argument("--start", type=float, metavar="S", help="from this time (s since the first sample)")
+    pl.add_argument("--end", type=float, metavar="S", help="up to this time (s)")
+
+    r = sub.add_parser("report", help="per segment, what a logged mission asked and what happened")
+    r.add_argument("source", metavar="LOG.mcap")
+    r.add_argument("--json", action="store_true", help="print the report as JSON")
+
+    e = sub.add_parser("export", help="write one CSV file per topic of a run log")
+    e.add_argument("source", metavar="LOG.mcap")
+    e.add_argument("--csv", required=True, metavar="DIR", help="folder for the CSV files (created)")
+
+    rp = sub.add_parser("replay", help="run today's brain over the samples recorded in a log")
+    rp.add_argument("source", metavar="LOG.mcap")
+    rp.add_argument("--log", metavar="OUT.mcap", help="the replay's log (default: LOG.replay.mcap beside it)")
+    rp.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+
+def _read_run_log(path: str, *topics: str) -> "LogContents":
+    """Read a log; say where a truncated one ends; InputError if a needed topic is empty."""
+    from profiler.log import read_log
+    from profiler.report import require_topics, truncation_note
+
+    contents = read_log(path)
+    note = truncation_note(contents)
+    if note:
+        print(f"{path}: warning: {note}", file=sys.stderr)
+    require_topics(contents, *topics)
+    return contents
+
+
+def _embedded(contents: "LogContents", need_mission: bool) -> tuple[FloatConfig, Mission | None]:
+    """The log's float configuration and mission. A report or plot goes on without them
+    (defaults, a warning); a replay cannot."""
+    from profiler.report import embedded_config, embedded_mission
+
+    try:
+        config, _ = embedded_config(contents)
+    except InputError as e:
+        if need_mission:
+            raise
+        print(f"{contents.path}: warning: the embedded float.yaml is not valid today, using the "
+              f"default float: {e.problems[0]}", file=sys.stderr)
+        config = FloatConfig()
+    try:
+        mission = embedded_mission(contents, config)
+    except InputError as e:
+        if need_mission:
+            raise
+        print(f"{contents.path}: warning: the embedded mission.yaml is not valid today, segments "
+              f"are named by state: {e.problems[0]}", file=sys.stderr)
+        mission = None
+    if mission is None and need_mission:
+        raise InputError(Problem("no mission.yaml attachment: cannot replay", contents.path))
+    return config, mission
+
+
+def _plot(args: argparse.Namespace) -> int:
+    try:
+        from profiler import plot
+    except ModuleNotFoundError as e:
+        if (e.name or "").split(".")[0] != "matplotlib":
+            raise
+        print("profiler plot: needs matplotlib, which is not installed: pip install 'profiler[plot]'",
+              file=sys.stderr)
+        return EXIT_INPUT
+    from profiler.log import FLOAT_STATE
+
+    if args.start is not None and args.end is not None and args.start >= args.end:
+        raise InputError(f"--start {args.start:g} must be before --end {args.end:g}")
+    contents = _read_run_log(args.source, FLOAT_STATE)
+    config, _ = _embedded(contents, need_mission=False)
+    out = Path(args.out) if args.out else Path(args.source).with_suffix(".png")
+    for path in plot.save(contents, out, config, split=args.split, start_s=args.start, end_s=args.end):
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _report(args: argparse.Namespace) -> int:
+    import json
+
+    from profiler.log import FLOAT_STATE
+    from profiler.report import report
+
+    contents = _read_run_log(args.source, FLOAT_STATE)
+    config, mission = _embedded(contents, need_mission=False)
+    rep = report(contents, config, mission)
+    if args.json:
+        print(json.dumps(rep.as_dict(), indent=1))
+        return EXIT_OK
+    print(f"{rep.path}: mission {rep.mission or '?'}, controller {rep.controller or '?'}, "
+          + (f"simulated, seed {rep.seed}" if rep.simulated else "on the float")
+          + f", {rep.ticks} ticks")
+    print_summary(rep, sys.stdout)
+    for ev in rep.events:
+        seg = f" in segment {ev['segment']}" if ev.get("segment") is not None else ""
+        print(f"{ev['kind']} at {ev['t_s']:.2f} s{seg}: {ev.get('reason', '')}")
+    for f in rep.faults:
+        rest = ", ".join(f"{k} {v}" for k, v in f.items() if k not in ("kind", "at_s"))
+        print(f"injected fault: {f.get('kind')} at {f.get('at_s')} s" + (f" ({rest})" if rest else ""))
+    what = {"done": "completed", "aborted": f"ABORTED ({rep.reason})"}.get(
+        rep.final_state, f"did not finish, last state {rep.final_state} ({rep.reason})")
+    print(f"mission {rep.mission or '?'} {what}: {rep.duration_s:.1f} s"
+          + (" [truncated log]" if rep.truncated else ""))
+    return EXIT_OK
+
+
+def _export(args: argparse.Namespace) -> int:
+    from profiler.export import write_csv
+
+    contents = _read_run_log(args.source)
+    if not contents.messages:
+        raise InputError(Problem("no messages to export", contents.path))
+    for topic, path, rows in write_csv(contents, args.csv):
+        print(f"wrote {path}: {rows} rows of {topic}")
+    return EXIT_OK
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from profiler.log import FLOAT_STATE, RunLog
+    from profiler.replay import LogHal
+    from profiler.runner import fly
+
+    contents = _read_run_log(args.source, FLOAT_STATE)
+    config, mission = _embedded(contents, need_mission=True)
+    assert mission is not None
+    out = Path(args.log) if args.log else Path(args.source).with_suffix(".replay.mcap")
+    if out.resolve() == Path(args.source).resolve():
+        raise InputError(Problem("the replay's log would overwrite the log it replays", str(out)))
+    brain = build_brain(mission, config)
+    original = contents.metadata.get("run", {})
+    with LogHal(contents) as hal, RunLog(out, simulated=True) as log:
+        # simulated=True: the replay's log_time is t_s, so equal replays give equal files
+        log.metadata("run", {"command": "replay", "source": str(args.source), "profiler": _version(),
+                             "mission": mission.name, "controller": brain.controller,
+                             "seed": original.get("seed", ""), "source_command": original.get("command", "")})
+        for name, text in contents.attachments.items():
+            log.attach(name, text, contents.attachment_media_types.get(name, "application/yaml"))
+        outcome = fly(hal, brain, log, stop_requested=hal.stop_request)
+    recorded = len(contents.topic(FLOAT_STATE))
+    count, first, largest = hal.differences()
+    same = ("the voltage is the recorded one at every tick" if not count else
+            f"the voltage differs from the recording at {count} ticks, first at t = {first:.2f} s, "
+            f"by up to {largest:.3g} V")
+    if not args.quiet or not outcome.completed:
+        print_summary(outcome, sys.stdout)
+        what = {"done": "completed", "aborted": f"ABORTED ({outcome.reason})"}.get(
+            outcome.state.value, f"not finished when the samples ended (state {outcome.state.value})")
+        print(f"replayed {outcome.ticks} of {recorded} samples of {args.source}: mission {mission.name} "
+              f"{what}, controller {brain.controller}; {same}; log {out}")
+    if outcome.completed:
+        return EXIT_OK
+    return EXIT_ABORTED if outcome.state.value == "aborted" else EXIT_NO_RESULT
+
+
+_LOG_TOOLS = {"plot": _plot, "report": _report, "export": _export, "replay": _replay}
+
+# -- end of the log tools -------------------------------------------------------------------
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -160,6 +557,10 @@ def main(argv: list[str] | None = None) -> int:
             return _simulate(args)
         if args.command == "validate":
             return _validate(args)
+        if args.command == "run":
+            return _run(args)
+        if args.command in _LOG_TOOLS:
+            return _LOG_TOOLS[args.command](args)
         raise AssertionError(args.command)
     except InputError as e:
         _report_problems(e, sys.stderr)
@@ -170,6 +571,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("profiler: interrupted", file=sys.stderr)
         return EXIT_ABORTED
+    except BrokenPipeError:
+        # whoever read our output stopped (`profiler report LOG | head`): not a bug of ours
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass  # a stdout without a file descriptor (tests): nothing will flush to a pipe
+        return EXIT_OK
     except Exception:
         traceback.print_exc()
         print("profiler: internal error (a bug: please report it with the log); the failsafe "

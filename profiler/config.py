@@ -13,7 +13,9 @@ from pydantic import Field
 from hal.errors import InputError
 
 from hal.params import ActuatorParams, BodyParams, Params, SensorParams
+from hal.serial_hal import SerialParams
 from profiler import yamlfile
+from profiler.link import LinkLimits
 
 
 class PaperGains(Params):
@@ -42,12 +44,33 @@ class Settle(Params):
 
 
 class Estimation(Params):
-    """Tuning of the constant-velocity filters on depth and piston (profiler.estimation)."""
+    """Tuning of the Kalman filters (profiler.estimation): the process noise stands for what
+    the model gets wrong, the measurement noise comes from `sensors`."""
 
     depth_accel_psd_m2_s3: float = Field(
-        1e-5, gt=0, description="white vertical acceleration, m²/s³: about 2 mm/s of speed noise at 2 mm depth noise")
+        1e-6, gt=0, description="white vertical acceleration the body model misses, m²/s³")
+    neutral_psd_mm2_s: float = Field(
+        1e-3, gt=0, description="random walk of the neutral piston position, mm²/s: about 0.03 mm/s^0.5 (a leak, density layers)")
     piston_accel_psd_mm2_s3: float = Field(
-        100.0, gt=0, description="white piston acceleration, mm²/s³: follows a 90 ms actuator")
+        100.0, gt=0, description="white piston acceleration the actuator model misses, mm²/s³")
+    gate_sigma: float = Field(6.0, gt=2, description="a reading this many innovation sigmas off is an outlier")
+    reacquire_after: int = Field(25, ge=1, description="... unless this many in a row: then it is followed")
+
+
+class Tracking(Params):
+    """The project's controller (profiler.tracking): a planned move plus feedback. The
+    feedback is a second-order loop on the depth error designed on the believed body with
+    no drag damping (a hovering float is close to a double integrator, DESIGN.md §1)."""
+
+    plan_voltage_fraction: float = Field(
+        0.8, gt=0, le=1, description="the plan uses this share of max_voltage_v; the rest is the feedback's")
+    plan_travel_reserve_mm: float = Field(
+        1.5, ge=0, description="the plan keeps this far from the end stops, mm")
+    plan_step_s: float = Field(0.2, gt=0, description="the plan's voltage is held this long, s")
+    track_bandwidth_rad_s: float = Field(0.2, gt=0, description="depth loop natural frequency while moving, rad/s")
+    hold_bandwidth_rad_s: float = Field(0.06, gt=0, description="depth loop natural frequency while holding, rad/s")
+    damping: float = Field(0.9, gt=0, description="depth loop damping ratio")
+    inner_kp_v_per_mm: float = Field(15.44, gt=0, description="piston loop gain, V/mm (Table 1's C_x)")
 
 
 class FloatConfig(Params):
@@ -60,23 +83,30 @@ class FloatConfig(Params):
     neutral_offset_mm: float = Field(0.0, description="believed x_n at the surface before calibration, mm (the paper assumes 0)")
     neutral_drift_mm_per_m: float = Field(0.0, description="believed d x_n / dz, mm/m")
     estimation: Estimation = Estimation()
+    tracking: Tracking = Tracking()
     paper: PaperGains = PaperGains()
     limits: Limits = Limits()
     settle: Settle = Settle()
     surface_threshold_m: float = Field(0.2, gt=0, description="at the surface when shallower, m (DESIGN §4)")
     surface_duration_s: float = Field(10.0, ge=0, description="... for this long, s (DESIGN §4)")
-    water_density_kg_m3: float = Field(997.0, gt=900, lt=1100, description="turns pressure into depth, kg/m³ (fresh water, the pool)")
+    water_density_kg_m3: float = Field(997.0, gt=900, lt=1100, description="turns pressure into depth, kg/m³ (997: fresh water, the pool; about 1025 at sea)")
     dive_timeout_s: float = Field(600.0, gt=0, description="timeout of a dive that gives none, s")
     surface_timeout_s: float = Field(600.0, gt=0, description="timeout of a surface segment that gives none, s")
     link_timeout_s: float = Field(0.2, gt=0, description="abort after no depth reading for this long, s (DESIGN §5: a few ticks)")
     calibration: str | None = Field(None, description="calibration file, relative to this file")
+    serial: SerialParams = Field(SerialParams(), description="the serial link and the I/O board's calibration (profiler run --hal serial)")
+    link: LinkLimits = Field(LinkLimits(), description="when the serial link cannot be trusted: abort (profiler.link)")
 
 
 def load_config(path: str | Path | None) -> tuple[FloatConfig, str]:
     """The float configuration at `path` (the paper's float when None), and its text."""
     if path is None:
         return FloatConfig(), ""
-    doc = yamlfile.load(path)
+    return parse_config(yamlfile.load(path))
+
+
+def parse_config(doc: yamlfile.Document) -> tuple[FloatConfig, str]:
+    """A float configuration from parsed YAML (a file, or the float.yaml embedded in a log)."""
     if doc.data is None or doc.data == {}:
         return FloatConfig(), doc.text
     if not isinstance(doc.data, dict):

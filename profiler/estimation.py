@@ -1,8 +1,16 @@
-"""Estimators: smooth the noisy depth and piston readings into position and speed.
+"""Kalman filters on the depth and the piston, built from the model the brain believes.
 
-A constant-velocity Kalman filter per signal, run at its steady-state gain: the model and
-noise figures are constant, so the gain is solved once (discrete Riccati equation) and each
-tick costs a few float operations. A missing reading is a prediction only.
+- Piston: states (x mm, v mm/s), eq. 9 driven by the commanded voltage, measured x.
+- Depth: states (z m, w m/s, b mm), eq. 10 driven by the piston estimate, measured z; b is
+  the neutral piston position at the surface, a slowly drifting state (a random walk), so
+  the filter finds x_n(z) = b + drift z by itself (what calibration reads, issue 4).
+
+The model and noise figures are constant, so each filter runs at its steady-state gain: the
+filter is designed once with filterpy (matrices, Riccati solution, gain) and each tick costs
+a few float operations (filterpy's own predict + update costs about 17 µs, DESIGN.md §7).
+A reading whose innovation is more than `gate_sigma` standard deviations off is rejected
+(predict only) and counted; after `reacquire_after` rejections in a row the filter takes
+the reading anyway (a real step, not a spike) and counts a re-acquisition.
 """
 from __future__ import annotations
 
@@ -10,50 +18,149 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_discrete_are
+from filterpy.kalman import KalmanFilter
+from scipy.linalg import expm, solve_discrete_are
+
+from hal.params import ActuatorParams, BodyParams, SensorParams
 
 
 @dataclass(frozen=True, slots=True)
-class KinematicGains:
-    """Steady-state gains of x' = x + dt v, v' = v (+ white acceleration) with a position
-    measurement: the innovation is added as x += k_pos * r, v += k_vel * r."""
+class FilterDesign:
+    """A linear filter x' = F x + B u (+ c), z = H x + noise, at its steady-state gain."""
 
-    dt_s: float
-    k_pos: float
-    k_vel: float
-    position_std: float  # steady-state posterior standard deviation of the position
-    velocity_std: float  # ... of the velocity
+    F: np.ndarray
+    B: np.ndarray
+    c: np.ndarray
+    H: np.ndarray
+    Q: np.ndarray
+    R: float
+    K: np.ndarray            # steady-state Kalman gain
+    P: np.ndarray            # steady-state posterior covariance
+    innovation_std: float    # sqrt(H P_prior H' + R)
+
+    def kalman_filter(self) -> KalmanFilter:
+        """A filterpy filter with the same matrices and gain (for checks and offline work)."""
+        n = self.F.shape[0]
+        kf = KalmanFilter(dim_x=n, dim_z=1, dim_u=self.B.shape[1])
+        kf.F, kf.B, kf.H, kf.Q = self.F.copy(), self.B.copy(), self.H.copy(), self.Q.copy()
+        kf.R = np.array([[self.R]])
+        kf.K = self.K.copy()
+        kf.P = self.P.copy()
+        return kf
 
 
-def kinematic_gains(dt_s: float, measurement_std: float, accel_psd: float) -> KinematicGains:
-    """Gains for measurement noise `measurement_std` (unit u) and a white acceleration of
-    power spectral density `accel_psd` (u²/s³), solved from the discrete Riccati equation."""
-    if measurement_std <= 0:
-        return KinematicGains(dt_s, 1.0, 1.0 / dt_s, 0.0, 0.0)  # noiseless: follow the reading
-    f = np.array([[1.0, dt_s], [0.0, 1.0]])
-    h = np.array([[1.0, 0.0]])
-    q = accel_psd * np.array([[dt_s**3 / 3, dt_s**2 / 2], [dt_s**2 / 2, dt_s]])
-    r = np.array([[measurement_std**2]])
-    p_prior = solve_discrete_are(f.T, h.T, q, r)
-    k = p_prior @ h.T / (h @ p_prior @ h.T + r)
-    p_post = (np.eye(2) - k @ h) @ p_prior
-    return KinematicGains(dt_s, float(k[0, 0]), float(k[1, 0]),
-                          math.sqrt(p_post[0, 0]), math.sqrt(p_post[1, 1]))
+def _discretise(a: np.ndarray, b: np.ndarray, c: np.ndarray, g: np.ndarray, q_c: np.ndarray,
+                dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of x' = a x + b u + c with white process noise
+    g w, E[w w'] = q_c (Van Loan's method for Q)."""
+    n, m = a.shape[0], b.shape[1]
+    big = np.zeros((n + m + 1, n + m + 1))
+    big[:n, :n], big[:n, n:n + m], big[:n, n + m] = a, b, c
+    e = expm(big * dt_s)
+    f, bd, cd = e[:n, :n], e[:n, n:n + m], e[:n, n + m]
+    vl = np.zeros((2 * n, 2 * n))
+    vl[:n, :n], vl[:n, n:], vl[n:, n:] = -a, g @ q_c @ g.T, a.T
+    ev = expm(vl * dt_s)
+    qd = ev[n:, n:].T @ ev[:n, n:]
+    return f, bd, cd, 0.5 * (qd + qd.T)
+
+
+def _design(f: np.ndarray, bd: np.ndarray, cd: np.ndarray, h: np.ndarray, qd: np.ndarray,
+            r: float) -> FilterDesign:
+    p_prior = solve_discrete_are(f.T, h.T, qd, np.array([[r]]))
+    s = float((h @ p_prior @ h.T)[0, 0]) + r
+    k = p_prior @ h.T / s
+    p_post = (np.eye(f.shape[0]) - k @ h) @ p_prior
+    return FilterDesign(f, bd, cd, h, qd, r, k, p_post, math.sqrt(s))
+
+
+def piston_design(actuator: ActuatorParams, sensors: SensorParams, accel_psd_mm2_s3: float) -> FilterDesign:
+    """States (x, v): x' = v, tau_x v' + v = K_x u (eq. 9); white acceleration of PSD
+    accel_psd (mm²/s³) stands for the model's error; measured x with piston_noise_mm."""
+    tau, k = actuator.time_constant_s, actuator.gain_mm_per_s_per_v
+    a = np.array([[0.0, 1.0], [0.0, -1.0 / tau]])
+    b = np.array([[0.0], [k / tau]])
+    g = np.array([[0.0], [1.0]])
+    f, bd, cd, qd = _discretise(a, b, np.zeros(2), g, np.array([[accel_psd_mm2_s3]]), sensors.dt_s)
+    r = max(sensors.piston_noise_mm, 1e-3) ** 2
+    return _design(f, bd, cd, np.array([[1.0, 0.0]]), qd, r)
+
+
+def depth_design(body: BodyParams, sensors: SensorParams, drift_mm_per_m: float,
+                 accel_psd_m2_s3: float, neutral_psd_mm2_s: float) -> FilterDesign:
+    """States (z, w, b): z' = w, tau_b w' + w = -K_b (x - b - drift z) (eq. 10), b' = 0 plus
+    a random walk of PSD neutral_psd (mm²/s); white acceleration accel_psd (m²/s³) for the
+    model's error; input the piston position x (mm); measured z, with the sensor's noise
+    and its quantisation (uniform, res²/12)."""
+    tau, kb = body.time_constant_s, body.gain_m_per_s_per_mm
+    a = np.array([[0.0, 1.0, 0.0],
+                  [kb * drift_mm_per_m / tau, -1.0 / tau, kb / tau],
+                  [0.0, 0.0, 0.0]])
+    b = np.array([[0.0], [-kb / tau], [0.0]])
+    g = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    q = np.diag([accel_psd_m2_s3, neutral_psd_mm2_s])
+    f, bd, cd, qd = _discretise(a, b, np.zeros(3), g, q, sensors.dt_s)
+    r = sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0
+    return _design(f, bd, cd, np.array([[1.0, 0.0, 0.0]]), qd, max(r, 1e-10))
 
 
 @dataclass(frozen=True, slots=True)
-class Kinematic:
-    position: float
-    velocity: float
+class Estimate:
+    """Posterior of one filter after a tick, and what happened to the reading."""
+
+    x: tuple[float, ...]
+    innovation: float | None      # reading minus prediction; None when there was no reading
+    rejected: bool                # the reading was an outlier and was not used
 
 
-def kinematic_step(state: Kinematic | None, reading: float | None, gains: KinematicGains) -> Kinematic | None:
-    """One predict + update. The first reading initialises the position (velocity 0)."""
-    if state is None:
-        return None if reading is None else Kinematic(reading, 0.0)
-    x = state.position + gains.dt_s * state.velocity
-    v = state.velocity
-    if reading is None:
-        return Kinematic(x, v)
-    r = reading - x
-    return Kinematic(x + gains.k_pos * r, v + gains.k_vel * r)
+class LinearFilter:
+    """Steady-state Kalman filter with outlier gating, unrolled for speed.
+
+    `step(reading, u)` predicts with input u over one sample period, then updates with the
+    reading (or not, if None or rejected). Counters: `rejected`, `reacquired`.
+    """
+
+    def __init__(self, design: FilterDesign, gate_sigma: float = 6.0, reacquire_after: int = 25):
+        self.design = design
+        self.gate = gate_sigma * design.innovation_std
+        self.reacquire_after = reacquire_after
+        self._f = design.F.tolist()
+        self._b = design.B[:, 0].tolist()
+        self._k = design.K[:, 0].tolist()
+        self._n = design.F.shape[0]
+        self.x: list[float] | None = None
+        self.rejected = 0
+        self.reacquired = 0
+        self._in_a_row = 0
+
+    def initialise(self, x: list[float]) -> None:
+        self.x = list(x)
+
+    def predict(self, u: float) -> list[float]:
+        assert self.x is not None
+        f, b, x = self._f, self._b, self.x
+        return [sum(fi[j] * x[j] for j in range(self._n)) + b[i] * u for i, fi in enumerate(f)]
+
+    def step(self, reading: float | None, u: float) -> Estimate:
+        if self.x is None:
+            raise RuntimeError("filter used before initialise()")  # a bug of ours
+        prior = self.predict(u)
+        if reading is None:
+            self.x = prior
+            return Estimate(tuple(prior), None, False)
+        r = reading - prior[0]
+        if abs(r) > self.gate:
+            self._in_a_row += 1
+            if self._in_a_row <= self.reacquire_after:
+                self.rejected += 1
+                self.x = prior
+                return Estimate(tuple(prior), r, True)
+            # Not a spike: the reading has moved. Follow it, from the reading itself.
+            self.reacquired += 1
+            self._in_a_row = 0
+            prior[0] = reading
+            self.x = prior
+            return Estimate(tuple(prior), r, False)
+        self._in_a_row = 0
+        self.x = [p + k * r for p, k in zip(prior, self._k)]
+        return Estimate(tuple(self.x), r, False)

@@ -63,6 +63,7 @@ class Decision:
     target_depth_m: float | None     # the segment's goal; None when none (surface, abort)
     reference_depth_m: float | None  # what the controller tracks now; None = full buoyancy
     reference_reset: bool            # the reference jumped this tick (no derivative kick)
+    speed_m_s: float | None          # a profile's speed: the most the float should move at
 
 
 class Executive:
@@ -192,7 +193,10 @@ class Executive:
             elif t_s - self._seg_t0 > cfg.surface_timeout_s:
                 self._fire(Trigger.SURFACED, t_s, f"surfacing not confirmed after "
                                                   f"{cfg.surface_timeout_s:g} s", depth_m)
-        return Decision(self.state, self.index, self._target, self._reference(t_s), self._reset)
+        speed = None
+        if self.state == State.PROFILE:
+            speed = self.mission.segments[self.index].spec.speed_m_s  # type: ignore[index,union-attr]
+        return Decision(self.state, self.index, self._target, self._reference(t_s), self._reset, speed)
 
     def _abort_cause(self, t_s: float, depth_m: float | None) -> str | None:
         limits = self.mission.limits

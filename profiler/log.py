@@ -5,6 +5,8 @@
 - `/float/state`  every tick: what the brain measured, believed and commanded
 - `/sim/truth`    every tick in simulation: what the simulated plant really did
 - `/mission/event` each transition or fault
+- `/float/timing` every tick of a real-time run (`profiler run`): the loop's latency and jitter
+- `/float/link`   a serial run: the link's counters, once a second and when one changes
 
 A float that is NaN or infinite is written as null, so every message is valid JSON. The
 schemas mark the fields that are null by contract (a missing reading, no target); a null
@@ -60,11 +62,14 @@ from mcap.stream_reader import StreamReader
 
 from hal.errors import InputError, Problem
 
-__all__ = ["FLOAT_STATE", "MISSION_EVENT", "SIM_TRUTH", "LogContents", "RunLog", "read_log"]
+__all__ = ["FLOAT_LINK", "FLOAT_STATE", "FLOAT_TIMING", "MISSION_EVENT", "SIM_TRUTH", "LogContents",
+           "RunLog", "read_log"]
 
 FLOAT_STATE = "/float/state"
 SIM_TRUTH = "/sim/truth"
 MISSION_EVENT = "/mission/event"
+FLOAT_TIMING = "/float/timing"   # real-time runs only (profiler run): the loop's timing
+FLOAT_LINK = "/float/link"       # serial runs only: the link's counters, once a second and on change
 
 _MAGIC = b"\x89MCAP0\r\n"
 _LIBRARY = "profiler.log"  # no version: a simulated file must not change with our version
@@ -119,6 +124,36 @@ _TRUTH_FIELDS = (
     _Field("piston_mm", "number", "true piston position, mm"),
     _Field("neutral_piston_mm", "number",
            "piston position of neutral buoyancy at the true depth (drift and leak included), mm"),
+)
+_TIMING_FIELDS = (
+    _T_S,
+    _Field("period_s", "nullable", "host time between this sample and the previous one, s"),
+    _Field("jitter_s", "nullable", "period_s minus the sample period, s"),
+    _Field("compute_s", "number", "host time from read() returning to command() returning, s"),
+    _Field("latency_s", "number", "host time from the sample's arrival to its command leaving, s"),
+    _Field("missed", "bool", "latency_s was over the deadline (one sample period)"),
+    _Field("missing", "bool", "the sample did not arrive in its period"),
+)
+_LINK_FIELDS = (
+    _T_S,
+    _Field("frames_ok", "number", "valid telemetry frames received"),
+    _Field("frames_bad", "number", "corrupted frames received (CRC, COBS, length, version)"),
+    _Field("frames_lost", "number", "frames the board sent that never arrived intact (sequence gaps)"),
+    _Field("frames_late", "number", "telemetry that came after its sample was declared missing"),
+    _Field("samples_missing", "number", "samples returned as missing"),
+    _Field("remote_bad", "number", "bad frames the board received"),
+    _Field("remote_ok", "number", "valid frames the board received"),
+    _Field("commands_sent", "number", "MOTOR frames written"),
+    _Field("write_errors", "number", "writes that failed or timed out"),
+    _Field("device_resets", "number", "firmware restarts seen"),
+    _Field("reconnects", "number", "times the port was opened again"),
+    _Field("watchdog_trips", "number", "times the firmware's watchdog took over"),
+    _Field("device_status", "number", "status flags of the last telemetry (docs/protocol.md)"),
+    _Field("loop_latency_s", "nullable",
+           "board-measured: telemetry sent to the command answering it received, s; null unknown"),
+    _Field("temperature_c", "nullable", "pressure sensor temperature, degC; null unknown"),
+    _Field("connected", "bool", "the port is open"),
+    _Field("failsafe", "bool", "the firmware's watchdog has the motor"),
 )
 _EVENT_FIELDS = (
     _T_S,
@@ -360,6 +395,12 @@ class RunLog:
                                    _TRUTH_FIELDS, float_digits)
         self._event_topic = _Topic(MISSION_EVENT, "profiler.MissionEvent",
                                    "A state transition or fault.", _EVENT_FIELDS, float_digits)
+        self._timing_topic = _Topic(FLOAT_TIMING, "profiler.LoopTiming",
+                                    "Real-time timing of one tick, on the host's monotonic clock.",
+                                    _TIMING_FIELDS, float_digits)
+        self._link_topic = _Topic(FLOAT_LINK, "profiler.LinkStatus",
+                                  "The serial link's counters (hal.types.LinkStatus).",
+                                  _LINK_FIELDS, float_digits)
         self._closed = False
         try:
             # Buffered: a flush hands the buffer to the OS, where it survives SIGKILL, and no
@@ -428,6 +469,30 @@ class RunLog:
             self._register(topic)
         text = self._numbers(topic, (t_s, depth_m, velocity_m_s, piston_mm, neutral_piston_mm))
         self._put(topic.channel_id, t_s, (text + topic.tail).encode())
+
+    def timing(self, t_s: float, period_s: float | None, jitter_s: float | None,
+               compute_s: float, latency_s: float, missed: bool, missing: bool) -> None:
+        """Log one tick's real-time timing on /float/timing (registered on first use)."""
+        topic = self._timing_topic
+        if not topic.channel_id:
+            self._register(topic)
+        text = self._numbers(topic, (t_s, period_s, jitter_s, compute_s, latency_s))
+        text += topic.tail % ("true" if missed else "false", "true" if missing else "false")
+        self._put(topic.channel_id, t_s, text.encode())
+
+    def link(self, t_s: float, status: Any) -> None:
+        """Log a hal.types.LinkStatus on /float/link (registered on first use)."""
+        topic = self._link_topic
+        if not topic.channel_id:
+            self._register(topic)
+        st = status
+        text = self._numbers(topic, (t_s, st.frames_ok, st.frames_bad, st.frames_lost, st.frames_late,
+                                     st.samples_missing, st.remote_bad, st.remote_ok, st.commands_sent,
+                                     st.write_errors, st.device_resets, st.reconnects,
+                                     st.watchdog_trips, st.device_status, st.loop_latency_s,
+                                     st.temperature_c))
+        text += topic.tail % ("true" if st.connected else "false", "true" if st.failsafe else "false")
+        self._put(topic.channel_id, t_s, text.encode())
 
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
               segment: int | None) -> None:

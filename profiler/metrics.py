@@ -9,6 +9,7 @@ step, so the dive's overshoot and settling include what happened while holding.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -94,6 +95,13 @@ class SegmentReport:
         return math.sqrt(self.sq_error_sum / self.samples) if self.samples else math.nan
 
     @property
+    def result(self) -> str:
+        """In words: reached (a dive or profile that settled), done, surfaced, aborted, running."""
+        if self.outcome != "done":
+            return self.outcome
+        return {"dive": "reached", "profile": "reached", "surface": "surfaced"}.get(self.kind, "done")
+
+    @property
     def travel_mm_per_min(self) -> float:
         return 60.0 * self.piston_travel_mm / self.duration_s if self.duration_s > 0 else math.nan
 
@@ -112,12 +120,47 @@ class SegmentReport:
 
 
 class MissionMetrics:
-    """Streams ticks into one SegmentReport per segment."""
+    """Streams ticks into one SegmentReport per segment.
 
-    def __init__(self, band_fraction: float = 0.05):
+    `record_event` and `record_tick` take the per-tick values as /float/state, /sim/truth and
+    /mission/event log them: the live run (runner.fly) and a report read from a log
+    (profiler.report) feed them the same way, so both give the same numbers. `segments` gives
+    each segment's (kind, description) by index; a segment beyond it is named by its state.
+    """
+
+    def __init__(self, band_fraction: float = 0.05,
+                 segments: Sequence[tuple[str, str]] = ()):
         self.band_fraction = band_fraction
         self.segments: list[SegmentReport] = []
+        self._names = tuple(segments)
         self._step: StepMetrics | None = None
+
+    def record_event(self, kind: str, segment: int | None, reason: str) -> None:
+        """A /mission/event; a tick's events come before the tick itself."""
+        if segment is not None and kind in ("segment_done", "abort"):
+            self.end_segment(segment, "done" if kind == "segment_done" else "aborted", reason)
+
+    def record_tick(self, t_s: float, state: str, segment: int | None,
+                    target_depth_m: float | None, reference_depth_m: float | None,
+                    integrator_mm: float, depth_est_m: float | None, piston_est_mm: float | None,
+                    true_depth_m: float | None = None, true_piston_mm: float | None = None) -> None:
+        """One /float/state tick and, in simulation, its /sim/truth depth and piston.
+
+        Measured on the truth when there is one, else on the estimates (DESIGN.md §2: never
+        on the noisy readings). Ticks outside a segment, or after an abort (rising, then
+        "aborted"), are not the segment's.
+        """
+        if segment is None or state == "abort" or state == "aborted":
+            return
+        if true_depth_m is not None and true_piston_mm is not None:
+            depth, piston = true_depth_m, true_piston_mm
+        else:
+            depth = depth_est_m if depth_est_m is not None else 0.0
+            piston = piston_est_mm if piston_est_mm is not None else 0.0
+        kind, description = (self._names[segment] if 0 <= segment < len(self._names)
+                             else (state, f"{state} (segment {segment})"))
+        self.update(t_s, segment, kind, description, target_depth_m, reference_depth_m, depth,
+                    piston, integrator_mm)
 
     def update(self, t_s: float, segment: int | None, kind: str, description: str,
                target_m: float | None, reference_m: float | None, depth_m: float, piston_mm: float,

@@ -10,10 +10,13 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
+from hal.errors import ProfilerError
 from hal.types import Hal
 from profiler.brain import Brain, Tick
 from profiler.executive import State
+from profiler.link import LinkMonitor
 from profiler.metrics import MissionMetrics, SegmentReport
+from profiler.timing import TickTimer
 
 
 class StateLog(Protocol):
@@ -24,9 +27,14 @@ class StateLog(Protocol):
               segment: int | None) -> None: ...
 
 
+class EndOfSamples(ProfilerError):
+    """Raised by `read()` of a HAL that plays recorded samples back, once they run out:
+    `fly` then ends the run where it is (profiler.replay)."""
+
+
 @dataclass(frozen=True)
 class Outcome:
-    state: State                 # DONE or ABORTED
+    state: State                 # DONE or ABORTED (another state: the samples ran out)
     reason: str                  # why it ended
     duration_s: float
     ticks: int
@@ -39,30 +47,52 @@ class Outcome:
 
 def fly(hal: Hal, brain: Brain, log: StateLog, *,
         stop_requested: Callable[[], str | None] = lambda: None,
-        on_tick: Callable[[Tick], None] | None = None) -> Outcome:
+        on_tick: Callable[[Tick], None] | None = None,
+        timer: TickTimer | None = None) -> Outcome:
     """Run `brain` on `hal` until its mission is done or aborted and surfaced.
 
     `stop_requested` is polled every tick; a reason it returns aborts the mission (SIGINT).
+    A sample that carries a LinkStatus (a serial HAL) is checked by a LinkMonitor, which
+    aborts when the link cannot be trusted; its counters go to /float/link. With a `timer`
+    (real-time runs) each tick's latency and jitter go to /float/timing.
     """
-    metrics = MissionMetrics(brain.config.settle.band_fraction)
-    segments = brain.mission.segments
+    link_monitor: LinkMonitor | None = None
+    metrics = MissionMetrics(brain.config.settle.band_fraction,
+                             [(s.kind, s.describe()) for s in brain.mission.segments])
     t0: float | None = None
     ticks = 0
     last_event_reason = ""
     tick: Tick | None = None
     try:
         while not brain.finished:
-            sample = hal.read()
+            try:
+                sample = hal.read()
+            except EndOfSamples:
+                last_event_reason = "the recorded samples ended"
+                break
+            if timer is not None:
+                timer.read_returned()
             if t0 is None:
                 t0 = sample.t_s
             if t0:
                 sample = dataclasses.replace(sample, t_s=sample.t_s - t0)
             reason = stop_requested()
+            link = sample.link
+            if link is not None and not reason:
+                if link_monitor is None:
+                    link_monitor = LinkMonitor(brain.config.link, hal.sample_period_s)
+                reason = link_monitor.check(sample.t_s, link)
             if reason:
                 brain.request_abort(reason)
             tick = brain.tick(sample)
             hal.command(tick.voltage_v)
             ticks += 1
+            if timer is not None:
+                tt = timer.commanded(getattr(hal, "received_s", None), sample.missing)
+                log.timing(tick.t_s, tt.period_s, tt.jitter_s, tt.compute_s, tt.latency_s,
+                           tt.missed, sample.missing)
+            if link is not None and link_monitor is not None and link_monitor.should_log(tick.t_s, link):
+                log.link(tick.t_s, link)
             log.state(tick.t_s, tick.depth_m, tick.depth_est_m, tick.velocity_est_m_s,
                       tick.piston_mm, tick.piston_est_mm, tick.piston_ref_mm, tick.voltage_v,
                       tick.target_depth_m, tick.reference_depth_m, tick.integrator_mm,
@@ -71,20 +101,15 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
             if truth is not None:
                 log.truth(tick.t_s, truth.depth_m, truth.velocity_m_s, truth.piston_mm,
                           truth.neutral_piston_mm)
-                depth, piston = truth.depth_m, truth.piston_mm
-            else:
-                depth = tick.depth_est_m if tick.depth_est_m is not None else 0.0
-                piston = tick.piston_est_mm if tick.piston_est_mm is not None else 0.0
             for ev in tick.events:
                 log.event(ev.t_s, ev.kind, ev.from_state, ev.to_state, ev.reason, ev.segment)
                 last_event_reason = ev.reason
-                if ev.segment is not None and ev.kind in ("segment_done", "abort"):
-                    metrics.end_segment(ev.segment, "done" if ev.kind == "segment_done" else "aborted",
-                                        ev.reason)
-            if tick.segment is not None and tick.state != State.ABORT.value:
-                seg = segments[tick.segment]
-                metrics.update(tick.t_s, tick.segment, seg.kind, seg.describe(), tick.target_depth_m,
-                               tick.reference_depth_m, depth, piston, tick.integrator_mm)
+                metrics.record_event(ev.kind, ev.segment, ev.reason)
+            # the same values a report reads back from the log (profiler.report)
+            metrics.record_tick(tick.t_s, tick.state, tick.segment, tick.target_depth_m,
+                                tick.reference_depth_m, tick.integrator_mm, tick.depth_est_m,
+                                tick.piston_est_mm, truth.depth_m if truth else None,
+                                truth.piston_mm if truth else None)
             if on_tick is not None:
                 on_tick(tick)
     except BaseException:

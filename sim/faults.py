@@ -7,6 +7,8 @@ the end of the run). Reading faults are applied by `sim.sensors`, plant faults
 """
 from __future__ import annotations
 
+from bisect import bisect_right
+from collections.abc import Sequence
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import Field
@@ -117,3 +119,28 @@ AnyFault = Annotated[
 
 #: Kinds that change the plant (the others change only the readings).
 PLANT_FAULT_KINDS = frozenset({"piston_stall", "leak"})
+
+
+class PlantFaultSchedule:
+    """The plant faults of a plant file as a piecewise-constant schedule, shared by the plant
+    models: whether the piston is stalled and how fast the leak moves x_n, between boundaries."""
+
+    def __init__(self, faults: Sequence[Fault]):
+        plant_faults = [f for f in faults if getattr(f, "kind", None) in PLANT_FAULT_KINDS]
+        times = sorted({t for f in plant_faults for t in (f.at_s, f.end_s) if t is not None})
+        #: Fault boundaries, s; empty when no plant fault is injected.
+        self.times: tuple[float, ...] = tuple(times)
+        # flags[i] hold on [times[i-1], times[i]).
+        probes = [(times[0] - 1.0) if times else 0.0] + times
+        self._flags: tuple[tuple[bool, float], ...] = tuple(
+            (any(isinstance(f, PistonStall) and f.active(t) for f in plant_faults),
+             sum(f.rate_mm_per_min / 60.0 for f in plant_faults if isinstance(f, Leak) and f.active(t)))
+            for t in probes)
+
+    def at(self, t_s: float) -> tuple[bool, float, float | None]:
+        """(stalled, leak rate mm/s, next fault boundary s or None) at time t_s."""
+        if not self.times:
+            return False, 0.0, None
+        i = bisect_right(self.times, t_s + TIME_TOLERANCE_S)
+        stalled, rate_mm_s = self._flags[i]
+        return stalled, rate_mm_s, self.times[i] if i < len(self.times) else None

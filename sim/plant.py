@@ -1,4 +1,5 @@
-"""The simulated float: the plant file (DESIGN.md §4) and the identified model (eq. 9, 10).
+"""The simulated float: the plant file (DESIGN.md §4), the identified model (eq. 9, 10) and
+`make_plant`, which picks it or the physical model (eq. 3, 4; sim.physical) from the file.
 
 Identified model, z positive down, w = dz/dt positive sinking, x positive out (float rises):
 
@@ -17,8 +18,6 @@ rest of the step propagated, possibly through further events.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -26,7 +25,16 @@ from pydantic import Field, ValidationInfo, field_validator
 from scipy.linalg import expm
 
 from hal.params import ActuatorParams, BodyParams, Params, SensorParams
-from sim.faults import PLANT_FAULT_KINDS, TIME_TOLERANCE_S, AnyFault, Leak, PistonStall
+from sim.faults import TIME_TOLERANCE_S, AnyFault, PlantFaultSchedule
+from sim.physical import PhysicalParams, PhysicalPlant
+from sim.state import (BODY_BOTTOM, BODY_FREE, BODY_SURFACE, PISTON_FREE, PISTON_HELD,
+                       PISTON_HIGH, PISTON_LOW, PISTON_STALLED, BodyMode, Plant, PistonMode,
+                       PlantState)
+
+__all__ = ["BODY_BOTTOM", "BODY_FREE", "BODY_SURFACE", "PISTON_FREE", "PISTON_HELD", "PISTON_HIGH",
+           "PISTON_LOW", "PISTON_STALLED", "BodyMode", "IdentifiedPlant", "InitialParams",
+           "PhysicalParams", "PhysicalPlant", "PistonMode", "Plant", "PlantConfig", "PlantState",
+           "WaterParams", "make_plant"]
 
 # --------------------------------------------------------------------------- plant file
 
@@ -49,10 +57,16 @@ class PlantConfig(Params):
     """The plant file: the simulated truth (DESIGN.md §4). Defaults are the paper's identified
     float (eq. 9, 10), neutral at the centre, in the 5 m pool, starting at rest at the surface."""
 
-    model: Literal["identified"] = Field(
-        "identified", description="plant model: identified (eq. 9-10); physical (eq. 3-4) not yet")
-    actuator: ActuatorParams = Field(default_factory=ActuatorParams, description="eq. 9")
-    body: BodyParams = Field(default_factory=BodyParams, description="eq. 10")
+    model: Literal["identified", "physical"] = Field(
+        "identified", description="plant model: identified (eq. 9-10) or physical (eq. 3-4, "
+                                  "parameters under `physical`)")
+    physical: PhysicalParams = Field(
+        default_factory=PhysicalParams,
+        description="eq. 3, 4 in SI, model physical only; defaults reproduce eq. 9, 10")
+    actuator: ActuatorParams = Field(
+        default_factory=ActuatorParams,
+        description="eq. 9; with model physical only max_voltage_v and travel_mm apply")
+    body: BodyParams = Field(default_factory=BodyParams, description="eq. 10, model identified only")
     neutral_offset_mm: float = Field(
         0.0, description="true x_n at the surface, mm (the paper assumes 0)")
     neutral_drift_mm_per_m: float = Field(
@@ -66,11 +80,39 @@ class PlantConfig(Params):
     @field_validator("model", mode="before")
     @classmethod
     def _known_model(cls, value: object) -> object:
-        if isinstance(value, str) and value != "identified":
-            if value == "physical":
-                raise ValueError("model 'physical' (eq. 3-4) is not implemented yet; use 'identified'")
-            raise ValueError(f"unknown model {value!r}; the known model is 'identified' (eq. 9-10)")
+        if isinstance(value, str) and value not in ("identified", "physical"):
+            raise ValueError(f"unknown model {value!r}; the known models are 'identified' "
+                             "(eq. 9-10) and 'physical' (eq. 3-4)")
         return value
+
+    # The other model's parameters would be silently ignored: refuse them, at their place.
+    # (info.data holds the fields declared before, so `model` is known here.)
+    @field_validator("physical")
+    @classmethod
+    def _physical_only_for_physical(cls, physical: PhysicalParams, info: ValidationInfo) -> PhysicalParams:
+        if info.data.get("model") == "identified":
+            raise ValueError("physical parameters apply to model 'physical' only "
+                             "(this plant file has model 'identified')")
+        return physical
+
+    @field_validator("actuator")
+    @classmethod
+    def _actuator_limits_only_for_physical(cls, actuator: ActuatorParams,
+                                           info: ValidationInfo) -> ActuatorParams:
+        if info.data.get("model") == "physical":
+            unused = sorted({"gain_mm_per_s_per_v", "time_constant_s"} & actuator.model_fields_set)
+            if unused:
+                raise ValueError(f"{', '.join(unused)}: eq. 9 parameters, not used by model "
+                                 "'physical' (set physical.* instead)")
+        return actuator
+
+    @field_validator("body")
+    @classmethod
+    def _body_only_for_identified(cls, body: BodyParams, info: ValidationInfo) -> BodyParams:
+        if info.data.get("model") == "physical":
+            raise ValueError("eq. 10 parameters, not used by model 'physical' "
+                             "(set physical.float_mass_kg, drag_coefficient_kg_per_m, ... instead)")
+        return body
 
     @field_validator("initial")
     @classmethod
@@ -90,32 +132,7 @@ class PlantConfig(Params):
         return initial
 
 
-# --------------------------------------------------------------------------- state
-
-PISTON_FREE = "free"
-PISTON_LOW = "low"          # at the low end stop: x = travel low, v = 0
-PISTON_HIGH = "high"        # at the high end stop: x = travel high, v = 0
-PISTON_STALLED = "stalled"  # piston_stall fault: x held, v = 0, whatever the voltage
-BODY_FREE = "free"
-BODY_SURFACE = "surface"    # resting at the surface: z = 0, w = 0
-BODY_BOTTOM = "bottom"      # resting on the bottom: z = bottom_m, w = 0
-
-PistonMode = Literal["free", "low", "high", "stalled"]
-BodyMode = Literal["free", "surface", "bottom"]
-
-
-@dataclass(frozen=True, slots=True)
-class PlantState:
-    """The simulated float at time t_s (s). modes = (piston mode, body mode)."""
-
-    t_s: float
-    piston_velocity_mm_s: float
-    piston_mm: float
-    velocity_m_s: float
-    depth_m: float
-    leak_offset_mm: float
-    modes: tuple[PistonMode, BodyMode]
-
+# --------------------------------------------------------------------------- identified plant
 
 # Guards tolerate this much violation before an event is declared, so that rounding at a
 # contact (a state projected exactly onto a stop) does not raise spurious events.
@@ -150,15 +167,8 @@ class IdentifiedPlant:
         self._offset_mm = config.neutral_offset_mm
         self._drift_mm_per_m = config.neutral_drift_mm_per_m
         self._neutral_bottom_mm = self._offset_mm + self._drift_mm_per_m * self._bottom_m
-        # Plant faults as a piecewise-constant schedule: flags[i] hold on [times[i-1], times[i]).
-        plant_faults = [f for f in config.faults if f.kind in PLANT_FAULT_KINDS]
-        times = sorted({t for f in plant_faults for t in (f.at_s, f.end_s) if t is not None})
-        self._fault_times: tuple[float, ...] = tuple(times)
-        probes = [(times[0] - 1.0) if times else 0.0] + times
-        self._fault_flags: tuple[tuple[bool, float], ...] = tuple(
-            (any(isinstance(f, PistonStall) and f.active(t) for f in plant_faults),
-             sum(f.rate_mm_per_min / 60.0 for f in plant_faults if isinstance(f, Leak) and f.active(t)))
-            for t in probes)
+        self._schedule = PlantFaultSchedule(config.faults)
+        self._fault_times: tuple[float, ...] = self._schedule.times
         self._a_cache: dict[tuple, np.ndarray] = {}
         self._m_cache: dict[tuple, np.ndarray] = {}
         self._coef_cache: dict[tuple, tuple[float, ...]] = {}
@@ -283,9 +293,7 @@ class IdentifiedPlant:
 
     def _faults_at(self, t_s: float) -> tuple[bool, float, float | None]:
         """(stalled, leak rate mm/s, next fault boundary s or None) at time t_s."""
-        i = bisect_right(self._fault_times, t_s + TIME_TOLERANCE_S)
-        stalled, rate_mm_s = self._fault_flags[i] if self._fault_times else (False, 0.0)
-        return stalled, rate_mm_s, self._fault_times[i] if i < len(self._fault_times) else None
+        return self._schedule.at(t_s)
 
     def _violated(self, pm: str, bm: str, s: np.ndarray) -> bool:
         """Whether any guard of mode (pm, bm) is violated by state s."""
@@ -454,3 +462,10 @@ def _bounded(cache: dict, key: tuple) -> tuple:
     if len(cache) >= _MAX_CACHE_ENTRIES:
         cache.clear()
     return key
+
+
+def make_plant(config: PlantConfig) -> Plant:
+    """The plant model that config.model names: IdentifiedPlant or PhysicalPlant."""
+    if config.model == "physical":
+        return PhysicalPlant(config)
+    return IdentifiedPlant(config)

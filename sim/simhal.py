@@ -8,7 +8,7 @@ import numpy as np
 
 from hal.errors import HalError
 from hal.types import Sample, Truth
-from sim.plant import IdentifiedPlant, PlantConfig, PlantState
+from sim.plant import PlantConfig, PlantState, make_plant
 from sim.sensors import Sensors
 
 
@@ -22,7 +22,7 @@ class SimHal:
 
     def __init__(self, config: PlantConfig, seed: int = 0):
         self.config = config
-        self._plant = IdentifiedPlant(config)
+        self._plant = make_plant(config)   # identified or physical, as the plant file says
         self._sensors = Sensors(config.sensors, config.faults, np.random.default_rng(seed))
         self._period_s = 1.0 / config.sensors.rate_hz
         self._max_voltage_v = config.actuator.max_voltage_v

@@ -413,9 +413,10 @@ def test_bad_plant_files_are_rejected_with_the_place(data, loc):
     assert loc in [e["loc"] for e in errors(data)]
 
 
-def test_physical_model_is_not_there_yet_and_says_so():
-    (e,) = errors({"model": "physical"})
-    assert "not implemented" in e["msg"] and e["loc"] == ("model",)
+def test_unknown_model_names_the_known_ones():
+    assert PlantConfig.model_validate({"model": "physical"}).model == "physical"  # tests/test_sim_physical.py
+    (e,) = errors({"model": "magic"})
+    assert "'identified'" in e["msg"] and "'physical'" in e["msg"] and e["loc"] == ("model",)
 
 
 def test_initial_depth_message_names_the_bottom():

@@ -1,0 +1,125 @@
+"""The project's depth controller: a planned move, model feedforward, feedback on the error.
+
+Two degrees of freedom. When the target changes, `profiler.trajectory` plans the fastest
+rest-to-rest move the believed model allows within a share of the voltage and travel (and a
+profile's speed), from the estimated state; the plan gives the depth, speed, piston and
+voltage to follow. Feedback acts on the tracking error of the Kalman estimates (never the raw
+readings, so sensor noise does not move the piston):
+
+    x_cmd = x_n,est(z) + (x_plan - x_n,plan) + k_z (z - z_plan) + k_w (w - w_plan)
+    u     = u_plan + k_x (x_cmd - x_est)
+
+x_n,est is the depth filter's neutral-position state, which plays the integrator's part
+(zero steady error) without its overshoot. k_z and k_w place the depth loop's poles at
+natural frequency omega and damping zeta on the body with no drag damping (z'' = -a dx,
+a = K_b / tau_b), the worst case near hover (DESIGN.md §1): k_z = omega² / a,
+k_w = 2 zeta omega / a. omega is higher while a move is under way than while holding, so a
+holding float does not chase noise.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from profiler.config import FloatConfig
+from profiler.control import clamp
+from profiler.trajectory import Limits, Model, fastest
+
+
+@dataclass(frozen=True, slots=True)
+class TrackingTerms:
+    p_mm: float                  # k_z (z - z_plan)
+    i_mm: float                  # the neutral estimate the command is built on
+    d_mm: float                  # k_w (w - w_plan)
+    piston_ref_mm: float
+    voltage_v: float
+    reference_depth_m: float
+    saturated: bool
+
+
+def loop_gains(config: FloatConfig, omega_rad_s: float) -> tuple[float, float]:
+    """(k_z mm/m, k_w mm per m/s) for poles at omega, damping config.tracking.damping."""
+    a = config.body.gain_m_per_s_per_mm / config.body.time_constant_s
+    return omega_rad_s ** 2 / a, 2.0 * config.tracking.damping * omega_rad_s / a
+
+
+class TrackingController:
+    """Plans on target changes, then follows the plan; holds after it."""
+
+    BLEND_S = 5.0  # from tracking to holding gains after the plan's end, s
+
+    def __init__(self, config: FloatConfig):
+        self.config = config
+        tr = config.tracking
+        self._track = loop_gains(config, tr.track_bandwidth_rad_s)
+        self._hold = loop_gains(config, tr.hold_bandwidth_rad_s)
+        self._dt = config.sensors.dt_s
+        self._target: float | None = None
+        self._speed: float | None = None
+        self._rows: list[tuple[float, float, float, float, float]] = []
+        self._t0 = 0.0
+        self._plan_end_s = 0.0
+        self._plan_neutral = (0.0, 0.0)  # (neutral_mm, drift) the plan was made with
+        self.plans = 0
+        self.plan_failures = 0
+
+    def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
+              neutral_mm: float, x: float, v: float) -> None:
+        cfg = self.config
+        tr = cfg.tracking
+        drift = cfg.neutral_drift_mm_per_m
+        model = Model(cfg.actuator, cfg.body, neutral_mm, drift)
+        lo, hi = cfg.actuator.travel_mm
+        reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
+        limits = Limits(tr.plan_voltage_fraction * cfg.actuator.max_voltage_v,
+                        (lo + reserve, hi - reserve), speed)
+        start = np.array([v, clamp(x, lo + reserve, hi - reserve), w, max(z, 0.0)])
+        # The plan's step must be a whole number of ticks.
+        step = max(1, round(tr.plan_step_s / self._dt)) * self._dt
+        plan = fastest(model, start, target_m, limits, dt_s=step)
+        self.plans += 1
+        self._t0 = t_s
+        self._plan_neutral = (neutral_mm, drift)
+        if plan is None:
+            # No move fits (a neutral position outside the usable travel, say): feedback alone,
+            # on the target itself.
+            self.plan_failures += 1
+            self._rows = [(0.0, model.neutral_at(target_m), 0.0, target_m, 0.0)]
+            self._plan_end_s = t_s
+            return
+        self._rows = [tuple(r) for r in plan.sample(self._dt).tolist()]  # type: ignore[misc]
+        self._plan_end_s = t_s + plan.duration_s
+
+    def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
+             neutral_mm: float, x: float, v: float) -> TrackingTerms:
+        """One tick: estimates z (m), w (m/s), the neutral position at the surface (mm), the
+        piston x (mm) and its speed v (mm/s)."""
+        cfg = self.config
+        if target_m != self._target or speed_m_s != self._speed:
+            self._target, self._speed = target_m, speed_m_s
+            self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+        k = int(round((t_s - self._t0) / self._dt))
+        _, x_p, w_p, z_p, u_p = self._rows[k] if k < len(self._rows) else self._rows[-1]
+        if k >= len(self._rows) - 1:
+            u_p = 0.0
+        after = t_s - self._plan_end_s
+        if after <= 0:
+            k_z, k_w = self._track
+        elif after >= self.BLEND_S:
+            k_z, k_w = self._hold
+        else:
+            f = after / self.BLEND_S
+            k_z = self._track[0] + f * (self._hold[0] - self._track[0])
+            k_w = self._track[1] + f * (self._hold[1] - self._track[1])
+        plan_n, drift = self._plan_neutral
+        neutral_here = neutral_mm + drift * z
+        p = k_z * (z - z_p)
+        d = k_w * (w - w_p)
+        lo, hi = cfg.actuator.travel_mm
+        raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
+        x_cmd = clamp(raw, lo, hi)
+        u_max = cfg.actuator.max_voltage_v
+        u_raw = u_p + cfg.tracking.inner_kp_v_per_mm * (x_cmd - x)
+        u = clamp(u_raw, -u_max, u_max)
+        return TrackingTerms(p, neutral_here, d, x_cmd, u, z_p, x_cmd != raw or u != u_raw)

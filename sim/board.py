@@ -1,0 +1,159 @@
+"""A model of the I/O board's firmware (firmware/profiler_io/profiler_io.ino) in Python, for
+the virtual Arduino (sim.virtual_arduino): the same frames, watchdog, travel limits, status
+flags and counters, on the device's clock (s). Pure: bytes and times in, bytes out.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hal.wire import DUTY_FULL_SCALE, Config, Decoder, Info, Motor, Status, Telemetry, encode
+
+FIRMWARE_VERSION = 0x0100          # board.h
+INFO_EVERY_FRAMES = 50
+PISTON_VALID_COUNTS = (20, 1003)   # outside: open or shorted transmitter
+WATCHDOG_MS_RANGE = (100, 10000)
+
+
+@dataclass(frozen=True)
+class BoardConfig:
+    """What the firmware enforces; board.h's defaults until the host configures it."""
+
+    limit_low_counts: int = 102
+    limit_high_counts: int = 922
+    watchdog_ms: int = 500
+    failsafe_duty_bp: int = DUTY_FULL_SCALE
+    full_travel_ms: int = 12000
+
+
+class FirmwareModel:
+    """The firmware's behaviour, one call per event: `receive` bytes from the host, `tick`
+    with a fresh position reading, `telemetry` to send a sample."""
+
+    def __init__(self, reset_cause: int = 1):
+        self.config = BoardConfig()
+        self.reset_cause = reset_cause
+        self.decoder = Decoder()
+        self.tx_seq = 0
+        self.configured = False
+        self.config_rejected = False
+        self.info_due = True
+        self.rx_ok = 0
+        self.rx_wrong_type = 0
+        self.ack_seq = 0
+        self.latency_us = 0xFFFF
+        self._sent: dict[int, float] = {}     # telemetry seq -> device time sent, s
+        self.cmd_duty_bp = 0
+        self.duty_bp = 0                      # applied
+        self.last_motor_s = 0.0               # the watchdog runs from boot
+        self.failsafe = False
+        self.failsafe_since_s = 0.0
+        self.watchdog_trips = 0
+        self.piston_counts = 512
+        self.frames_sent = 0
+        self.last_motor: Motor | None = None
+        self.motors_received = 0
+        self.last_telemetry_seq = 0
+
+    def piston_fault(self) -> bool:
+        lo, hi = PISTON_VALID_COUNTS
+        return not lo <= self.piston_counts <= hi
+
+    def receive(self, data: bytes, t_s: float) -> None:
+        for frame in self.decoder.feed(data):
+            self._handle(frame, t_s)
+
+    def tick(self, t_s: float, piston_counts: int) -> None:
+        self.piston_counts = piston_counts
+        self._watchdog(t_s)
+        self._apply(t_s)
+
+    def telemetry(self, t_s: float, pressure_pa: int | None, temperature_centi_c: int) -> bytes:
+        """The TELEMETRY frame of the sample at t_s (and an INFO when one is due)."""
+        status = 0
+        if pressure_pa is None:
+            status |= Status.PRESSURE_FAULT
+            pressure_pa, temperature_centi_c = 0, 0
+        if self.configured:
+            status |= Status.CONFIGURED
+        if self.failsafe:
+            status |= Status.FAILSAFE
+        if self.config_rejected:
+            status |= Status.CONFIG_REJECTED
+        c = self.config
+        if self.piston_fault():
+            status |= Status.PISTON_FAULT
+        else:
+            if self.piston_counts <= c.limit_low_counts:
+                status |= Status.LIMIT_LOW
+            if self.piston_counts >= c.limit_high_counts:
+                status |= Status.LIMIT_HIGH
+        seq = self._seq()
+        self.last_telemetry_seq = seq
+        self._sent[seq] = t_s
+        self._sent.pop((seq - 8) & 0xFF, None)
+        out = encode(Telemetry(seq, round(t_s * 1000) & 0xFFFFFFFF, pressure_pa, temperature_centi_c,
+                               self.piston_counts, self.duty_bp, int(status),
+                               (self.decoder.bad + self.rx_wrong_type) & 0xFFFF, self.rx_ok & 0xFFFF,
+                               self.ack_seq, self.latency_us, self.watchdog_trips & 0xFF))
+        self.frames_sent += 1
+        if self.info_due or self.frames_sent % INFO_EVERY_FRAMES == 0:
+            self.info_due = False
+            out += encode(Info(self._seq(), FIRMWARE_VERSION, c.limit_low_counts, c.limit_high_counts,
+                               c.watchdog_ms, c.failsafe_duty_bp, c.full_travel_ms, self.reset_cause))
+        return out
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _seq(self) -> int:
+        s = self.tx_seq
+        self.tx_seq = (s + 1) & 0xFF
+        return s
+
+    def _handle(self, frame, t_s: float) -> None:
+        if isinstance(frame, Motor):
+            self.cmd_duty_bp = max(-DUTY_FULL_SCALE, min(DUTY_FULL_SCALE, frame.duty_bp))
+            self.last_motor_s = t_s
+            self.last_motor = frame
+            self.motors_received += 1
+            self.failsafe = False
+            sent = self._sent.get(frame.ref_seq)
+            self.latency_us = 0xFFFF if sent is None else min(65534, max(0, round((t_s - sent) * 1e6)))
+            self._apply(t_s)
+        elif isinstance(frame, Config):
+            wd_lo, wd_hi = WATCHDOG_MS_RANGE
+            if (frame.limit_low_counts < frame.limit_high_counts <= 1023
+                    and wd_lo <= frame.watchdog_ms <= wd_hi
+                    and abs(frame.failsafe_duty_bp) <= DUTY_FULL_SCALE):
+                self.config = BoardConfig(frame.limit_low_counts, frame.limit_high_counts,
+                                          frame.watchdog_ms, frame.failsafe_duty_bp, frame.full_travel_ms)
+                self.configured = True
+                self.config_rejected = False
+            else:
+                self.config_rejected = True
+            self.info_due = True
+            self._apply(t_s)
+        else:
+            self.rx_wrong_type += 1
+            return
+        self.rx_ok += 1
+        self.ack_seq = frame.seq
+
+    def _watchdog(self, t_s: float) -> None:
+        if not self.failsafe and (t_s - self.last_motor_s) * 1000 > self.config.watchdog_ms:
+            self.failsafe = True
+            self.failsafe_since_s = t_s
+            self.watchdog_trips += 1
+
+    def _apply(self, t_s: float) -> None:
+        c = self.config
+        duty = c.failsafe_duty_bp if self.failsafe else self.cmd_duty_bp
+        if self.piston_fault():
+            if self.failsafe and (t_s - self.failsafe_since_s) * 1000 > c.full_travel_ms:
+                duty = 0
+        else:
+            if duty > 0 and self.piston_counts >= c.limit_high_counts:
+                duty = 0
+            if duty < 0 and self.piston_counts <= c.limit_low_counts:
+                duty = 0
+        self.duty_bp = duty
+
