@@ -12,6 +12,7 @@
 
 ARDUINO_DIR ?= /usr/share/arduino
 CORE := $(ARDUINO_DIR)/hardware/arduino/avr/cores/arduino
+WIRE := $(ARDUINO_DIR)/hardware/arduino/avr/libraries/Wire/src
 VARIANT := $(ARDUINO_DIR)/hardware/arduino/avr/variants/standard
 BUILD ?= build
 PORT ?= /dev/ttyACM0
@@ -26,19 +27,20 @@ HOST_CC ?= gcc
 
 AVR_FLAGS := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -DARDUINO=10807 -DARDUINO_AVR_UNO -DARDUINO_ARCH_AVR \
 	-Os -g -ffunction-sections -fdata-sections -flto -fno-fat-lto-objects \
-	-I$(CORE) -I$(VARIANT) -Iprofiler_io
+	-I$(CORE) -I$(VARIANT) -I$(WIRE) -Iprofiler_io
 # gcc-avr 5.4 lacks DECIMAL_DIG for the core's WString.cpp (DESIGN.md 7)
 AVR_CFLAGS := $(AVR_FLAGS) -std=gnu11 -Wall
 AVR_CXXFLAGS := $(AVR_FLAGS) -std=gnu++11 -fno-exceptions -fno-threadsafe-statics \
 	-fpermissive -DDECIMAL_DIG=__DECIMAL_DIG__ -Wall
 AVR_LDFLAGS := -mmcu=$(MCU) -Os -flto -fuse-linker-plugin -Wl,--gc-sections
 
-SKETCH_C := profiler_io/proto.c profiler_io/ms5837.c profiler_io/twi.c
+SKETCH_C := profiler_io/proto.c profiler_io/ms5837.c
 SKETCH_HDR := $(wildcard profiler_io/*.h)
 CORE_C := $(wildcard $(CORE)/*.c)
 CORE_CXX := $(wildcard $(CORE)/*.cpp)
 CORE_S := $(wildcard $(CORE)/*.S)
-CORE_OBJ := $(patsubst $(CORE)/%,$(BUILD)/core/%.o,$(CORE_C) $(CORE_CXX) $(CORE_S))
+CORE_OBJ := $(patsubst $(CORE)/%,$(BUILD)/core/%.o,$(CORE_C) $(CORE_CXX) $(CORE_S)) \
+	$(BUILD)/wire/Wire.cpp.o $(BUILD)/wire/utility/twi.c.o
 SKETCH_OBJ := $(patsubst profiler_io/%.c,$(BUILD)/sketch/%.o,$(SKETCH_C)) $(BUILD)/sketch/profiler_io.ino.o
 
 SIMAVR_CFLAGS := $(shell pkg-config --cflags simavr 2>/dev/null || echo -I/usr/include/simavr)
@@ -58,6 +60,13 @@ $(BUILD)/core/%.cpp.o: $(CORE)/%.cpp
 $(BUILD)/core/%.S.o: $(CORE)/%.S
 	@mkdir -p $(@D)
 	$(AVR_CC) $(AVR_FLAGS) -x assembler-with-cpp -c $< -o $@
+# the Arduino Wire library (I2C), interrupt-driven, with a timeout
+$(BUILD)/wire/%.c.o: $(WIRE)/%.c
+	@mkdir -p $(@D)
+	$(AVR_CC) $(AVR_CFLAGS) -w -c $< -o $@
+$(BUILD)/wire/%.cpp.o: $(WIRE)/%.cpp
+	@mkdir -p $(@D)
+	$(AVR_CXX) $(AVR_CXXFLAGS) -w -c $< -o $@
 $(BUILD)/core.a: $(CORE_OBJ)
 	avr-gcc-ar rcs $@ $^
 

@@ -58,7 +58,9 @@ class Brain:
         est = config.estimation
         self.piston_filter = LinearFilter(
             piston_design(config.actuator, config.sensors, est.piston_accel_psd_mm2_s3),
-            est.gate_sigma, est.reacquire_after)
+            est.gate_sigma, est.reacquire_after,
+            still=piston_design(config.actuator, config.sensors, est.piston_still_psd_mm2_s3),
+            still_below=est.still_below_v)
         self.depth_filter = LinearFilter(
             depth_design(config.body, config.sensors, config.neutral_drift_mm_per_m,
                          est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s),
@@ -105,7 +107,16 @@ class Brain:
             if depth is not None:
                 df.initialise([depth, 0.0, self._neutral0])
         else:
+            b_before = df.x[2]
             df.step(depth, x_body)
+            z, w, b = df.x
+            if z < 0.0:
+                # The float cannot rise above the surface: there it is held, not rising.
+                z, w = 0.0, max(w, 0.0)
+            if z < self.config.surface_threshold_m:
+                # Partly out of the water buoyancy is not eq. 10's: learn nothing of x_n.
+                b = b_before
+            df.x = [z, w, b]
         if df.x is None:
             return None, None, None, x, v
         z, w, b = df.x
@@ -117,7 +128,10 @@ class Brain:
         piston = _valid(sample.piston_mm)
         z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
 
-        decision = self.executive.step(sample.t_s, z_est, w_est, depth is not None)
+        neutral = (b_est + cfg.neutral_drift_mm_per_m * z_est
+                   if b_est is not None and z_est is not None else None)
+        decision = self.executive.step(sample.t_s, z_est, w_est, depth is not None,
+                                       piston_mm=x_est, piston_velocity_mm_s=v_est, neutral_mm=neutral)
         dt = sample.t_s - self._last_t if self._last_t is not None else cfg.sensors.dt_s
         self._last_t = sample.t_s
         travel = cfg.actuator.travel_mm
@@ -132,7 +146,23 @@ class Brain:
             # reading that is missing.
             z = depth if depth is not None else z_est
             x = piston if piston is not None else x_est
-        if ref is None or z is None or x is None or dt <= 0:
+        if decision.voltage_v is not None or decision.piston_ref_mm is not None:
+            # An experiment segment (profiler.experiment): no depth loop; an open-loop voltage,
+            # or the inner loop alone on the piston estimate.
+            xi = x_est if x_est is not None else piston
+            if decision.voltage_v is not None:
+                u_max = cfg.actuator.max_voltage_v
+                voltage = clamp(decision.voltage_v, -u_max, u_max)
+                piston_ref = xi if xi is not None else 0.0   # no reference: where it is
+            else:
+                piston_ref = decision.piston_ref_mm
+                voltage = inner_voltage(piston_ref, xi, cfg.paper, cfg.actuator) if xi is not None else 0.0
+            self._pid = PidState(self._pid.integral_mm, None)
+            if self._tracking is not None and decision.reference_reset:
+                self._tracking = TrackingController(cfg)  # a plan from before the trial is stale
+            integrator = self._pid.integral_mm if self._tracking is None else (
+                neutral if neutral is not None else self._neutral0)
+        elif ref is None or z is None or x is None or dt <= 0:
             # Full buoyancy (surface, abort) or nothing to control on: the integrator keeps
             # its value, it is the neutral position the next dive starts from.
             piston_ref = travel[1]

@@ -26,10 +26,13 @@ from profiler.mission import Mission, load_mission
 
 if TYPE_CHECKING:
     from profiler.brain import Brain, Tick
+    from profiler.calibration import CalibrationFile
     from profiler.log import LogContents
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_ABORTED, EXIT_NO_RESULT = 0, 1, 2, 3, 4
 DEFAULT_PORT = "/dev/ttyACM0"  # an Uno on USB (its ATmega16U2 is a CDC ACM device)
+CALIBRATION_HELP = ("start at the neutral position of this calibration file (profiler calibrate; "
+                    "default: the float configuration's calibration:, else none)")
 
 
 def _version() -> str:
@@ -48,6 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("mission", metavar="MISSION.yaml")
     s.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
     s.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
+    s.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
     s.add_argument("--seed", type=int, default=0, help="random seed of the sensor noise (default 0)")
     s.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
     s.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -60,6 +64,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL")
     r.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
     r.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
+    r.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
     r.add_argument("--seed", type=int, default=0, help="with --hal sim: random seed of the sensor noise (default 0)")
     r.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
     r.add_argument("--quiet", action="store_true", help="no live status line, no summary on success")
@@ -67,6 +72,7 @@ def _parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="check a mission file against the float configuration")
     v.add_argument("mission", metavar="MISSION.yaml")
     v.add_argument("--config", metavar="FLOAT.yaml")
+    _calibrate_parser(sub)
     _log_tool_parsers(sub)
     return p
 
@@ -124,12 +130,21 @@ def print_summary(outcome, out: TextIO) -> None:
               f"{_fmt(s.final_integrator_mm, '+.2f', ' mm'):>8}", file=out)
 
 
-def build_brain(mission: Mission, config: FloatConfig) -> "Brain":
-    """The brain for a mission: the one place where simulate, run and replay build it, so a
-    replay runs exactly what a live run runs."""
+def build_brain(mission: Mission, config: FloatConfig,
+                calibration: "CalibrationFile | None" = None) -> "Brain":
+    """The brain for a mission: the one place where simulate, run, replay and calibrate build
+    it, so a replay runs exactly what a live run runs. With a calibration the brain starts at
+    the calibrated neutral position: x_n(z) = neutral_piston_mm + drift (z - depth_m) becomes
+    the configuration's surface-referenced neutral_offset_mm and neutral_drift_mm_per_m, which
+    start the integrator, the feedforward and the depth filter's neutral state."""
     from profiler.brain import Brain
 
-    return Brain(mission, config)
+    if calibration is None:
+        return Brain(mission, config)
+    from profiler.calibration import apply_calibration
+
+    config = apply_calibration(config, calibration)
+    return Brain(mission, config, neutral_mm=config.neutral_offset_mm)
 
 
 @contextmanager
@@ -179,6 +194,7 @@ class _Setup:
     plant_text: str
     log_path: Path
     brain: "Brain"
+    calibration: "LoadedCalibration | None" = None
 
 
 def _setup(args: argparse.Namespace, *, simulated_plant: bool) -> _Setup:
@@ -186,6 +202,7 @@ def _setup(args: argparse.Namespace, *, simulated_plant: bool) -> _Setup:
     from profiler import yamlfile
 
     config, config_text = load_config(args.config)
+    calibration = _load_calibration(args, config, config_text)
     mission = load_mission(args.mission, config)
     plant, plant_text = None, ""
     if simulated_plant:
@@ -202,7 +219,8 @@ def _setup(args: argparse.Namespace, *, simulated_plant: bool) -> _Setup:
         log_path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(Problem(f"cannot create the log's folder: {e}", str(log_path))) from None
-    return _Setup(config, config_text, mission, plant, plant_text, log_path, build_brain(mission, config))
+    brain = build_brain(mission, config, calibration.file if calibration else None)
+    return _Setup(config, config_text, mission, plant, plant_text, log_path, brain, calibration)
 
 
 def _start_log(log, setup: _Setup, run: dict[str, str]) -> None:
@@ -213,6 +231,8 @@ def _start_log(log, setup: _Setup, run: dict[str, str]) -> None:
     log.attach("float.yaml", setup.config_text or "# the default float configuration (the paper's float)\n")
     if setup.plant is not None:
         log.attach("plant.yaml", setup.plant_text or "# the default plant (the paper's identified float)\n")
+    if setup.calibration is not None:
+        _log_calibration(log, setup.calibration)
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -374,7 +394,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    config, _ = load_config(args.config)
+    config, config_text = load_config(args.config)
+    _load_calibration(args, config, config_text)  # the one the configuration names, if any
     mission = load_mission(args.mission, config)
     print(f"{args.mission}: mission {mission.name} is valid: {len(mission.segments)} segments, "
           f"controller {mission.controller or 'default'}, max depth {mission.limits.max_depth_m:g} m, "
@@ -519,7 +540,8 @@ def _replay(args: argparse.Namespace) -> int:
     out = Path(args.log) if args.log else Path(args.source).with_suffix(".replay.mcap")
     if out.resolve() == Path(args.source).resolve():
         raise InputError(Problem("the replay's log would overwrite the log it replays", str(out)))
-    brain = build_brain(mission, config)
+    calibration = _embedded_calibration(contents)
+    brain = build_brain(mission, config, calibration.file if calibration else None)
     original = contents.metadata.get("run", {})
     with LogHal(contents) as hal, RunLog(out, simulated=True) as log:
         # simulated=True: the replay's log_time is t_s, so equal replays give equal files
@@ -528,6 +550,8 @@ def _replay(args: argparse.Namespace) -> int:
                              "seed": original.get("seed", ""), "source_command": original.get("command", "")})
         for name, text in contents.attachments.items():
             log.attach(name, text, contents.attachment_media_types.get(name, "application/yaml"))
+        if "calibration" in contents.metadata:
+            log.metadata("calibration", contents.metadata["calibration"])
         outcome = fly(hal, brain, log, stop_requested=hal.stop_request)
     recorded = len(contents.topic(FLOAT_STATE))
     count, first, largest = hal.differences()
@@ -550,6 +574,231 @@ _LOG_TOOLS = {"plot": _plot, "report": _report, "export": _export, "replay": _re
 # -- end of the log tools -------------------------------------------------------------------
 
 
+# -- profiler calibrate, and the calibration a run starts from (issue 4) --------------------
+
+@dataclass(frozen=True)
+class LoadedCalibration:
+    """A calibration file a run starts from, and where it came from."""
+
+    file: "CalibrationFile"
+    text: str
+    source: str      # its path, or LOG:calibration.yaml
+    how: str         # --calibration | the float configuration | embedded in the log
+
+
+def _load_calibration(args: argparse.Namespace, config: FloatConfig,
+                      config_text: str) -> LoadedCalibration | None:
+    """--calibration, else the float configuration's `calibration:` (relative to that file),
+    else none: a calibration is never picked up silently. Bad files are InputErrors."""
+    from profiler import yamlfile
+    from profiler.calibration import load_calibration
+
+    given = getattr(args, "calibration", None)
+    if given:
+        cal, text = load_calibration(given)
+        return LoadedCalibration(cal, text, str(given), "--calibration")
+    if config.calibration is None:
+        return None
+    path = Path(args.config).parent / config.calibration
+    if not path.is_file():
+        doc = yamlfile.parse(config_text, str(args.config))
+        what = "is not a file" if path.exists() else "no such file"
+        raise InputError(doc.problem(("calibration",), f"calibration: {path}: {what} (the path is "
+                                                        f"relative to the float configuration)"))
+    cal, text = load_calibration(path)
+    return LoadedCalibration(cal, text, str(path), "the float configuration")
+
+
+def _embedded_calibration(contents: "LogContents") -> LoadedCalibration | None:
+    """The calibration a logged run started from (attachment calibration.yaml): a replay
+    starts from it too, whatever the embedded float.yaml's calibration: names."""
+    from profiler import yamlfile
+    from profiler.calibration import parse_calibration
+
+    text = contents.attachments.get("calibration.yaml")
+    if text is None:
+        return None
+    name = f"{contents.path}:calibration.yaml"
+    return LoadedCalibration(parse_calibration(yamlfile.parse(text, name)), text, name, "embedded in the log")
+
+
+def _log_calibration(log, loaded: LoadedCalibration) -> None:
+    """Embed the calibration a run starts from: attachment calibration.yaml, metadata calibration."""
+    c = loaded.file
+    log.attach("calibration.yaml", loaded.text)
+    log.metadata("calibration", {"file": loaded.source, "from": loaded.how, "depth_m": repr(c.depth_m),
+                                 "neutral_piston_mm": repr(c.neutral_piston_mm),
+                                 "neutral_drift_mm_per_m": repr(c.neutral_drift_mm_per_m),
+                                 "uncertainty_mm": repr(c.uncertainty_mm),
+                                 "surface_neutral_mm": repr(c.surface_neutral_mm)})
+
+
+def _calibrate_parser(sub: "argparse._SubParsersAction") -> None:
+    c = sub.add_parser("calibrate", help="find the piston position of neutral buoyancy: dive, hold until "
+                                         "the estimate has converged, surface, write the calibration file")
+    c.add_argument("--hal", choices=("serial", "sim"),
+                   help="serial: the float (default); sim: the simulator, as fast as the CPU allows "
+                        "(--plant implies it)")
+    c.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL")
+    c.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
+    c.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float); "
+                                                          "its calibrate: section tunes the routine")
+    c.add_argument("--depth", type=float, action="extend", nargs="+", metavar="M",
+                   help="depth to calibrate at, m (default: the configuration's calibrate.depth_m, 2 m); "
+                        "several depths (--depth 1 4, or --depth 1 --depth 4) also measure the drift with depth")
+    c.add_argument("--controller", choices=("pi", "pid"),
+                   help="hold with the paper's PI or PID instead of the default controller")
+    c.add_argument("--seed", type=int, default=0, help="with --hal sim: random seed of the sensor noise (default 0)")
+    c.add_argument("--out", metavar="CAL.yaml", default="calibration.yaml",
+                   help="the calibration file to write (default calibration.yaml); written only on success, atomically")
+    c.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/calibrate-<UTC time>.mcap)")
+    c.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+
+def _load_plant(path: str | None) -> tuple[object, str]:
+    from profiler import yamlfile
+    from sim.plant import PlantConfig  # only the CLI may import the simulator
+
+    if not path:
+        return PlantConfig(), ""
+    doc = yamlfile.load(path)
+    return yamlfile.validate(PlantConfig, doc, {} if doc.data is None else doc.data), doc.text
+
+
+def _calibration_depths(args: argparse.Namespace, config: FloatConfig) -> list[float]:
+    params = config.calibrate
+    depths = list(args.depth) if args.depth else [params.depth_m]
+    shallowest = config.surface_threshold_m + params.hold_tolerance_m
+    for d in depths:
+        if not math.isfinite(d) or d <= shallowest:
+            raise InputError(f"--depth {d:g}: must be deeper than {shallowest:g} m (the surface threshold "
+                             f"plus calibrate.hold_tolerance_m)")
+        if d > config.limits.max_depth_m:
+            raise InputError(f"--depth {d:g}: beyond the float configuration's max_depth_m "
+                             f"{config.limits.max_depth_m:g} m")
+    for a, b in zip(sorted(depths), sorted(depths)[1:]):
+        if b - a < 0.1:
+            raise InputError(f"--depth: {a:g} m and {b:g} m are closer than 0.1 m: give distinct depths")
+    return depths
+
+
+def _writable(path: Path, what: str) -> None:
+    """InputError unless a file can be written at path (its folder is created)."""
+    if path.is_dir():
+        raise InputError(Problem(f"{what} is a directory", str(path)))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(Problem(f"cannot create the folder of the {what}: {e}", str(path))) from None
+    if not os.access(path.parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise InputError(Problem(f"cannot write the {what} (permission denied)", str(path)))
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from profiler import yamlfile
+    from profiler.calibration import Calibrator, calibration_mission_text, calibration_text, window_mean, write_atomically
+    from profiler.log import RunLog
+    from profiler.mission import parse_mission
+    from profiler.runner import fly
+
+    kind = args.hal or ("sim" if args.plant else "serial")
+    if args.plant and kind != "sim":
+        raise InputError("--plant is the simulated float: it needs --hal sim (or no --hal)")
+    if args.port and kind != "serial":
+        raise InputError("--port is the board's serial port: it needs --hal serial")
+    config, config_text = load_config(args.config)
+    start = _load_calibration(args, config, config_text)
+    depths = _calibration_depths(args, config)
+    out = Path(args.out)
+    _writable(out, "calibration file")
+    mission = parse_mission(yamlfile.parse(calibration_mission_text(depths, config.calibrate, args.controller),
+                                           "<calibration mission>"), config)
+    plant, plant_text = _load_plant(args.plant) if kind == "sim" else (None, "")
+    log_path = Path(args.log) if args.log else _default_log_path(mission)
+    _writable(log_path, "log")
+    brain = build_brain(mission, config, start.file if start else None)
+    setup = _Setup(config, config_text, mission, plant, plant_text, log_path, brain, start)
+    if kind == "sim":
+        from sim.simhal import SimHal  # only the CLI may import the simulator
+
+        hal = SimHal(plant, seed=args.seed)
+        run_meta = {"command": "calibrate", "hal": "sim", "seed": str(args.seed)}
+        where = f"sim ({args.plant or 'the default plant'}, seed {args.seed})"
+    else:
+        hal = _serial_hal(args, config)
+        run_meta = {"command": "calibrate", "hal": "serial", "port": hal.port}
+        where = f"serial {hal.port}"
+    run_meta["depths_m"] = " ".join(f"{d:g}" for d in depths)
+    truth_t: list[float] = []
+    truth_n: list[float] = []
+    text = None
+    wall0 = time.monotonic()
+    with _stop_on_signals(second_interrupts=kind == "serial") as stops, _opened(hal), \
+            RunLog(log_path, simulated=kind == "sim") as log, \
+            _progress(mission, enabled=not args.quiet) as progress:
+        _start_log(log, setup, run_meta)
+        calibrator = Calibrator(brain.config, depths, brain.executive, log)
+
+        def on_tick(tick: "Tick") -> None:
+            calibrator.on_tick(tick)
+            truth = hal.truth()
+            if truth is not None:
+                truth_t.append(tick.t_s)
+                truth_n.append(truth.neutral_piston_mm)
+            if progress is not None:
+                progress(tick)
+
+        outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None, on_tick=on_tick)
+        if outcome.completed and calibrator.converged:
+            result = calibrator.result()
+            n = len(depths)
+            drift = (f"fitted over {n} depths" if n > 1 else
+                     "not measured (one depth): the float configuration's")
+            header = [f"neutral-buoyancy calibration written by profiler calibrate (profiler {_version()})"
+                      + ("" if kind == "sim" else
+                         f" at {datetime.now(timezone.utc).strftime('%Y-%m-%dT%H:%M:%SZ')}"),
+                      f"float configuration: {args.config or 'the default (the paper float)'}; hal: {where}; "
+                      f"controller {brain.controller}; log {log_path}",
+                      "x_n(z) = neutral_piston_mm + neutral_drift_mm_per_m (z - depth_m); uncertainty_mm is "
+                      "one standard uncertainty",
+                      f"neutral_drift_mm_per_m: {drift}"]
+            text = calibration_text(result, header)
+            log.attach("calibration-result.yaml", text)
+            log.metadata("calibration_result", {"depth_m": repr(result.depth_m),
+                                                "neutral_piston_mm": repr(result.neutral_piston_mm),
+                                                "neutral_drift_mm_per_m": repr(result.neutral_drift_mm_per_m),
+                                                "uncertainty_mm": repr(result.uncertainty_mm)})
+    wall = time.monotonic() - wall0
+    speed = f"{outcome.duration_s:.1f} s {'simulated' if kind == 'sim' else 'on the float'} in {wall:.1f} s"
+    if not args.quiet or text is None:
+        for r in calibrator.results:
+            e = r.estimate
+            print(f"calibrated at {r.target_m:g} m: neutral piston {e.neutral_mm:+.4f} mm ± "
+                  f"{e.uncertainty_mm:.4f} mm at {e.depth_m:.3f} m after {r.hold_s:.1f} s of hold "
+                  f"(window {e.window_s:.1f} s); the controller's own estimate then {r.controller_neutral_mm:+.3f} mm")
+            if truth_t:
+                true = window_mean(truth_t, truth_n, e.start_s, e.end_s)
+                print(f"  the simulator's truth over the window: {true:+.4f} mm (error {e.neutral_mm - true:+.4f} mm)")
+    if calibrator.failure is not None:
+        surfaced = "surfacing not confirmed" if "not confirmed" in outcome.reason else "the float surfaced"
+        print(f"profiler calibrate: FAILED: {calibrator.failure}; {surfaced}; {out} left untouched; "
+              f"{speed}; log {log_path}", file=sys.stderr)
+        return EXIT_NO_RESULT
+    if text is None:
+        what = f"ABORTED ({outcome.reason})" if outcome.state.value == "aborted" else \
+            f"not finished ({outcome.reason})"
+        print(f"profiler calibrate: {what}; {out} left untouched; {speed}; log {log_path}", file=sys.stderr)
+        return EXIT_ABORTED if outcome.state.value == "aborted" else EXIT_NO_RESULT
+    write_atomically(out, text)
+    if not args.quiet:
+        c = result
+        drift = (f"{c.neutral_drift_mm_per_m:+.4f} mm/m (fitted over {len(depths)} depths)" if len(depths) > 1
+                 else f"{c.neutral_drift_mm_per_m:+.4f} mm/m (not measured: the configuration's)")
+        print(f"wrote {out}: neutral_piston_mm {c.neutral_piston_mm:+.4f} at depth_m {c.depth_m:g}, "
+              f"uncertainty_mm {c.uncertainty_mm:.4f}, neutral_drift_mm_per_m {drift}; {speed}; log {log_path}")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -559,6 +808,8 @@ def main(argv: list[str] | None = None) -> int:
             return _validate(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "calibrate":
+            return _calibrate(args)
         if args.command in _LOG_TOOLS:
             return _LOG_TOOLS[args.command](args)
         raise AssertionError(args.command)

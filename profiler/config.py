@@ -50,9 +50,12 @@ class Estimation(Params):
     depth_accel_psd_m2_s3: float = Field(
         1e-6, gt=0, description="white vertical acceleration the body model misses, m²/s³")
     neutral_psd_mm2_s: float = Field(
-        1e-3, gt=0, description="random walk of the neutral piston position, mm²/s: about 0.03 mm/s^0.5 (a leak, density layers)")
+        1e-2, gt=0, description="random walk of the neutral piston position, mm²/s: learns an untold offset of a few mm in about 20 s")
     piston_accel_psd_mm2_s3: float = Field(
-        100.0, gt=0, description="white piston acceleration the actuator model misses, mm²/s³")
+        100.0, gt=0, description="white piston acceleration the actuator model misses while driven, mm²/s³")
+    piston_still_psd_mm2_s3: float = Field(
+        0.01, gt=0, description="... while the voltage is under still_below_v: an undriven piston does not move, mm²/s³")
+    still_below_v: float = Field(0.5, ge=0, description="the piston counts as undriven under this voltage, V")
     gate_sigma: float = Field(6.0, gt=2, description="a reading this many innovation sigmas off is an outlier")
     reacquire_after: int = Field(25, ge=1, description="... unless this many in a row: then it is followed")
 
@@ -63,14 +66,40 @@ class Tracking(Params):
     no drag damping (a hovering float is close to a double integrator, DESIGN.md §1)."""
 
     plan_voltage_fraction: float = Field(
-        0.8, gt=0, le=1, description="the plan uses this share of max_voltage_v; the rest is the feedback's")
+        0.65, gt=0, le=1, description="the plan uses this share of max_voltage_v; the rest is the feedback's (an actuator 30 % slower than believed can still follow)")
+    replan_error_m: float = Field(
+        0.05, gt=0, description="replan from where the float is when it is this far from the plan, m")
+    replan_interval_s: float = Field(3.0, gt=0, description="... but not more often than this, s")
     plan_travel_reserve_mm: float = Field(
         1.5, ge=0, description="the plan keeps this far from the end stops, mm")
-    plan_step_s: float = Field(0.2, gt=0, description="the plan's voltage is held this long, s")
+    plan_step_s: float = Field(0.2, gt=0, description="the plan's voltage is held at least this long, s")
+    plan_steps: int = Field(40, ge=10, le=1000, description="longer moves hold each voltage longer, to keep about this many steps (the LP's size)")
     track_bandwidth_rad_s: float = Field(0.2, gt=0, description="depth loop natural frequency while moving, rad/s")
-    hold_bandwidth_rad_s: float = Field(0.06, gt=0, description="depth loop natural frequency while holding, rad/s")
+    hold_bandwidth_rad_s: float = Field(0.1, gt=0, description="depth loop natural frequency while holding, rad/s")
     damping: float = Field(0.9, gt=0, description="depth loop damping ratio")
     inner_kp_v_per_mm: float = Field(15.44, gt=0, description="piston loop gain, V/mm (Table 1's C_x)")
+    hold_smoothing_s: float = Field(2.0, ge=0, description="while holding, the piston command is low-passed with this time constant, s")
+
+
+class CalibrateParams(Params):
+    """`profiler calibrate` (profiler.calibration): where it holds, when its neutral-position
+    estimate has converged, when it gives up."""
+
+    depth_m: float = Field(2.0, gt=0, description="depth to calibrate at when no --depth is given, m (mid-water in the 5 m test pool, §2)")
+    target_uncertainty_mm: float = Field(
+        0.05, gt=0, description="converged once the estimate's standard uncertainty is at most this, mm (half of DESIGN §6's 0.1 mm: the truth within about 2 sigma)")
+    min_window_s: float = Field(20.0, gt=0, description="the estimate uses at least this much of the hold, s")
+    window_step_s: float = Field(5.0, gt=0, description="the windows tried start this far apart from the hold's start, s")
+    evaluate_every_s: float = Field(1.0, gt=0, description="the estimate is recomputed this often while holding, s")
+    hold_timeout_s: float = Field(300.0, gt=0, description="no convergence after this long holding a depth: exit 4, s (DESIGN §6 expects 120 s)")
+    dive_timeout_s: float = Field(300.0, gt=0, description="the dive to each depth aborts after this long, s")
+    surface_timeout_s: float = Field(300.0, gt=0, description="timeout of the final surface segment, s")
+    hold_tolerance_m: float = Field(0.1, gt=0, description="the float holds the depth while its estimated depth is this close to the target, m (the ±5 % band at 2 m)")
+    hold_lost_s: float = Field(10.0, gt=0, description="further off than hold_tolerance_m for this long: it cannot hold, exit 4, s")
+    body_model_uncertainty: float = Field(
+        0.3, ge=0, description="relative uncertainty of the believed body model's inertia tau_b / K_b (eq. 10; DESIGN §6's ±30 % model error)")
+    hover_damping_fraction: float = Field(
+        0.5, ge=0, le=1, description="share of eq. 10's linear damping a hovering float has: between 0 (quadratic drag, DESIGN §1) and 1 (eq. 10); the rest is counted as uncertainty")
 
 
 class FloatConfig(Params):
@@ -94,6 +123,7 @@ class FloatConfig(Params):
     surface_timeout_s: float = Field(600.0, gt=0, description="timeout of a surface segment that gives none, s")
     link_timeout_s: float = Field(0.2, gt=0, description="abort after no depth reading for this long, s (DESIGN §5: a few ticks)")
     calibration: str | None = Field(None, description="calibration file, relative to this file")
+    calibrate: CalibrateParams = Field(CalibrateParams(), description="profiler calibrate's settings (profiler.calibration)")
     serial: SerialParams = Field(SerialParams(), description="the serial link and the I/O board's calibration (profiler run --hal serial)")
     link: LinkLimits = Field(LinkLimits(), description="when the serial link cannot be trusted: abort (profiler.link)")
 

@@ -118,15 +118,23 @@ class LinearFilter:
 
     `step(reading, u)` predicts with input u over one sample period, then updates with the
     reading (or not, if None or rejected). Counters: `rejected`, `reacquired`.
+
+    With `still` (a second design of the same model with less process noise) the filter
+    uses that one's gain while |u| < still_below: a piston that is not driven does not move,
+    so its estimate can average the noise much longer than while it travels.
     """
 
-    def __init__(self, design: FilterDesign, gate_sigma: float = 6.0, reacquire_after: int = 25):
+    def __init__(self, design: FilterDesign, gate_sigma: float = 6.0, reacquire_after: int = 25,
+                 still: FilterDesign | None = None, still_below: float = 0.0):
         self.design = design
-        self.gate = gate_sigma * design.innovation_std
+        self.gate_sigma = gate_sigma
         self.reacquire_after = reacquire_after
         self._f = design.F.tolist()
         self._b = design.B[:, 0].tolist()
-        self._k = design.K[:, 0].tolist()
+        self._gains = (design.K[:, 0].tolist(), gate_sigma * design.innovation_std)
+        still = still or design
+        self._still = (still.K[:, 0].tolist(), gate_sigma * still.innovation_std)
+        self._still_below = still_below
         self._n = design.F.shape[0]
         self.x: list[float] | None = None
         self.rejected = 0
@@ -148,8 +156,9 @@ class LinearFilter:
         if reading is None:
             self.x = prior
             return Estimate(tuple(prior), None, False)
+        gain, gate = self._still if -self._still_below < u < self._still_below else self._gains
         r = reading - prior[0]
-        if abs(r) > self.gate:
+        if abs(r) > gate:
             self._in_a_row += 1
             if self._in_a_row <= self.reacquire_after:
                 self.rejected += 1
@@ -162,5 +171,5 @@ class LinearFilter:
             self.x = prior
             return Estimate(tuple(prior), r, False)
         self._in_a_row = 0
-        self.x = [p + k * r for p, k in zip(prior, self._k)]
+        self.x = [p + k * r for p, k in zip(prior, gain)]
         return Estimate(tuple(self.x), r, False)

@@ -4,6 +4,11 @@ States and the triggers that move between them are all in TRANSITIONS below. A s
 is named after its segment's kind; NEXT means "the next segment's kind, or done after the
 last". Whatever state the float is in, an abort leads to ABORT (full buoyancy until it has
 surfaced) and then ABORTED. The executive reads no clock: time comes from the samples.
+
+The experiment segments (actuator_step, piston_step) each run a trial (profiler.experiment)
+that tells the brain what to do instead of the depth loop, and marks its start and end with
+`trial_start` and `trial_end` events, which are not transitions (from_state == to_state); an
+abort during a trial ends it with a `trial_end` whose reason says `outcome=aborted`.
 """
 from __future__ import annotations
 
@@ -11,7 +16,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from profiler.config import FloatConfig
-from profiler.mission import Dive, Hold, Mission, Profile, Segment, Surface
+from profiler.experiment import TRIAL_END, ActuatorTrial, BodyTrial, TrialCommand, aborted_reason
+from profiler.mission import ActuatorStep, Dive, Hold, Mission, PistonStep, Profile, Segment, Surface
 
 
 class State(StrEnum):
@@ -20,6 +26,8 @@ class State(StrEnum):
     HOLD = "hold"
     PROFILE = "profile"
     SURFACE = "surface"
+    ACTUATOR_STEP = "actuator_step"  # experiment 1 trial (profiler.experiment)
+    PISTON_STEP = "piston_step"      # experiment 2 trial (profiler.experiment)
     ABORT = "abort"        # aborted: full buoyancy until surfaced
     DONE = "done"          # final: the mission completed (exit 0)
     ABORTED = "aborted"    # final: aborted and surfaced, or surfacing timed out (exit 3)
@@ -33,7 +41,9 @@ class Trigger(StrEnum):
 
 
 NEXT = "next"
-SEGMENT_STATES = (State.DIVE, State.HOLD, State.PROFILE, State.SURFACE)
+SEGMENT_STATES = (State.DIVE, State.HOLD, State.PROFILE, State.SURFACE, State.ACTUATOR_STEP,
+                  State.PISTON_STEP)
+EXPERIMENT_STATES = (State.ACTUATOR_STEP, State.PISTON_STEP)
 TRANSITIONS: dict[State, dict[Trigger, State | str]] = {
     State.IDLE: {Trigger.START: NEXT, Trigger.ABORT: State.ABORT},
     **{s: {Trigger.SEGMENT_DONE: NEXT, Trigger.ABORT: State.ABORT} for s in SEGMENT_STATES},
@@ -64,6 +74,10 @@ class Decision:
     reference_depth_m: float | None  # what the controller tracks now; None = full buoyancy
     reference_reset: bool            # the reference jumped this tick (no derivative kick)
     speed_m_s: float | None          # a profile's speed: the most the float should move at
+    # An experiment segment (profiler.experiment): no depth loop, but an open-loop voltage or
+    # the inner loop alone on a piston position. Both None otherwise.
+    voltage_v: float | None = None
+    piston_ref_mm: float | None = None
 
 
 class Executive:
@@ -83,7 +97,13 @@ class Executive:
         self._since: float | None = None   # when the done condition became continuously true
         self._last_depth_t: float | None = None
         self._stop_reason: str | None = None
+        self._end_reason: str | None = None   # request_segment_done's, until used
         self._reset = False
+        self._trial: ActuatorTrial | BodyTrial | None = None   # the experiment segment's trial
+        self._trial_command = TrialCommand()
+        self._trial_timeout_s: float | None = None
+        self._piston: tuple[float | None, float | None, float | None] = (None, None, None)
+        self.trials = 0                                         # trials begun so far
 
     # -- transitions -------------------------------------------------------------------
     def _fire(self, trigger: Trigger, t_s: float, reason: str, depth_m: float | None) -> None:
@@ -102,6 +122,10 @@ class Executive:
         else:
             self.state = State(nxt)
             if self.state == State.ABORT:
+                if self._trial is not None and self._trial.started and self._trial.done is None:
+                    self.events.append(Event(t_s, TRIAL_END, from_state.value, from_state.value,
+                                             aborted_reason(self._trial, reason), from_index))
+                self._trial = None
                 self.abort_reason = reason
                 self._target = None
                 self._since = None
@@ -126,12 +150,26 @@ class Executive:
             self._target = spec.to_depth_m
         else:
             self._target = None
+        self._trial = None
+        if isinstance(spec, ActuatorStep):
+            self._trial = ActuatorTrial(spec, self.config, self.trials)
+        elif isinstance(spec, PistonStep):
+            self._trial = BodyTrial(spec, self.config, self.trials)
+        if self._trial is not None:
+            self.trials += 1
+            self._trial_timeout_s = None
         self._reset = True
 
     def request_abort(self, reason: str) -> None:
         """Abort at the next tick (a signal, a supervisor outside the executive)."""
         if self._stop_reason is None:
             self._stop_reason = reason
+
+    def request_segment_done(self, reason: str) -> None:
+        """End the current segment at the next tick as if it were done, with `reason` (a
+        supervisor outside the executive: `profiler calibrate` ends a hold once its
+        neutral-position estimate has converged, profiler.calibration.Calibrator)."""
+        self._end_reason = reason
 
     @property
     def finished(self) -> bool:
@@ -146,7 +184,9 @@ class Executive:
             return spec.timeout_s or 1.5 * abs(spec.to_depth_m - self._ref_start) / spec.speed_m_s + 60.0
         if isinstance(spec, Surface):
             return spec.timeout_s or self.config.surface_timeout_s
-        return None
+        if isinstance(spec, ActuatorStep):
+            return spec.timeout_s or self._trial_timeout_s
+        return None  # a hold, or a piston_step: its duration_s ends it
 
     def _held(self, condition: bool, t_s: float, duration_s: float) -> bool:
         """True once `condition` has held continuously for duration_s."""
@@ -158,10 +198,15 @@ class Executive:
         return t_s - self._since >= duration_s
 
     def step(self, t_s: float, depth_m: float | None, velocity_m_s: float | None,
-             depth_valid: bool) -> Decision:
-        """Advance with this tick's estimates (depth_m None until a first reading)."""
+             depth_valid: bool, *, piston_mm: float | None = None,
+             piston_velocity_mm_s: float | None = None, neutral_mm: float | None = None) -> Decision:
+        """Advance with this tick's estimates (depth_m None until a first reading). The
+        experiment segments also need the piston's (mm, mm/s) and the believed neutral piston
+        position at the current depth (mm)."""
         self.events = []
         self._reset = False
+        self._piston = (piston_mm, piston_velocity_mm_s, neutral_mm)
+        self._trial_command = TrialCommand()
         cfg = self.config
         if depth_valid:
             self._last_depth_t = t_s
@@ -196,7 +241,9 @@ class Executive:
         speed = None
         if self.state == State.PROFILE:
             speed = self.mission.segments[self.index].spec.speed_m_s  # type: ignore[index,union-attr]
-        return Decision(self.state, self.index, self._target, self._reference(t_s), self._reset, speed)
+        cmd = self._trial_command if self.state in EXPERIMENT_STATES else TrialCommand()
+        return Decision(self.state, self.index, self._target, self._reference(t_s), self._reset, speed,
+                        cmd.voltage_v, cmd.piston_ref_mm)
 
     def _abort_cause(self, t_s: float, depth_m: float | None) -> str | None:
         limits = self.mission.limits
@@ -212,9 +259,14 @@ class Executive:
 
     def _segment_done(self, seg: Segment, t_s: float, depth_m: float | None,
                       velocity_m_s: float | None) -> str | None:
+        if self._end_reason is not None:
+            reason, self._end_reason = self._end_reason, None
+            return reason
         cfg = self.config
         spec = seg.spec
         elapsed = t_s - self._seg_t0
+        if self._trial is not None:
+            return self._trial_step(seg, t_s, depth_m)
         if isinstance(spec, Hold):
             return f"held for {spec.duration_s:g} s" if elapsed >= spec.duration_s else None
         if isinstance(spec, Surface):
@@ -230,6 +282,24 @@ class Executive:
                    and abs(depth_m - target) <= s.band_fraction * target
                    and abs(velocity_m_s) < s.max_speed_m_s)
         return f"settled at {target:g} m after {elapsed:.1f} s" if self._held(settled, t_s, s.duration_s) else None
+
+    def _trial_step(self, seg: Segment, t_s: float, depth_m: float | None) -> str | None:
+        """Step the experiment segment's trial; its marks become events; done once it is."""
+        trial = self._trial
+        assert trial is not None
+        x_mm, v_mm_s, neutral_mm = self._piston
+        if isinstance(trial, ActuatorTrial):
+            if self._trial_timeout_s is None:
+                self._trial_timeout_s = 3.0 * trial.expected_duration_s(self.config, x_mm) + 30.0
+            self._trial_command = trial.step(t_s, x_mm, v_mm_s)
+        else:
+            self._trial_command = trial.step(t_s, depth_m, x_mm, neutral_mm)
+        for kind, reason in trial.events:
+            self.events.append(Event(t_s, kind, self.state.value, self.state.value, reason, seg.index))
+        if trial.done is not None:
+            self._trial = None
+            return trial.done
+        return None
 
     def _reference(self, t_s: float) -> float | None:
         if self.state == State.PROFILE:

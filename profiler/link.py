@@ -41,6 +41,8 @@ class LinkMonitor:
         self._expected = max(1.0, limits.window_s / sample_period_s)
         self._window: deque[tuple[float, int, int, int]] = deque()
         self._resets: int | None = None
+        self._trips: int | None = None
+        self._failsafe_samples = 0
         self._last_logged: tuple | None = None
         self._last_logged_t = -1e300
 
@@ -48,10 +50,14 @@ class LinkMonitor:
         """The reason to abort at this sample, or None."""
         lim = self.limits
         if self._resets is None:
-            self._resets = link.device_resets
+            self._resets, self._trips = link.device_resets, link.watchdog_trips
         if not link.connected:
             return "link: the serial port went away"
-        if lim.abort_on_failsafe and link.failsafe:
+        # A watchdog that tripped before our first command (the board waited for the host)
+        # is cleared by that command; one that trips later, or stays, means ours are lost.
+        self._failsafe_samples = self._failsafe_samples + 1 if link.failsafe else 0
+        if lim.abort_on_failsafe and link.failsafe and (link.watchdog_trips > self._trips
+                                                        or self._failsafe_samples > 3):
             return "link: the firmware's watchdog took over (our commands did not arrive)"
         if lim.abort_on_device_reset and link.device_resets > self._resets:
             return "link: the firmware restarted"

@@ -7,11 +7,12 @@ the log see one flat list of segments.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, Union
 
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from hal.errors import InputError, Problem
 from hal.params import Params
@@ -47,8 +48,73 @@ class Surface(Params):
     timeout_s: float | None = Field(None, gt=0, description="abort if not surfaced by then, s")
 
 
-SegmentSpec = Union[Dive, Hold, Profile, Surface]
-KINDS: dict[str, type[Params]] = {"dive": Dive, "hold": Hold, "profile": Profile, "surface": Surface}
+class ActuatorStep(Params):
+    """Experiment 1 of §3.2, one trial (the actuator model, eq. 9): the inner loop moves the
+    piston to start_mm, then 0 V for rest_s, then voltage_v open loop until the piston has
+    travelled travel_mm (or is end_margin_mm from an end stop), then 0 V for tail_s."""
+
+    voltage_v: float = Field(description="open-loop step voltage, V, not 0, within actuator.max_voltage_v "
+                                         "(§3.2: ±2.5, ±5, ±7.5, ±10 V)")
+    start_mm: float | None = Field(None, description="piston position to start from, mm; default -20 mm "
+                                                     "for a positive voltage, +20 mm for a negative one (§3.2)")
+    travel_mm: float = Field(40.0, gt=0, description="voltage back to 0 after this much travel, mm "
+                                                     "(§3.2: about 40 mm)")
+    rest_s: float = Field(2.0, gt=0, description="at rest at 0 V before the step, s (recorded: the "
+                                                 "start position the fit starts from)")
+    tail_s: float = Field(2.0, gt=0, description="recorded at 0 V after the step, s")
+    end_margin_mm: float = Field(1.0, ge=0, description="the voltage is cut this close to an end stop, mm")
+    timeout_s: float | None = Field(None, gt=0, description="abort if not done by then, s; default "
+                                                            "3 times the expected duration + 30 s")
+
+    @field_validator("voltage_v")
+    @classmethod
+    def _not_zero(cls, value: float) -> float:
+        if value == 0.0:
+            raise ValueError("voltage_v must not be 0: a step needs a voltage")
+        return value
+
+    @property
+    def start_position_mm(self) -> float:
+        """start_mm, or the paper's -20 mm (positive voltage) / +20 mm (negative)."""
+        return self.start_mm if self.start_mm is not None else -math.copysign(20.0, self.voltage_v)
+
+
+class PistonStep(Params):
+    """Experiment 2 of §3.2, one trial (the body model, eq. 10): the inner loop alone (no depth
+    loop) holds the piston at from_mm for rest_s, then at from_mm + step_mm until the float is
+    deeper than stop_depth_m, shallower than surface_stop_m, or duration_s has passed."""
+
+    step_mm: float = Field(description="piston step, mm, not 0 (§3.2: 0 -> ±9, ±13, ±17, ±21 mm); "
+                                       "positive: out, the float rises")
+    from_mm: float | None = Field(None, description="piston position before the step, mm; default "
+                                                    "the neutral position the brain believes at the "
+                                                    "segment's start (§3.2: the central position)")
+    stop_depth_m: float = Field(gt=0, description="a sinking trial ends deeper than this, m (keep it "
+                                                  "off the bottom: §3.2 recorded until the bottom)")
+    surface_stop_m: float = Field(0.3, gt=0, description="a rising trial ends shallower than this, m "
+                                                         "(§3.2: until the surface)")
+    rest_s: float = Field(2.0, gt=0, description="piston held at from_mm before the step, s (recorded)")
+    duration_s: float = Field(120.0, gt=0, description="the trial ends after this long at the most, s")
+
+    @field_validator("step_mm")
+    @classmethod
+    def _not_zero(cls, value: float) -> float:
+        if value == 0.0:
+            raise ValueError("step_mm must not be 0: a step needs a size")
+        return value
+
+    @model_validator(mode="after")
+    def _stops_ordered(self) -> "PistonStep":
+        if not self.surface_stop_m < self.stop_depth_m:
+            raise ValueError(f"surface_stop_m {self.surface_stop_m:g} m must be shallower than "
+                             f"stop_depth_m {self.stop_depth_m:g} m")
+        return self
+
+
+SegmentSpec = Union[Dive, Hold, Profile, Surface, ActuatorStep, PistonStep]
+KINDS: dict[str, type[Params]] = {"dive": Dive, "hold": Hold, "profile": Profile, "surface": Surface,
+                                  "actuator_step": ActuatorStep, "piston_step": PistonStep}
+EXPERIMENT_KINDS = ("actuator_step", "piston_step")
 
 
 class MissionLimits(Params):
@@ -72,7 +138,7 @@ class Segment:
     """One unrolled segment: its kind, parameters and where it is written."""
 
     index: int
-    kind: Literal["dive", "hold", "profile", "surface"]
+    kind: Literal["dive", "hold", "profile", "surface", "actuator_step", "piston_step"]
     spec: SegmentSpec
     line: int | None
 
@@ -85,6 +151,10 @@ class Segment:
             return f"hold{at} for {s.duration_s:g} s"
         if isinstance(s, Profile):
             return f"profile to {s.to_depth_m:g} m at {s.speed_m_s:g} m/s"
+        if isinstance(s, ActuatorStep):
+            return f"actuator step {s.voltage_v:+g} V from {s.start_position_mm:+g} mm"
+        if isinstance(s, PistonStep):
+            return f"piston step {s.step_mm:+g} mm"
         return "surface"
 
 
@@ -153,6 +223,38 @@ def _segments(items: Any, loc: tuple, doc: yamlfile.Document, problems: list[Pro
             problems.extend(yamlfile.problems_from(e, doc, here + (kind,)))
 
 
+def _experiment_problems(kind: str, spec: ActuatorStep | PistonStep, loc: tuple,
+                         doc: yamlfile.Document, config: FloatConfig) -> list[Problem]:
+    """An experiment must stay inside the float's voltage and piston travel."""
+    act = config.actuator
+    lo, hi = act.travel_mm
+    out: list[Problem] = []
+    if isinstance(spec, ActuatorStep):
+        if abs(spec.voltage_v) > act.max_voltage_v:
+            out.append(doc.problem(loc + ("voltage_v",), f"{kind}.voltage_v: {spec.voltage_v:g} V is beyond "
+                                                         f"max_voltage_v {act.max_voltage_v:g} V"))
+        start = spec.start_position_mm
+        end = start + math.copysign(spec.travel_mm, spec.voltage_v)
+        if not lo <= start <= hi:
+            out.append(doc.problem(loc + ("start_mm",) if spec.start_mm is not None else loc,
+                                   f"{kind}: start {start:+g} mm is outside the travel [{lo:g}, {hi:g}] mm"))
+        elif not lo <= end <= hi:
+            out.append(doc.problem(loc + ("travel_mm",) if "travel_mm" in spec.model_fields_set else loc,
+                                   f"{kind}: {spec.travel_mm:g} mm of travel from {start:+g} mm would end at "
+                                   f"{end:+g} mm, beyond the end stop (travel [{lo:g}, {hi:g}] mm)"))
+    else:
+        if spec.from_mm is not None and not lo <= spec.from_mm <= hi:
+            out.append(doc.problem(loc + ("from_mm",), f"{kind}.from_mm: {spec.from_mm:+g} mm is outside "
+                                                       f"the travel [{lo:g}, {hi:g}] mm"))
+        elif spec.from_mm is not None and not lo <= spec.from_mm + spec.step_mm <= hi:
+            out.append(doc.problem(loc + ("step_mm",), f"{kind}: {spec.from_mm:+g} mm {spec.step_mm:+g} mm "
+                                                       f"is outside the travel [{lo:g}, {hi:g}] mm"))
+        elif abs(spec.step_mm) >= hi - lo:
+            out.append(doc.problem(loc + ("step_mm",), f"{kind}.step_mm: {spec.step_mm:+g} mm is more than "
+                                                       f"the whole travel [{lo:g}, {hi:g}] mm"))
+    return out
+
+
 def _limits_alone(doc: yamlfile.Document) -> MissionLimits:
     """The mission's own limits when the rest of its head is wrong, to check depths anyway."""
     try:
@@ -182,11 +284,13 @@ def parse_mission(doc: yamlfile.Document, config: FloatConfig) -> Mission:
         if loc in seen:
             continue  # a repeated block's segment: report its problems once
         seen.add(loc)
-        for key in ("depth_m", "to_depth_m"):
+        for key in ("depth_m", "to_depth_m", "stop_depth_m"):
             depth = getattr(spec, key, None)
             if depth is not None and depth > limits.max_depth_m:
                 problems.append(doc.problem(loc + (key,), f"{kind}.{key}: {depth:g} m is beyond "
                                                           f"max_depth_m {limits.max_depth_m:g} m"))
+        if isinstance(spec, (ActuatorStep, PistonStep)):
+            problems.extend(_experiment_problems(kind, spec, loc, doc, config))
     if problems:
         raise InputError(problems)
     segments = tuple(Segment(i, kind, spec, doc.place(loc)[0])  # type: ignore[arg-type]

@@ -61,7 +61,10 @@ class TrackingController:
         self._t0 = 0.0
         self._plan_end_s = 0.0
         self._plan_neutral = (0.0, 0.0)  # (neutral_mm, drift) the plan was made with
+        self._smoothed: float | None = None
+        self._predive = False
         self.plans = 0
+        self.replans = 0
         self.plan_failures = 0
 
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
@@ -72,15 +75,31 @@ class TrackingController:
         model = Model(cfg.actuator, cfg.body, neutral_mm, drift)
         lo, hi = cfg.actuator.travel_mm
         reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
+        # Small corrections may start moving away from the target: no overshoot constraint.
         limits = Limits(tr.plan_voltage_fraction * cfg.actuator.max_voltage_v,
-                        (lo + reserve, hi - reserve), speed)
-        start = np.array([v, clamp(x, lo + reserve, hi - reserve), w, max(z, 0.0)])
-        # The plan's step must be a whole number of ticks.
-        step = max(1, round(tr.plan_step_s / self._dt)) * self._dt
-        plan = fastest(model, start, target_m, limits, dt_s=step)
-        self.plans += 1
+                        (lo + reserve, hi - reserve), speed,
+                        no_overshoot=abs(target_m - z) > 0.1)
+        start = np.array([v, clamp(x, lo, hi), w, max(z, 0.0)])
         self._t0 = t_s
         self._plan_neutral = (neutral_mm, drift)
+        neutral_here = model.neutral_at(max(z, 0.0))
+        if z < cfg.surface_threshold_m and x > neutral_here + 1.0 and target_m > z:
+            # Buoyant at the surface: the model knows no surface, so first bring the piston to
+            # neutral (the float stays up), then plan the dive from rest.
+            self._predive = True
+            self._rows = [(0.0, neutral_here, 0.0, max(z, 0.0), 0.0)]
+            self._plan_end_s = t_s
+            return
+        self._predive = False
+        # The plan's step must be a whole number of ticks; long moves take longer steps so the
+        # LP stays small (config.tracking.plan_steps).
+        fastest_m_s = cfg.body.gain_m_per_s_per_mm * 0.25 * (hi - lo)
+        if speed is not None:
+            fastest_m_s = min(fastest_m_s, speed)
+        guess_s = abs(target_m - z) / fastest_m_s + 0.5 * cfg.body.time_constant_s
+        step = max(1, round(max(tr.plan_step_s, guess_s / tr.plan_steps) / self._dt)) * self._dt
+        plan = fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
+        self.plans += 1
         if plan is None:
             # No move fits (a neutral position outside the usable travel, say): feedback alone,
             # on the target itself.
@@ -100,6 +119,16 @@ class TrackingController:
             self._target, self._speed = target_m, speed_m_s
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
         k = int(round((t_s - self._t0) / self._dt))
+        tr = cfg.tracking
+        if self._predive and x < self._rows[0][1] + 0.5:
+            self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+            k = 0
+        elif (not self._predive and k < len(self._rows) and abs(z - self._rows[k][3]) > tr.replan_error_m
+                and t_s - self._t0 >= tr.replan_interval_s):
+            # The float is not where the plan expected: the model is off. Plan again from here.
+            self.replans += 1
+            self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+            k = 0
         _, x_p, w_p, z_p, u_p = self._rows[k] if k < len(self._rows) else self._rows[-1]
         if k >= len(self._rows) - 1:
             u_p = 0.0
@@ -119,7 +148,15 @@ class TrackingController:
         lo, hi = cfg.actuator.travel_mm
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
         x_cmd = clamp(raw, lo, hi)
+        holding = after >= self.BLEND_S
+        if holding and tr.hold_smoothing_s > 0 and self._smoothed is not None:
+            # Holding: what is left in the command is mostly the estimates' noise.
+            self._smoothed += (x_cmd - self._smoothed) * min(1.0, self._dt / tr.hold_smoothing_s)
+        else:
+            self._smoothed = x_cmd
+        x_cmd = self._smoothed
+        error = x_cmd - x
         u_max = cfg.actuator.max_voltage_v
-        u_raw = u_p + cfg.tracking.inner_kp_v_per_mm * (x_cmd - x)
+        u_raw = u_p + tr.inner_kp_v_per_mm * error
         u = clamp(u_raw, -u_max, u_max)
         return TrackingTerms(p, neutral_here, d, x_cmd, u, z_p, x_cmd != raw or u != u_raw)

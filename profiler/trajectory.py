@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import expm, toeplitz
@@ -43,6 +44,9 @@ class Model:
 
     def discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact zero-order-hold step: s' = F s + G u + h."""
+        return _discrete(self, round(dt_s, 12))
+
+    def _discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a, b, c = self.continuous()
         big = np.zeros((6, 6))
         big[:4, :4], big[:4, 4], big[:4, 5] = a, b, c
@@ -51,6 +55,11 @@ class Model:
 
     def neutral_at(self, depth_m: float) -> float:
         return self.neutral_mm + self.drift_mm_per_m * depth_m
+
+
+@lru_cache(maxsize=256)
+def _discrete(model: Model, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return model._discrete(dt_s)
 
 
 @dataclass(frozen=True)
@@ -83,7 +92,12 @@ def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: f
             impulse[k + 1] = f @ impulse[k]
         free[k + 1] = f @ free[k] + h
     # rows k = 1..n: s_k = free_k + sum_{j<k} impulse[k-1-j] u_j
-    lower = {i: toeplitz(impulse[:, i], np.zeros(n)) for i in (1, 2, 3)}
+    lower = {i: toeplitz(impulse[:, i], np.zeros(n)) for i in (0, 1, 2, 3)}
+    # Between samples a moving piston coasts on: where it would stop, x + tau_x v, must be
+    # inside the travel too, or the plan would ask for more than the stops allow.
+    tau = model.actuator.time_constant_s
+    lower[4] = lower[1] + tau * lower[0]
+    free = np.column_stack([free, free[:, 1] + tau * free[:, 0]])
     a_ub, b_ub = [], []
 
     def bound(i: int, low: float | None, high: float | None) -> None:
@@ -94,8 +108,12 @@ def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: f
             a_ub.append(-lower[i])
             b_ub.append(free[1:, i] - low)
 
+    # A start already at (or a hair past) a limit must not make every plan infeasible.
     lo, hi = limits.travel_mm
+    x0, stop0 = free[0, 1], free[0, 4]
+    lo, hi = min(lo, x0, stop0), max(hi, x0, stop0)
     bound(1, lo, hi)
+    bound(4, lo, hi)
     target = target_m * 1e3
     z0 = free[0, 3]
     if limits.no_overshoot and target >= z0:
@@ -105,10 +123,11 @@ def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: f
     else:
         bound(3, 0.0, None)
     if limits.speed_m_s is not None:
-        bound(2, -limits.speed_m_s * 1e3, limits.speed_m_s * 1e3)
+        speed = max(limits.speed_m_s * 1e3, abs(free[0, 2]))
+        bound(2, -speed, speed)
     rest = np.array([0.0, model.neutral_at(target_m), 0.0, target])
     a_eq = np.stack([impulse[::-1, i] for i in range(4)])      # s_n's row of each state
-    b_eq = rest - free[n]
+    b_eq = rest - free[n, :4]
     res = linprog(np.zeros(n), A_ub=np.vstack(a_ub), b_ub=np.concatenate(b_ub), A_eq=a_eq,
                   b_eq=b_eq, bounds=[(-limits.voltage_v, limits.voltage_v)] * n, method="highs")
     if res.status != 0:
@@ -155,23 +174,36 @@ class Plan:
 def fastest(model: Model, start: np.ndarray | tuple, target_m: float, limits: Limits,
             dt_s: float = 0.1, max_duration_s: float = 1200.0, max_steps: int = 2000) -> Plan | None:
     """The shortest plan (to within dt_s) to rest at target_m, or None if none exists
-    within max_duration_s. Bisection on the number of steps, each a feasibility LP."""
+    within max_duration_s. Each try is a feasibility LP; the number of steps is bracketed
+    from a first guess (the move at the terminal speed of half the travel), grown by a
+    quarter until feasible, then bisected."""
     start = np.asarray(start, dtype=float)
     kb = model.body.gain_m_per_s_per_mm
     lo, hi = limits.travel_mm
-    # A first guess from the terminal speed at half the travel, then doubling.
-    speed = kb * 0.5 * (hi - lo) / 2
+    speed = kb * 0.25 * (hi - lo)
     if limits.speed_m_s is not None:
         speed = min(speed, limits.speed_m_s)
-    n_hi = max(4, int(math.ceil((abs(target_m - start[3]) / speed + model.body.time_constant_s) / dt_s)))
+    guess_s = abs(target_m - start[3]) / speed + 0.5 * model.body.time_constant_s
     n_max = min(int(max_duration_s / dt_s), max_steps)  # the LP is dense: N² memory
+    n_hi = min(max(4, int(math.ceil(guess_s / dt_s))), n_max)
+    n_lo = 0  # infeasible (or zero-length)
     best = _solve(model, start, target_m, n_hi, dt_s, limits)
     while best is None:
         if n_hi >= n_max:
             return None
-        n_hi = min(2 * n_hi, n_max)
+        n_lo = n_hi
+        n_hi = min(max(n_hi + 1, int(n_hi * 1.25)), n_max)
         best = _solve(model, start, target_m, n_hi, dt_s, limits)
-    n_lo = 0  # infeasible (or zero-length)
+    if n_lo == 0:
+        # The guess was feasible: look below it the same way.
+        probe = int(n_hi / 1.25)
+        while probe >= 1:
+            u = _solve(model, start, target_m, probe, dt_s, limits)
+            if u is None:
+                n_lo = probe
+                break
+            n_hi, best = probe, u
+            probe = int(probe / 1.25)
     while n_hi - n_lo > 1:
         mid = (n_lo + n_hi) // 2
         u = _solve(model, start, target_m, mid, dt_s, limits)

@@ -261,7 +261,8 @@ class VirtualArduino:
                 b = self.board
                 p = b.surface_pressure_pa + b.water_density_kg_m3 * STANDARD_GRAVITY_M_S2 * sample.depth_m
                 pressure = round(p / b.pressure_resolution_pa) * round(b.pressure_resolution_pa)
-            if not sample.missing and t >= self._silent_until_s:
+            sent = not sample.missing and t >= self._silent_until_s
+            if sent:
                 self._send(fw.telemetry(t - self._boot_s, pressure, round(self.board.temperature_c * 100)))
             with self._cond:
                 self.history.append(DeviceStep(t, s.depth_m, s.velocity_m_s, s.piston_mm, fw.duty_bp,
@@ -282,7 +283,7 @@ class VirtualArduino:
                 if ready:
                     self._receive(t + min(period, (time.monotonic() - (step_end - wall_period)) * self.speed))
                     m = self._fw.last_motor
-                    if (self.lockstep and m is not None and m.ref_seq == telemetry_seq
+                    if (self.lockstep and sent and m is not None and m.ref_seq == telemetry_seq
                             and self._fw.motors_received > motors_before):
                         wall0 -= step_end - time.monotonic()  # answered: start the next step now
                         break

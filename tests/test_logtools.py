@@ -281,7 +281,7 @@ def test_replay_command_writes_the_same_outputs(run, tmp_path, capsys):
 def test_replay_shows_what_a_change_does(run, tmp_path, monkeypatch, capsys):
     log, _ = run
 
-    def other_brain(mission, config):
+    def other_brain(mission, config, *args, **kwargs):
         other = "pi" if mission.controller != "pi" else "pid"
         return Brain(dataclasses.replace(mission, controller=other), config)
 

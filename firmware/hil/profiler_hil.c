@@ -7,7 +7,7 @@
  * bus has an MS5837-30BA on it (the Bar30: reset, PROM, D1/D2 conversions with their
  * conversion time, ADC read), ADC0 is the piston position transmitter, and the motor duty is
  * read from the Timer1 registers (OCR1A / ICR1, COM1A1, pin 9 an output) and the direction
- * pin 8 (PB0).
+ * pin 7 (PD7).
  *
  * The plant runs in Python (sim/hil.py), which drives this harness over a control channel
  * (stdin/stdout, or --control-fd, a socket), one text line each way per step of AVR time:
@@ -51,7 +51,7 @@
 #define SERVICE_US 200u                 /* pty and PWM sampling period, AVR time */
 
 /* ATmega328P data-space addresses */
-#define REG_PORTB 0x25
+#define REG_PORTD 0x2B
 #define REG_DDRB 0x24
 #define REG_TCCR1A 0x80
 #define REG_ICR1L 0x86
@@ -260,7 +260,7 @@ static int32_t duty_now(void)
     if (ocr > top)
         ocr = top;
     int32_t duty = (int32_t)((uint32_t)ocr * 10000u / top);
-    return (d[REG_PORTB] & 1) ? duty : -duty; /* pin 8 = PB0: HIGH drives the piston out */
+    return (d[REG_PORTD] & (1 << 7)) ? duty : -duty; /* pin 7 = PD7: HIGH drives the piston out */
 }
 
 static avr_cycle_count_t service_timer(struct avr_t *a, avr_cycle_count_t when, void *param)
@@ -284,7 +284,9 @@ static double wall_s(void)
 static void quiet_logger(struct avr_t *a, const int level, const char *format, va_list ap)
 {
     (void)a;
-    if (level <= LOG_WARNING)
+    /* simavr 1.6 warns at every OCR1A write that it has no PWM model for Timer1 mode 10
+     * (phase correct, TOP = ICR1): the registers are right, the duty is read from them */
+    if (level <= LOG_WARNING && !strstr(format, "UNSUPPORTED"))
         vfprintf(stderr, format, ap);
 }
 

@@ -8,7 +8,8 @@
 #define SERIAL_BAUD 115200UL
 
 #define PIN_PWM 9                      /* OC1A: motor driver PWM input */
-#define PIN_DIR 8                      /* motor driver direction: HIGH = piston out */
+#define PIN_DIR 7                      /* motor driver direction: HIGH = piston out (PD7; not pin 8,
+                                        * ICP1, which simavr lets clobber ICR1 = TOP) */
 #define PIN_POSITION A0                /* piston position transmitter, 0..5 V */
 
 #define PWM_TOP 400u                   /* Timer1 phase-correct, ICR1 = 400: 20 kHz */

@@ -1,20 +1,20 @@
 /* Profiler I/O board firmware for the Arduino Uno (ATmega328P, 16 MHz).
  *
  * Reads the Bar30 (MS5837-30BA) on I2C and the piston position transmitter on A0, drives the
- * motor driver by PWM (pin 9, Timer1 at 20 kHz) and direction (pin 8), streams a TELEMETRY
+ * motor driver by PWM (pin 9, Timer1 at 20 kHz) and direction (pin 7), streams a TELEMETRY
  * frame every 20 ms and applies MOTOR commands within the travel limits. Its own watchdog:
  * no valid MOTOR for watchdog_ms (0.5 s) and it drives the piston out to full buoyancy by
  * itself (status FAILSAFE) until the host commands again. The AVR's hardware watchdog resets
  * the board if the loop ever hangs. Protocol: docs/protocol.md.
  */
 #include <Arduino.h>
+#include <Wire.h>
 #include <avr/io.h>
 #include <avr/wdt.h>
 
 #include "board.h"
 #include "ms5837.h"
 #include "proto.h"
-#include "twi.h"
 
 /* The reset cause, saved before anything clears it (avr-libc's .init3 idiom). */
 uint8_t reset_cause_mirror __attribute__((section(".noinit")));
@@ -51,7 +51,23 @@ static enum { CONV_NONE, CONV_D1, CONV_D2 } pending;
 static uint16_t piston_counts;
 static uint32_t slot, next_slot_us, frames_sent;
 
-static int sensor_command(uint8_t cmd) { return twi_write(MS5837_ADDR, &cmd, 1); }
+/* I2C through the Arduino Wire library, with its timeout so that a stuck bus cannot hang
+ * the loop (and with it the watchdog). */
+static int sensor_command(uint8_t cmd)
+{
+    Wire.beginTransmission((uint8_t)MS5837_ADDR);
+    Wire.write(cmd);
+    return Wire.endTransmission() == 0 ? 0 : -1;
+}
+
+static int sensor_read(uint8_t *b, uint8_t n)
+{
+    if (Wire.requestFrom((uint8_t)MS5837_ADDR, n) != n)
+        return -1;
+    for (uint8_t i = 0; i < n; i++)
+        b[i] = (uint8_t)Wire.read();
+    return 0;
+}
 
 static void sensor_init(void)
 {
@@ -63,7 +79,7 @@ static void sensor_init(void)
     delay(10); /* reset takes 2.8 ms */
     for (uint8_t i = 0; i < MS5837_PROM_WORDS; i++) {
         uint8_t b[2];
-        if (sensor_command((uint8_t)(MS5837_CMD_PROM_READ + 2 * i)) < 0 || twi_read(MS5837_ADDR, b, 2) < 0)
+        if (sensor_command((uint8_t)(MS5837_CMD_PROM_READ + 2 * i)) < 0 || sensor_read(b, 2) < 0)
             return;
         prom[i] = (uint16_t)((b[0] << 8) | b[1]);
     }
@@ -83,7 +99,7 @@ static void sensor_slot(uint8_t want_d1)
     }
     if (pending != CONV_NONE) {
         uint8_t b[3];
-        if (sensor_command(MS5837_CMD_ADC_READ) < 0 || twi_read(MS5837_ADDR, b, 3) < 0) {
+        if (sensor_command(MS5837_CMD_ADC_READ) < 0 || sensor_read(b, 3) < 0) {
             sensor_ok = 0;
             sensor_retry_ms = millis();
             return;
@@ -273,7 +289,9 @@ void setup(void)
     TCCR1B = _BV(WGM13) | _BV(CS10);
 
     Serial.begin(SERIAL_BAUD);
-    twi_init(400000UL);
+    Wire.begin();
+    Wire.setClock(400000UL);
+    Wire.setWireTimeout(3000 /* us */, true /* reset the bus on a timeout */);
     sensor_init();
     sensor_retry_ms = millis();
     piston_counts = (uint16_t)analogRead(PIN_POSITION);

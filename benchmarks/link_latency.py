@@ -1,0 +1,119 @@
+"""The serial link's latency and the real-time loop's jitter over a 10-minute emulated mission.
+
+    python benchmarks/link_latency.py [--speed 1.0] [--out benchmarks/results/link_latency.json]
+
+The real firmware runs in simavr at real time (sim.hil, `--speed 1`), against the simulated
+plant, and `profiler run --hal serial` flies a pool mission of holds at 1 to 3 m (about
+10 minutes) over the pseudo-terminal, as a separate process, as on the float. Everything is
+read back from the run's log:
+
+- loop latency, board-measured: from the firmware sending a TELEMETRY frame to it receiving
+  the MOTOR frame that answers it (its micros() clock; /float/link loop_latency_s): the whole
+  loop, UART both ways (a 32-byte frame takes 2.8 ms at 115200 baud), pty, host;
+- host latency: from the frame's arrival on the host to its command leaving (/float/timing);
+- jitter: the host's period between samples minus 20 ms (/float/timing);
+- missed deadlines (host latency over one period), missing samples, bad and lost frames.
+
+A real Uno adds its USB serial bridge (ATmega16U2) both ways, which this does not model.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from profiler.log import read_log  # noqa: E402
+from profiler.timing import percentile  # noqa: E402
+from sim import hil  # noqa: E402
+
+MISSION = """\
+name: link-latency
+controller: pid
+limits: {max_depth_m: 4.5, max_duration_s: 1200}
+segments:
+  - hold: {depth_m: 1.0, duration_s: 120}
+  - hold: {depth_m: 2.0, duration_s: 120}
+  - hold: {depth_m: 3.0, duration_s: 120}
+  - hold: {depth_m: 1.5, duration_s: 120}
+  - hold: {depth_m: 2.5, duration_s: 60}
+  - surface: {}
+"""
+
+
+def stats_ms(values: list[float]) -> dict:
+    if not values:
+        return {"n": 0}
+    return {"n": len(values), "p50": round(percentile(values, 0.5) * 1e3, 3),
+            "p99": round(percentile(values, 0.99) * 1e3, 3), "max": round(max(values) * 1e3, 3),
+            "mean": round(sum(values) / len(values) * 1e3, 3)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--speed", type=float, default=1.0, help="emulator speed, x real time (default 1)")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "link_latency.json"))
+    ap.add_argument("--mission", help="another mission file (default: the 10-minute pool holds)")
+    args = ap.parse_args()
+    hil.build()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        mission = Path(args.mission) if args.mission else tmp / "mission.yaml"
+        if not args.mission:
+            mission.write_text(MISSION)
+        log = tmp / "run.mcap"
+        wall0 = time.monotonic()
+        with hil.HilRig(seed=1, speed=args.speed, link=tmp / "ttyUNO", stderr_path=tmp / "hil.err") as rig:
+            host = subprocess.run([sys.executable, "-m", "profiler.cli", "run", str(mission), "--port", rig.port,
+                                   "--log", str(log), "--quiet"], cwd=ROOT, capture_output=True, text=True)
+            avr_s = rig.t_s
+        wall_s = time.monotonic() - wall0
+        contents = read_log(log)
+    if host.returncode != 0:
+        print(host.stdout + host.stderr, file=sys.stderr)
+    states = contents.topic("/float/state")
+    timing = contents.topic("/float/timing")
+    links = contents.topic("/float/link")
+    last = links[-1] if links else {}
+    loop = [m["loop_latency_s"] for m in links if m.get("loop_latency_s") is not None]
+    host_lat = [t["latency_s"] for t in timing]
+    jitter = [abs(t["jitter_s"]) for t in timing if t.get("jitter_s") is not None]
+    periods = [t["period_s"] for t in timing if t.get("period_s") is not None]
+    result = {
+        "what": "profiler run --hal serial against the firmware in simavr (benchmarks/link_latency.py)",
+        "command": " ".join(["python", "benchmarks/link_latency.py"] + sys.argv[1:]),
+        "exit_status": host.returncode,
+        "emulator_speed": args.speed,
+        "mission_s": round(states[-1]["t_s"], 2) if states else None,
+        "avr_s": round(avr_s, 2),
+        "wall_s": round(wall_s, 1),
+        "ticks": len(states),
+        "board_loop_latency_ms": stats_ms(loop),
+        "host_latency_ms": stats_ms(host_lat),
+        "host_compute_ms": stats_ms([t["compute_s"] for t in timing]),
+        "jitter_abs_ms": stats_ms(jitter),
+        "period_ms": stats_ms(periods),
+        "missed_deadlines": sum(1 for t in timing if t["missed"]),
+        "missing_samples": sum(1 for t in timing if t["missing"]),
+        "frames_ok": last.get("frames_ok"), "frames_bad": last.get("frames_bad"),
+        "frames_lost": last.get("frames_lost"), "frames_late": last.get("frames_late"),
+        "board_rejected": last.get("remote_bad"), "watchdog_trips": last.get("watchdog_trips"),
+        "machine": f"{platform.system()} {platform.release()} {platform.machine()}, "
+                   f"Python {platform.python_version()}",
+    }
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(result, indent=1))
+    return 0 if host.returncode == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,183 @@
+"""The identification experiments' trials (§3.2), one per `actuator_step` or `piston_step`
+segment. The executive owns the trial of the segment it runs and steps it every tick; the
+trial says what the brain does (an open-loop voltage, or the inner loop alone on a piston
+position: no depth loop) and marks its start and end for `profiler identify`, which fits the
+data between the two marks (/mission/event kinds `trial_start` and `trial_end`).
+
+actuator_step (experiment 1, eq. 9): MOVE (the inner loop takes the piston to the start
+position), REST (0 V, rest_s), STEP (voltage_v until travel_mm travelled or end_margin_mm from
+an end stop), TAIL (0 V, tail_s). The trial is REST to TAIL: at rest, the step, at rest again.
+
+piston_step (experiment 2, eq. 10): REST (the inner loop holds from_mm, rest_s), STEP (it holds
+from_mm + step_mm) until the estimated depth is beyond stop_depth_m, above surface_stop_m, or
+duration_s has passed. The trial is all of it.
+
+Reasons are words followed by key=value pairs (numbers with their unit in the key's name):
+`actuator_step trial 3: voltage_v=+5 start_mm=-20 travel_mm=40 rest_s=2 tail_s=2`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from profiler.config import FloatConfig
+from profiler.control import clamp
+from profiler.mission import ActuatorStep, PistonStep
+
+TRIAL_START = "trial_start"
+TRIAL_END = "trial_end"
+
+# Move to the start position: done when this close and this slow for this long.
+MOVE_TOLERANCE_MM = 0.3
+MOVE_SPEED_MM_S = 1.0
+MOVE_SETTLE_S = 0.5
+# The inner loop never aims closer than this to an end stop, mm.
+TRAVEL_MARGIN_MM = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class TrialCommand:
+    """What the brain does this tick: an open-loop voltage, or the inner loop on a position."""
+
+    voltage_v: float | None = None
+    piston_ref_mm: float | None = None
+
+
+def _num(value: float) -> str:
+    return f"{value:+.4g}"
+
+
+class ActuatorTrial:
+    """One `actuator_step`: see the module docstring."""
+
+    def __init__(self, spec: ActuatorStep, config: FloatConfig, number: int):
+        self.spec = spec
+        self.number = number
+        self.phase = "move"
+        self.done: str | None = None          # why the trial ended, once it has
+        self.events: list[tuple[str, str]] = []  # (kind, reason) since the last step
+        self._start_mm = spec.start_position_mm
+        self._lo, self._hi = config.actuator.travel_mm
+        self._since: float | None = None
+        self._phase_t0 = 0.0
+        self._step_x0 = 0.0
+        self._step_t0 = 0.0
+        self._why = ""
+        self._label = f"actuator_step trial {number}"
+
+    def expected_duration_s(self, config: FloatConfig, x_mm: float | None) -> float:
+        """A generous estimate on the believed actuator, s: moving at a quarter of full speed."""
+        act = config.actuator
+        move = abs(self._start_mm - (x_mm if x_mm is not None else 0.0)) / (0.25 * act.max_speed_mm_s)
+        step = self.spec.travel_mm / (act.gain_mm_per_s_per_v * abs(self.spec.voltage_v))
+        return move + MOVE_SETTLE_S + self.spec.rest_s + step + self.spec.tail_s
+
+    def step(self, t_s: float, x_mm: float | None, v_mm_s: float | None) -> TrialCommand:
+        self.events = []
+        spec = self.spec
+        if self.phase == "move":
+            if x_mm is None or v_mm_s is None:
+                return TrialCommand(voltage_v=0.0)
+            there = abs(x_mm - self._start_mm) <= MOVE_TOLERANCE_MM and abs(v_mm_s) <= MOVE_SPEED_MM_S
+            if not there:
+                self._since = None
+                return TrialCommand(piston_ref_mm=self._start_mm)
+            if self._since is None:
+                self._since = t_s
+            if t_s - self._since < MOVE_SETTLE_S:
+                return TrialCommand(piston_ref_mm=self._start_mm)
+            self.phase, self._phase_t0 = "rest", t_s
+            self.events.append((TRIAL_START, (
+                f"{self._label}: voltage_v={_num(spec.voltage_v)} start_mm={_num(self._start_mm)} "
+                f"travel_mm={spec.travel_mm:g} rest_s={spec.rest_s:g} tail_s={spec.tail_s:g}")))
+        if self.phase == "rest":
+            if t_s - self._phase_t0 < spec.rest_s or x_mm is None:
+                return TrialCommand(voltage_v=0.0)
+            self.phase, self._phase_t0 = "step", t_s
+            self._step_x0, self._step_t0 = x_mm, t_s
+        if self.phase == "step":
+            up = spec.voltage_v > 0
+            if x_mm is not None:
+                travelled = (x_mm - self._step_x0) * (1.0 if up else -1.0)
+                at_stop = x_mm >= self._hi - spec.end_margin_mm if up else x_mm <= self._lo + spec.end_margin_mm
+                if travelled >= spec.travel_mm or at_stop:
+                    why = (f"travelled {travelled:.2f} mm" if travelled >= spec.travel_mm else
+                           f"{spec.end_margin_mm:g} mm from the end stop after {travelled:.2f} mm")
+                    self._why = f"{why} in {t_s - self._step_t0:.2f} s"
+                    self.phase, self._phase_t0 = "tail", t_s
+            if self.phase == "step":
+                return TrialCommand(voltage_v=spec.voltage_v)
+        if self.phase == "tail":
+            if t_s - self._phase_t0 < spec.tail_s:
+                return TrialCommand(voltage_v=0.0)
+            self.phase = "done"
+            self.done = f"{self._label}: {self._why}"
+            self.events.append((TRIAL_END, f"{self.done}; outcome=travelled"))
+        return TrialCommand(voltage_v=0.0)
+
+    @property
+    def started(self) -> bool:
+        return self.phase not in ("move",)
+
+
+class BodyTrial:
+    """One `piston_step`: see the module docstring."""
+
+    def __init__(self, spec: PistonStep, config: FloatConfig, number: int):
+        self.spec = spec
+        self.number = number
+        self.phase = "start"
+        self.done: str | None = None
+        self.events: list[tuple[str, str]] = []
+        lo, hi = config.actuator.travel_mm
+        self._lo, self._hi = lo + TRAVEL_MARGIN_MM, hi - TRAVEL_MARGIN_MM
+        self._from_mm = 0.0
+        self._to_mm = 0.0
+        self._t0 = 0.0
+        self._label = f"piston_step trial {number}"
+
+    def step(self, t_s: float, depth_m: float | None, x_mm: float | None,
+             neutral_mm: float | None) -> TrialCommand:
+        self.events = []
+        spec = self.spec
+        if self.phase == "start":
+            base = spec.from_mm if spec.from_mm is not None else (
+                neutral_mm if neutral_mm is not None else x_mm if x_mm is not None else 0.0)
+            self._from_mm = clamp(base, self._lo, self._hi)
+            self._to_mm = clamp(self._from_mm + spec.step_mm, self._lo, self._hi)
+            clamped = "" if self._to_mm == self._from_mm + spec.step_mm else " (clamped to the travel)"
+            self._t0 = t_s
+            self.phase = "rest"
+            self.events.append((TRIAL_START, (
+                f"{self._label}: step_mm={_num(spec.step_mm)} from_mm={_num(self._from_mm)} "
+                f"to_mm={_num(self._to_mm)} stop_depth_m={spec.stop_depth_m:g} "
+                f"surface_stop_m={spec.surface_stop_m:g} rest_s={spec.rest_s:g}{clamped}")))
+        elapsed = t_s - self._t0
+        why = outcome = None
+        if depth_m is not None and depth_m > spec.stop_depth_m:
+            why, outcome = f"deeper than {spec.stop_depth_m:g} m", "stop_depth"
+        elif depth_m is not None and depth_m < spec.surface_stop_m:
+            why, outcome = f"shallower than {spec.surface_stop_m:g} m", "surface"
+        elif elapsed >= spec.duration_s:
+            why, outcome = f"{spec.duration_s:g} s passed", "duration"
+        if why is not None:
+            self.phase = "done"
+            self.done = f"{self._label}: {why} after {elapsed:.2f} s"
+            self.events.append((TRIAL_END, f"{self.done}; outcome={outcome}"))
+            return TrialCommand(piston_ref_mm=self._to_mm)
+        if elapsed < spec.rest_s:
+            return TrialCommand(piston_ref_mm=self._from_mm)
+        self.phase = "step"
+        return TrialCommand(piston_ref_mm=self._to_mm)
+
+    @property
+    def started(self) -> bool:
+        return self.phase != "start"
+
+
+def aborted_reason(trial: ActuatorTrial | BodyTrial, reason: str) -> str:
+    """The trial_end reason of a trial cut short by an abort."""
+    label = "actuator_step" if isinstance(trial, ActuatorTrial) else "piston_step"
+    return f"{label} trial {trial.number}: aborted: {reason}; outcome=aborted"
+
+
+__all__ = ["ActuatorTrial", "BodyTrial", "TRIAL_END", "TRIAL_START", "TrialCommand", "aborted_reason"]

@@ -1,0 +1,108 @@
+"""The Kalman filters: consistent innovations on simulated data, outliers rejected and counted,
+the unrolled update equal to filterpy's."""
+import numpy as np
+import pytest
+
+from hal.params import ActuatorParams, BodyParams, SensorParams
+from profiler.brain import Brain
+from profiler.config import FloatConfig
+from profiler.estimation import LinearFilter, depth_design, piston_design
+from profiler.mission import parse_mission
+from profiler.yamlfile import parse
+from sim import PlantConfig, SimHal
+
+
+def fly_hold(plant: dict, seconds: float = 300.0, seed: int = 1):
+    cfg = FloatConfig()
+    brain = Brain(parse_mission(parse(f"name: h\nsegments:\n  - hold: {{depth_m: 2.0, duration_s: {seconds}}}\n"),
+                                cfg), cfg)
+    innovations, truths, ticks = [], [], []
+    with SimHal(PlantConfig.model_validate({"initial": {"depth_m": 2.0}, **plant}), seed=seed) as hal:
+        while not brain.finished:
+            tick = brain.tick(hal.read())
+            hal.command(tick.voltage_v)
+            truths.append(hal.truth())
+            ticks.append(tick)
+    return brain, ticks, truths
+
+
+def test_unrolled_update_equals_filterpy():
+    design = depth_design(BodyParams(), SensorParams(), 0.1, 1e-6, 1e-2)
+    ours = LinearFilter(design, gate_sigma=1e9)
+    kf = design.kalman_filter()
+    x0 = [2.0, 0.01, 1.5]
+    ours.initialise(x0)
+    kf.x = np.array(x0)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        u, z = rng.normal(0, 5), 2.0 + rng.normal(0, 0.01)
+        ours.step(z, u)
+        kf.predict(u=np.array([u]))
+        kf.update_steadystate(np.array([z]))
+    assert np.allclose(ours.x, kf.x, rtol=0, atol=1e-12)
+
+
+def test_depth_innovations_are_consistent_with_the_design():
+    """On the identified plant with the configured noise, innovations are zero-mean, have
+    the designed variance and are nearly white (the filter's model is right)."""
+    brain, ticks, _ = fly_hold({})
+    design = brain.depth_filter.design
+    z = np.array([t.depth_m for t in ticks[:-1]])
+    z_est = np.array([t.depth_est_m for t in ticks[:-1]])
+    # Innovation = reading minus prediction; recover it from the posterior: r = (z - x+) / (1 - K0).
+    r = (z[1000:] - z_est[1000:]) / (1.0 - design.K[0, 0])
+    nis = np.mean((r / design.innovation_std) ** 2)
+    assert nis == pytest.approx(1.0, abs=0.1)
+    assert abs(np.mean(r)) < 3 * design.innovation_std / np.sqrt(len(r)) * 5
+    lag1 = np.corrcoef(r[:-1], r[1:])[0, 1]
+    assert abs(lag1) < 0.1
+    assert brain.depth_filter.rejected < 5          # Gaussian noise: hardly anything gated
+
+
+def test_estimates_beat_the_readings():
+    _, ticks, truths = fly_hold({})
+    z_true = np.array([t.depth_m for t in truths[1000:-1]])
+    z_meas = np.array([t.depth_m for t in ticks[1000:-1]])
+    z_est = np.array([t.depth_est_m for t in ticks[1000:-1]])
+    x_true = np.array([t.piston_mm for t in truths[1000:-1]])
+    x_meas = np.array([t.piston_mm for t in ticks[1000:-1]])
+    x_est = np.array([t.piston_est_mm for t in ticks[1000:-1]])
+    assert np.std(z_est - z_true) < 0.4 * np.std(z_meas - z_true)
+    assert np.std(x_est - x_true) < 0.2 * np.std(x_meas - x_true)
+    # The neutral piston position is found (the plant's is 0).
+    assert abs(ticks[-2].integrator_mm) < 0.1
+
+
+def test_a_spike_is_rejected_and_counted_a_step_is_followed():
+    design = piston_design(ActuatorParams(), SensorParams(), 100.0)
+    f = LinearFilter(design, gate_sigma=6.0, reacquire_after=25)
+    f.initialise([0.0, 0.0])
+    rng = np.random.default_rng(2)
+    for _ in range(100):
+        f.step(rng.normal(0, 0.3), 0.0)
+    before = f.x[0]
+    est = f.step(20.0, 0.0)  # one wild sample
+    assert est.rejected and f.rejected == 1 and abs(f.x[0] - before) < 0.05
+    for k in range(40):      # the reading has really moved
+        f.step(10.0 + rng.normal(0, 0.3), 0.0)
+    assert f.reacquired == 1 and abs(f.x[0] - 10.0) < 1.0
+
+
+def test_depth_spike_fault_does_not_move_the_estimate():
+    brain, ticks, truths = fly_hold({"faults": ({"kind": "depth_spike", "at_s": 100.0, "magnitude_m": 1.0},)},
+                                    seconds=150)
+    assert brain.depth_filter.rejected >= 1
+    k = int(100.0 / 0.02)
+    assert abs(ticks[k].depth_m - truths[k].depth_m) > 0.9          # the reading spiked
+    assert abs(ticks[k].depth_est_m - truths[k].depth_m) < 0.01     # the estimate did not
+
+
+def test_the_float_cannot_rise_above_the_surface_in_the_estimate():
+    cfg = FloatConfig()
+    brain = Brain(parse_mission(parse("name: s\nsegments:\n  - surface: {}\n"), cfg), cfg)
+    with SimHal(PlantConfig()) as hal:
+        while not brain.finished:
+            tick = brain.tick(hal.read())
+            hal.command(tick.voltage_v)
+            assert tick.depth_est_m >= 0.0 and (tick.depth_est_m > 0 or tick.velocity_est_m_s >= 0)
+    assert abs(tick.integrator_mm) < 1e-9  # nothing learnt about x_n at the surface
