@@ -108,7 +108,7 @@ def paper_pi_hold(plant: PlantConfig, seed: int, duration_s: float = PI_DURATION
     brain = build_brain(mission, config)
     watch = config.model_copy(update={"calibrate": config.calibrate.model_copy(
         update={"hold_lost_s": 1e9, "hold_timeout_s": duration_s})})
-    watcher = Calibrator(watch, (DEPTH_M,), Passive())
+    watcher = Calibrator(watch, (DEPTH_M,), Passive(), hold_segments=(0,))
     rows = []
     with SimHal(plant, seed=seed) as hal:
         def on_tick(tick):

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -61,8 +62,15 @@ def main() -> int:
     ap.add_argument("--speed", type=float, default=1.0, help="emulator speed, x real time (default 1)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "link_latency.json"))
     ap.add_argument("--mission", help="another mission file (default: the 10-minute pool holds)")
+    ap.add_argument("--nice", type=int, default=0,
+                    help="niceness increment for the emulator and the host (e.g. -10, as root, to shield "
+                         "them from other jobs on a shared machine; on the float, give profiler run a "
+                         "real-time priority)")
     args = ap.parse_args()
+    if args.nice:
+        os.nice(args.nice)  # inherited by the harness and the host process
     hil.build()
+    load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         mission = Path(args.mission) if args.mission else tmp / "mission.yaml"
@@ -91,6 +99,7 @@ def main() -> int:
         "command": " ".join(["python", "benchmarks/link_latency.py"] + sys.argv[1:]),
         "exit_status": host.returncode,
         "emulator_speed": args.speed,
+        "nice": args.nice,
         "mission_s": round(states[-1]["t_s"], 2) if states else None,
         "avr_s": round(avr_s, 2),
         "wall_s": round(wall_s, 1),
@@ -105,8 +114,9 @@ def main() -> int:
         "frames_ok": last.get("frames_ok"), "frames_bad": last.get("frames_bad"),
         "frames_lost": last.get("frames_lost"), "frames_late": last.get("frames_late"),
         "board_rejected": last.get("remote_bad"), "watchdog_trips": last.get("watchdog_trips"),
-        "machine": f"{platform.system()} {platform.release()} {platform.machine()}, "
+        "machine": f"{platform.system()} {platform.release()} {platform.machine()}, {os.cpu_count()} CPUs, "
                    f"Python {platform.python_version()}",
+        "load_average_before_after": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
     }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -40,6 +40,9 @@ class PacedHal:
     def command(self, voltage_v: float) -> None:
         self.inner.command(voltage_v)
 
+    def drop_weight(self) -> None:
+        self.inner.drop_weight()
+
     def failsafe(self) -> None:
         self.inner.failsafe()
 

@@ -49,7 +49,8 @@ class SerialParams(Params):
         5.0, gt=0, description="wait this long for the firmware at open, s: the Uno resets when its port "
                                "opens and its bootloader takes 1-2 s")
     missing_after_periods: float = Field(
-        1.5, gt=1, le=10, description="a sample is missing when no telemetry came this many periods after the last")
+        2.0, gt=1, le=10, description="a sample is missing when no telemetry came this many periods after the "
+                                      "last (2: one period overdue; USB serial bridges deliver in bursts)")
     surface_samples: int = Field(25, ge=1, le=1000, description="readings averaged (median) at start for the surface pressure")
     surface_pressure_pa: float | None = Field(
         None, gt=30000, lt=300000, description="absolute pressure at the surface, Pa; null: measured at start")
@@ -128,6 +129,7 @@ class SerialHal:
         self._tx_seq = 0
         self._surface_pa: float | None = p.surface_pressure_pa
         self._failsafe_cmd = False
+        self.drop_weight_requested = False
         self._closed = False
         self._opened = False
         # time
@@ -226,6 +228,12 @@ class SerialHal:
         voltage_v = min(max(voltage_v, -self._max_voltage_v), self._max_voltage_v)
         self._send_motor(duty_from_voltage(voltage_v, self.params.supply_voltage_v))
 
+    def drop_weight(self) -> None:
+        """The I/O board has no drop-weight release (protocol version 1 has no frame for one):
+        the request is recorded in `drop_weight_requested` and the float keeps surfacing on
+        its piston. Never raises."""
+        self.drop_weight_requested = True
+
     def failsafe(self) -> None:
         """Full buoyancy now and from then on. Never raises (it runs in error paths); if the
         link is gone the firmware's watchdog does the same within watchdog_s."""
@@ -264,7 +272,7 @@ class SerialHal:
             failsafe=bool(status & Status.FAILSAFE),
             watchdog_trips=self._trips.total,
             device_status=status,
-            loop_latency_s=None if t is None or t.latency_us >= 0xFFFE else t.latency_us * 1e-6,
+            loop_latency_s=None if t is None or t.latency_us == 0xFFFF else t.latency_us * 1e-6,
             temperature_c=None if t is None or status & Status.PRESSURE_FAULT else t.temperature_centi_c / 100.0,
         )
 
@@ -277,8 +285,8 @@ class SerialHal:
         except (serial.SerialException, OSError, ValueError) as e:
             self._ser = None
             raise LinkError(self.port, f"cannot open the port: {e}") from None
-        # a lone delimiter syncs the firmware's decoder on our first frame
-        self._write(b"\x00")
+        # Nothing is sent before the firmware speaks: the Uno resets when its port opens, and
+        # bytes that reach its bootloader only delay the start.
         if not initial:
             return  # the rest happens as telemetry comes (read() re-configures)
         start = self._clock()
@@ -430,9 +438,11 @@ class SerialHal:
             self._late += 1
 
     def _send_config(self) -> None:
+        # after a lone delimiter, so that a firmware decoder that starts (or restarted) in the
+        # middle of a frame of ours takes this one whole
         c = self._config
-        self._write(encode(Config(self._next_seq(), c.limit_low_counts, c.limit_high_counts,
-                                  c.watchdog_ms, c.failsafe_duty_bp, c.full_travel_ms)))
+        self._write(b"\x00" + encode(Config(self._next_seq(), c.limit_low_counts, c.limit_high_counts,
+                                             c.watchdog_ms, c.failsafe_duty_bp, c.full_travel_ms)))
 
     def _send_motor(self, duty_bp: int) -> None:
         if self._write(encode(Motor(self._next_seq(), duty_bp, self._telemetry_seq))):

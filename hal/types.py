@@ -14,7 +14,7 @@ class LinkStatus:
     """
 
     connected: bool            # the port is open (False while unplugged and reconnecting)
-    frames_ok: int             # valid telemetry frames received
+    frames_ok: int             # valid frames received (telemetry and info)
     frames_bad: int            # corrupted frames received (CRC, COBS, length, version, ...)
     frames_lost: int           # frames the device sent that never arrived intact (sequence gaps)
     frames_late: int           # telemetry that came after its sample had been declared missing
@@ -73,6 +73,11 @@ class Hal(Protocol):
 
     def command(self, voltage_v: float) -> None:
         """Motor voltage, V (positive pushes the piston out: more volume, the float rises)."""
+        ...
+
+    def drop_weight(self) -> None:
+        """Release the drop weight (the last resort: a burn wire or a release). Once; never
+        raises."""
         ...
 
     def failsafe(self) -> None:

@@ -14,6 +14,7 @@ from profiler.control import PidState, clamp, inner_voltage, pid_step
 from profiler.estimation import LinearFilter, depth_design, piston_design
 from profiler.executive import Event, Executive, State
 from profiler.mission import Mission
+from profiler.supervisor import Supervisor
 from profiler.tracking import TrackingController
 
 # A mission that names no controller gets ours ("tracking"); "pi" and "pid" are the paper's.
@@ -42,6 +43,7 @@ class Tick:
     d_mm: float
     saturated: bool
     events: tuple[Event, ...]
+    drop_weight: bool = False  # release the drop weight now (profiler.supervisor)
 
 
 def _valid(reading: float | None) -> float | None:
@@ -72,6 +74,10 @@ class Brain:
         self._last_t: float | None = None
         self._last_u = 0.0
         self.executive = Executive(mission, config)
+        self.supervisor = Supervisor(config)
+        self._hold_since: float | None = None
+        self._abort_t: float | None = None
+        self._dropped = False
 
     @property
     def finished(self) -> bool:
@@ -126,12 +132,23 @@ class Brain:
         cfg = self.config
         depth = _valid(sample.depth_m)
         piston = _valid(sample.piston_mm)
+        # Readings no sensor in working order gives are taken as missing.
+        out_of_range = ""
+        safety, (lo, hi) = cfg.safety, cfg.actuator.travel_mm
+        if depth is not None and not -safety.depth_range_margin_m <= depth <= 2 * cfg.limits.max_depth_m + 10:
+            out_of_range, depth = f"depth reading {depth:.3f} m is out of range", None
+        if piston is not None and not lo - safety.piston_range_margin_mm <= piston <= hi + safety.piston_range_margin_mm:
+            out_of_range = (out_of_range + "; " if out_of_range else "") + \
+                f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm"
+            piston = None
         z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
 
         neutral = (b_est + cfg.neutral_drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
+        faults = self._supervise(sample.t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
         decision = self.executive.step(sample.t_s, z_est, w_est, depth is not None,
-                                       piston_mm=x_est, piston_velocity_mm_s=v_est, neutral_mm=neutral)
+                                       piston_mm=x_est, piston_velocity_mm_s=v_est, neutral_mm=neutral,
+                                       piston_reading_mm=piston)
         dt = sample.t_s - self._last_t if self._last_t is not None else cfg.sensors.dt_s
         self._last_t = sample.t_s
         travel = cfg.actuator.travel_mm
@@ -189,7 +206,47 @@ class Brain:
             integrator = self._pid.integral_mm
         if decision.state == State.DONE:
             voltage = 0.0
+        voltage, piston_ref = self._open_loop(sample.t_s, decision.state, voltage, piston_ref)
         self._last_u = voltage
+        events = tuple(Event(sample.t_s, "fault", decision.state.value, decision.state.value,
+                             f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
+                             decision.segment) for f in faults) + tuple(self.executive.events)
+        drop = self.supervisor.drop_weight and not self._dropped and decision.state in (State.ABORT, State.ABORTED)
+        if drop:
+            self._dropped = True
+            events += (Event(sample.t_s, "drop_weight", decision.state.value, decision.state.value,
+                             "drop weight released: the piston cannot bring the float up", decision.segment),)
         return Tick(sample.t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
                     decision.target_depth_m, ref, integrator, decision.state.value, decision.segment,
-                    p, integrator, d, saturated, tuple(self.executive.events))
+                    p, integrator, d, saturated, events, drop)
+
+    def _supervise(self, t_s: float, depth: float | None, piston: float | None, z_est: float | None,
+                   w_est: float | None, neutral: float | None, x_est: float | None,
+                   out_of_range: str) -> list:
+        """Run the supervisor on this tick; its aborts reach the executive this very tick."""
+        state = self.executive.state
+        if state == State.HOLD:
+            self._hold_since = t_s if self._hold_since is None else self._hold_since
+        else:
+            self._hold_since = None
+        holding = self._hold_since is not None and t_s - self._hold_since > 60.0
+        faults = self.supervisor.check(
+            t_s, depth, piston, self._last_u, state.value, holding,
+            (self.depth_filter.rejected, self.piston_filter.rejected), z_est, w_est, neutral, x_est,
+            out_of_range)
+        for f in faults:
+            if f.abort:
+                self.executive.request_abort(f"{f.kind}: {f.reason}")
+        return faults
+
+    def _open_loop(self, t_s: float, state: State, voltage: float, piston_ref: float) -> tuple[float, float]:
+        """With the piston sensor at fault, full buoyancy open loop: the full voltage toward
+        the high stop for the full-travel time (and a half), then nothing (DESIGN.md §4)."""
+        if not self.supervisor.open_loop or state not in (State.ABORT, State.ABORTED):
+            return voltage, piston_ref
+        if self._abort_t is None:
+            self._abort_t = t_s
+        act = self.config.actuator
+        lo, hi = act.travel_mm
+        full_travel_s = 1.5 * (hi - lo) / act.max_speed_mm_s
+        return (act.max_voltage_v if t_s - self._abort_t < full_travel_s else 0.0), hi

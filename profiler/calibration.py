@@ -221,25 +221,26 @@ def neutral_from_hold(t_s: np.ndarray, depth_m: np.ndarray, piston_mm: np.ndarra
         raise ValueError("a window needs at least 5 samples over a positive time")
     w, phi, d1, d2 = _window(t_s)
     wphi = w * phi
-    area = float(np.sum(wphi))                       # int phi dt = T/2
-    z_bar = float(np.sum(wphi * z) / area)
-    dz = z - z_bar                                   # numerically kinder; int phi', phi'' = 0
-    mass = body.time_constant_s / body.gain_m_per_s_per_mm      # M, mm s²/m
-    damp = 1.0 / body.gain_m_per_s_per_mm                        # D, mm s/m
+    area_s = float(np.sum(wphi))                                  # int phi dt = T/2
+    z_bar_m = float(np.sum(wphi * z) / area_s)
+    dz_m = z - z_bar_m                             # numerically kinder; int phi', phi'' = 0
+    inertia_mm_s2_per_m = body.time_constant_s / body.gain_m_per_s_per_mm     # M = tau_b / K_b
+    damping_mm_s_per_m = 1.0 / body.gain_m_per_s_per_mm                       # D = 1 / K_b
     f = params.hover_damping_fraction
-    mean_x = float(np.sum(wphi * x) / area)
-    inertia = mass * float(np.sum(w * d2 * dz)) / area
-    damping_eq10 = -damp * float(np.sum(w * d1 * dz)) / area
-    neutral = mean_x + inertia + f * damping_eq10
+    mean_x_mm = float(np.sum(wphi * x) / area_s)
+    inertia_mm = inertia_mm_s2_per_m * float(np.sum(w * d2 * dz_m)) / area_s
+    damping_eq10_mm = -damping_mm_s_per_m * float(np.sum(w * d1 * dz_m)) / area_s
+    neutral_mm = mean_x_mm + inertia_mm + f * damping_eq10_mm
     # Sensor noise through the linear estimate (white, at the larger of configured / measured).
-    sx2 = max(sensors.piston_noise_mm ** 2, 0.5 * float(np.var(np.diff(x))))
-    sz2 = max(sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0,
-              0.5 * float(np.var(np.diff(z))))
-    noise = math.sqrt(sx2 * float(np.sum(wphi ** 2))
-                      + sz2 * float(np.sum((w * (mass * d2 - f * damp * d1)) ** 2))) / area
-    model = math.hypot(params.body_model_uncertainty * inertia, max(f, 1.0 - f) * damping_eq10)
-    return NeutralEstimate(neutral, math.hypot(noise, model), z_bar, float(t_s[0]), float(t_s[-1]),
-                           mean_x, inertia, f * damping_eq10, noise, model)
+    piston_var_mm2 = max(sensors.piston_noise_mm ** 2, 0.5 * float(np.var(np.diff(x))))
+    depth_var_m2 = max(sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0,
+                       0.5 * float(np.var(np.diff(z))))
+    noise_mm = math.sqrt(piston_var_mm2 * float(np.sum(wphi ** 2))
+                         + depth_var_m2 * float(np.sum((w * (inertia_mm_s2_per_m * d2
+                                                             - f * damping_mm_s_per_m * d1)) ** 2))) / area_s
+    model_mm = math.hypot(params.body_model_uncertainty * inertia_mm, max(f, 1.0 - f) * damping_eq10_mm)
+    return NeutralEstimate(neutral_mm, math.hypot(noise_mm, model_mm), z_bar_m, float(t_s[0]), float(t_s[-1]),
+                           mean_x_mm, inertia_mm, f * damping_eq10_mm, noise_mm, model_mm)
 
 
 class HoldEstimator:
@@ -359,10 +360,15 @@ class Calibrator:
     FAILED = "calibration_failed"
 
     def __init__(self, config: FloatConfig, depths_m: Sequence[float], brain: Supervised,
-                 log: EventLog | None = None):
+                 log: EventLog | None = None, hold_segments: Sequence[int] | None = None):
         self.config = config
         self.params = config.calibrate
         self.depths_m = tuple(depths_m)
+        # segment index of each depth's hold: 1, 3, 5, ... in calibration_mission_text's mission
+        holds = tuple(hold_segments) if hold_segments is not None else tuple(2 * i + 1 for i in range(len(depths_m)))
+        if len(holds) != len(self.depths_m):
+            raise ValueError("one hold segment per depth")
+        self._depth_of = {seg: i for i, seg in enumerate(holds)}
         self.brain = brain
         self.log = log
         self.results: list[PointResult] = []
@@ -392,17 +398,17 @@ class Calibrator:
             return
         seg = tick.segment
         p = self.params
-        if tick.state == "dive" and seg is not None:
+        if tick.state == "dive" and seg is not None and seg + 1 in self._depth_of:
             if seg != self._dive:
                 self._dive, self._dive_t0 = seg, tick.t_s
             elif tick.t_s - self._dive_t0 >= p.dive_timeout_s:
                 depth = tick.depth_est_m
-                self._fail(tick, f"could not reach {self.depths_m[seg // 2]:g} m within {p.dive_timeout_s:g} s"
+                self._fail(tick, f"could not reach {self.depths_m[self._depth_of[seg + 1]]:g} m within {p.dive_timeout_s:g} s"
                                  + (f" (at {depth:.2f} m)" if depth is not None else "")
                                  + ": a neutral position outside the piston's travel, or a fault?")
                 return
-        in_hold = tick.state == "hold" and seg is not None and seg % 2 == 1
-        if self._hold is not None and (not in_hold or seg // 2 != self._hold):
+        in_hold = tick.state == "hold" and seg in self._depth_of
+        if self._hold is not None and (not in_hold or self._depth_of[seg] != self._hold):
             # the hold ended without converging: the executive's own end, or an abort
             if self._hold not in self._done and tick.state not in ("abort", "aborted"):
                 self._fail(tick, f"no convergence at {self.depths_m[self._hold]:g} m within "
@@ -410,8 +416,7 @@ class Calibrator:
             self._hold, self._estimator = None, None
         if not in_hold:
             return
-        assert seg is not None
-        i = seg // 2
+        i = self._depth_of[seg]
         if i in self._done:
             return
         if self._hold is None:

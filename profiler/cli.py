@@ -74,6 +74,8 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--config", metavar="FLOAT.yaml")
     _calibrate_parser(sub)
     _log_tool_parsers(sub)
+    _sweep_parser(sub)
+    _identify_parser(sub)
     return p
 
 
@@ -505,6 +507,11 @@ def _report(args: argparse.Namespace) -> int:
           + (f"simulated, seed {rep.seed}" if rep.simulated else "on the float")
           + f", {rep.ticks} ticks")
     print_summary(rep, sys.stdout)
+    cal = contents.metadata.get("calibration")
+    if cal:
+        print(f"started calibrated ({cal.get('from', '?')}, {cal.get('file', '?')}): neutral piston "
+              f"{float(cal['neutral_piston_mm']):+.4f} mm at {float(cal['depth_m']):g} m, drift "
+              f"{float(cal['neutral_drift_mm_per_m']):+.4f} mm/m, uncertainty {float(cal['uncertainty_mm']):.4f} mm")
     for ev in rep.events:
         seg = f" in segment {ev['segment']}" if ev.get("segment") is not None else ""
         print(f"{ev['kind']} at {ev['t_s']:.2f} s{seg}: {ev.get('reason', '')}")
@@ -748,7 +755,13 @@ def _calibrate(args: argparse.Namespace) -> int:
             if progress is not None:
                 progress(tick)
 
-        outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None, on_tick=on_tick)
+        timer = None
+        if kind == "serial":
+            from profiler.timing import TickTimer
+
+            timer = TickTimer(config.sensors.dt_s)
+        outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None,
+                      on_tick=on_tick, timer=timer)
         if outcome.completed and calibrator.converged:
             result = calibrator.result()
             n = len(depths)
@@ -799,6 +812,287 @@ def _calibrate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# -- profiler sweep: one mission over many simulated plants (issue 9) -----------------------
+
+def _sweep_parser(sub: "argparse._SubParsersAction") -> None:
+    w = sub.add_parser("sweep", help="fly a mission over many simulated plants drawn from distributions, "
+                                     "in parallel (local processes or a Dask cluster), and summarise")
+    w.add_argument("mission", metavar="MISSION.yaml")
+    w.add_argument("--plants", required=True, metavar="SPEC.yaml",
+                   help="a plant file whose values may be distributions: {uniform: [LOW, HIGH]}, "
+                        "{loguniform: [LOW, HIGH]}, {normal: {mean: M, std: S, min: A, max: B}}, {choice: [A, B]}")
+    w.add_argument("--runs", type=int, default=100, help="number of runs (default 100)")
+    w.add_argument("--seed", type=int, default=0,
+                   help="sweep seed: run i's plant and sensor seed derive from it and i alone (default 0)")
+    w.add_argument("--workers", type=int, help="local worker processes (default: the CPUs available)")
+    w.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on this Dask cluster (tcp://HOST:8786) instead of local processes "
+                        "(the dask extra; profiler installed on the workers)")
+    w.add_argument("--out", metavar="DIR", help="results folder (default sweeps/<mission>-<UTC time>)")
+    w.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
+    w.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
+    w.add_argument("--logs", action="store_true", help="keep an MCAP log per run in DIR (default: none, faster)")
+    w.add_argument("--worst", type=int, default=3, metavar="N",
+                   help="plant files for the N worst completed runs per criterion, besides every aborted "
+                        "and failed one (default 3)")
+    w.add_argument("--quiet", action="store_true", help="no progress bar, print only the last line")
+
+
+@contextmanager
+def _sweep_progress(total: int, enabled: bool) -> Iterator[Callable[[object], None] | None]:
+    """A bar of runs done on stderr when it is a terminal and tqdm is installed; else None."""
+    if not enabled or not sys.stderr.isatty():
+        yield None
+        return
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        yield None
+        return
+    counts = {"aborted": 0, "failed": 0}
+    with tqdm(total=total, desc="sweep", unit="run", file=sys.stderr, leave=False, dynamic_ncols=True) as bar:
+        def update(result) -> None:
+            if result.status in counts:
+                counts[result.status] += 1
+            bar.set_postfix_str(f"aborted {counts['aborted']}, failed {counts['failed']}", refresh=False)
+            bar.update(1)
+
+        yield update
+
+
+def _dask_client(address: str):
+    """A Client to the cluster, whose workers must run this very code (InputError otherwise)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InputError("--scheduler needs dask.distributed, which is not installed: "
+                         "pip install 'profiler[dask]'") from None
+    from profiler.cli_sweep import code_fingerprint
+
+    try:
+        client = Client(address, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as e:
+        raise InputError(f"--scheduler {address}: cannot connect to the Dask scheduler: {e}") from None
+    try:
+        theirs = client.run(code_fingerprint)
+    except Exception as e:
+        client.close()
+        raise InputError(f"--scheduler {address}: the workers cannot run profiler ({type(e).__name__}: {e}): "
+                         "install the same profiler on them") from None
+    ours = code_fingerprint()
+    other = sorted(addr for addr, fp in theirs.items() if fp != ours)
+    if not theirs or other:
+        client.close()
+        raise InputError(f"--scheduler {address}: " + (
+            "the cluster has no workers" if not theirs else
+            f"{len(other)} of {len(theirs)} workers run other profiler code than this client "
+            f"(e.g. {other[0]}): install the same version on them"))
+    return client
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    import shlex
+
+    from profiler import sweep
+    from profiler.cli_sweep import code_fingerprint, run_one
+    from sim.plant import PlantConfig  # only the CLI may import the simulator
+
+    for name, low in (("runs", 1), ("seed", 0), ("worst", 0)):
+        if getattr(args, name) < low:
+            raise InputError(f"--{name} {getattr(args, name)}: must be >= {low}")
+    if args.scheduler and args.workers is not None:
+        raise InputError("--workers is for local runs; a Dask cluster (--scheduler) has its own workers")
+    workers = args.workers if args.workers is not None else len(os.sched_getaffinity(0))
+    if workers < 1:
+        raise InputError(f"--workers {workers}: must be >= 1")
+    config, config_text = load_config(args.config)
+    calibration = _load_calibration(args, config, config_text)
+    mission = load_mission(args.mission, config)
+    controller = build_brain(mission, config, calibration.file if calibration else None).controller
+    spec = sweep.load_spec(args.plants)
+    plans = sweep.plan_runs(spec, args.seed, args.runs)
+    sweep.check_plants(spec, plans, PlantConfig.model_validate)
+    out = Path(args.out) if args.out else \
+        Path("sweeps") / f"{mission.name}-{datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')}"
+    client = _dask_client(args.scheduler) if args.scheduler else None
+    try:
+        sweep.prepare_out(out)
+    except InputError:
+        if client is not None:
+            client.close()
+        raise
+
+    def plant_path(plan) -> Path:
+        return out / f"{sweep.run_name(plan.index, args.runs)}.plant.yaml"
+
+    def rerun(plan, path: Path) -> str:
+        extra = [*(["--config", args.config] if args.config else []),
+                 *(["--calibration", args.calibration] if args.calibration else [])]
+        return shlex.join(["profiler", "simulate", args.mission, "--plant", str(path),
+                           "--seed", str(plan.sensor_seed), *extra])
+
+    def header(plan) -> list[str]:
+        return [f"run {plan.index} of: profiler sweep {args.mission} --plants {args.plants} --seed {args.seed} "
+                f"(profiler {_version()})",
+                f"re-run it alone: {rerun(plan, plant_path(plan))}"]
+
+    inputs = sweep.SweepInputs(mission.text, mission.file, config_text,
+                               str(args.config) if args.config else "<default float configuration>",
+                               calibration.text if calibration else None,
+                               calibration.source if calibration else "", args.seed, str(args.plants))
+    jobs = [sweep.RunJob(p.index, p.sensor_seed, p.plant,  # the plant text goes into a run's log
+                         sweep.plant_yaml(p.plant, [*header(p)[:1], f"sensor seed {p.sensor_seed}"]), inputs,
+                         log_path=str(out / f"{sweep.run_name(p.index, args.runs)}.mcap")
+                         if args.logs and client is None else None,
+                         return_log=args.logs and client is not None) for p in plans]
+    if client is not None:
+        threads = client.nthreads()
+        where = f"Dask cluster {args.scheduler} ({len(threads)} workers, {sum(threads.values())} threads)"
+        execution = {"backend": "dask", "scheduler": args.scheduler, "workers": len(threads),
+                     "threads": sum(threads.values())}
+        runs = sweep.DaskRuns(client, run_one, jobs)
+    else:
+        where = f"{workers} local process{'es' if workers > 1 else ''}"
+        execution = {"backend": "local", "workers": workers}
+        runs = sweep.LocalRuns(run_one, jobs, workers)
+    if not args.quiet:
+        print(f"sweep {mission.name} over {args.plants}: {args.runs} runs, seed {args.seed}, controller "
+              f"{controller}, on {where}; results in {out}", flush=True)
+    results = []
+    interrupted = False
+    wall0 = time.perf_counter()
+    try:
+        with runs, _sweep_progress(len(jobs), not args.quiet) as progress:
+            try:
+                for result in runs:
+                    results.append(result)
+                    if progress is not None:
+                        progress(result)
+            except KeyboardInterrupt:  # stop: keep what has run, and what is running
+                interrupted = True
+                print("profiler sweep: interrupted: finishing the runs in progress (Ctrl-C again: "
+                      "drop them)", file=sys.stderr, flush=True)
+                try:
+                    results.extend(runs.stop())
+                except KeyboardInterrupt:
+                    pass
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if client is not None:
+            client.close()
+    wall = time.perf_counter() - wall0
+    meta = {"mission": mission.name, "mission_file": str(args.mission), "plants": str(args.plants),
+            "config": args.config, "calibration": calibration.source if calibration else None,
+            "controller": controller, "seed": args.seed, "runs": args.runs, "profiler": _version(),
+            "code_sha256": code_fingerprint(), "interrupted": interrupted}
+    summary = sweep.summarise(plans, results, spec, [(s.kind, s.describe()) for s in mission.segments],
+                              meta, worst=args.worst)
+    run_walls = [r.wall_s for r in results if math.isfinite(r.wall_s)]
+    summary["execution"] = {**execution, "wall_s": wall, "runs_per_s": len(results) / wall if wall > 0 else None,
+                            "run_wall_s_median": float(sorted(run_walls)[len(run_walls) // 2]) if run_walls else None,
+                            "run_wall_s_max": max(run_walls) if run_walls else None}
+    sweep.write_results(out, summary, plans, results, spec, len(mission.segments), header, rerun)
+    if not args.quiet:
+        for line in sweep.format_summary(summary):
+            print(line)
+        if summary["worst"]:
+            print(f"worst runs (plant files in {out}; each command re-runs one alone):")
+            shown = 12
+            for w in summary["worst"][:shown]:
+                print(f"  run {w['run']}: {'; '.join(w['why'])}")
+                print(f"    {w['command']}")
+            if len(summary["worst"]) > shown:
+                print(f"  ... and {len(summary['worst']) - shown} more in {out / 'summary.json'} (worst)")
+    logs = sum(1 for r in results if r.log_bytes is not None) if client is not None else \
+        (len(results) if args.logs else 0)
+    failed = summary["outcomes"]["failed"]
+    what = "INTERRUPTED" if interrupted else "done"
+    print(f"sweep {mission.name} {what}: {len(results)} of {args.runs} runs in {wall:.1f} s on {where} "
+          f"({len(results) / wall if wall > 0 else math.inf:.2f} runs/s); {summary['outcomes']['aborted']} aborted, "
+          f"{failed} failed; wrote {out / 'summary.json'}, {out / 'runs.csv'}, {len(summary['worst'])} plant files"
+          + (f", {logs} logs" if logs else ""))
+    if failed:
+        print(f"profiler sweep: {failed} runs failed with an error (a bug: their tracebacks are in "
+              f"{out / 'summary.json'} under failures)", file=sys.stderr)
+    return EXIT_ABORTED if interrupted else EXIT_INTERNAL if failed else EXIT_OK
+
+
+# -- profiler identify: the float's model from experiment logs (issue 7) ---------------------
+
+def _identify_parser(sub: "argparse._SubParsersAction") -> None:
+    i = sub.add_parser("identify", help="fit the float's model (eq. 9, 10) to the experiment trials "
+                                        "(actuator_step, piston_step) in run logs")
+    i.add_argument("logs", nargs="+", metavar="LOG.mcap")
+    i.add_argument("--out", metavar="MODEL.yaml",
+                   help="write the identified model: a plant file (simulate --plant) and a float "
+                        "configuration (--config)")
+    i.add_argument("--plot", metavar="FIT.png",
+                   help="figures of data and model like the paper's Figures 7 and 8, one per "
+                        "experiment: FIT-actuator.png, FIT-body.png (needs matplotlib)")
+    i.add_argument("--output", choices=("position", "velocity"), default="position",
+                   help="what the simulated model is fitted to: the measured position (piston, depth; "
+                        "the default, white sensor noise) or its centred differences (the paper's way)")
+    i.add_argument("--json", action="store_true", help="print every number as JSON instead of the report")
+
+
+def _identify(args: argparse.Namespace) -> int:
+    import json
+
+    from profiler import identify
+    from profiler.log import FLOAT_STATE, MISSION_EVENT
+
+    plot = None
+    if args.plot:
+        try:
+            from profiler import identify_plot as plot
+        except ModuleNotFoundError as e:
+            if (e.name or "").split(".")[0] != "matplotlib":
+                raise
+            print("profiler identify --plot: needs matplotlib, which is not installed: "
+                  "pip install 'profiler[plot]'", file=sys.stderr)
+            return EXIT_INPUT
+    logs = []
+    for path in args.logs:
+        contents = _read_run_log(path, FLOAT_STATE, MISSION_EVENT)
+        config, _ = _embedded(contents, need_mission=False)
+        logs.append((contents, config))
+    result = identify.identify(logs, output=args.output)
+    for problem in result.left_out + result.notes:
+        print(f"{problem}", file=sys.stderr)
+    if not sum(result.trial_counts.values()) and not result.left_out:
+        raise InputError([Problem("no experiment trials in this log (no trial_start / trial_end "
+                                  "events of actuator_step or piston_step segments: fly "
+                                  "missions/experiment-actuator.yaml and missions/experiment-body.yaml)",
+                                  path) for path in args.logs])
+    if result.actuator is None and result.body is None:
+        raise InputError(Problem(f"every trial was left out ({len(result.left_out)}): nothing to fit",
+                                 ", ".join(args.logs)))
+    for caution in identify.cautions(result):
+        print(f"profiler identify: warning: {caution}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(identify.as_dict(result), indent=1))
+    else:
+        print(identify.summary(result))
+    if args.out:
+        text = identify.model_yaml(result, "profiler identify " + " ".join(args.logs)
+                                   + f" --out {args.out}")
+        out = Path(args.out)
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(text)
+        except OSError as e:
+            raise InputError(Problem(f"cannot write the model: {e.strerror or e}", str(out))) from None
+        if not args.json:
+            print(f"wrote {out}: a plant file (profiler simulate --plant {out}) and a float "
+                  f"configuration (--config {out})")
+    if plot is not None:
+        for path in plot.save(result, args.plot):
+            if not args.json:
+                print(f"wrote {path}")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -810,6 +1104,10 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "calibrate":
             return _calibrate(args)
+        if args.command == "sweep":
+            return _sweep(args)
+        if args.command == "identify":
+            return _identify(args)
         if args.command in _LOG_TOOLS:
             return _LOG_TOOLS[args.command](args)
         raise AssertionError(args.command)

@@ -102,6 +102,22 @@ class CalibrateParams(Params):
         0.5, ge=0, le=1, description="share of eq. 10's linear damping a hovering float has: between 0 (quadratic drag, DESIGN §1) and 1 (eq. 10); the rest is counted as uncertainty")
 
 
+class Safety(Params):
+    """Thresholds of the safety supervisor (profiler.supervisor); README "Faults"."""
+
+    frozen_after_s: float = Field(0.5, gt=0, description="a noisy reading unchanged this long is frozen, s (2 mm noise on a 2 mm step: 25 equal samples happen about once in 1e10)")
+    depth_range_margin_m: float = Field(1.0, gt=0, description="a depth reading above the surface by more than this is out of range, m")
+    piston_range_margin_mm: float = Field(3.0, gt=0, description="a piston reading this far outside the travel is out of range, mm")
+    stall_window_s: float = Field(1.0, gt=0, description="command-versus-motion check window, s")
+    stall_min_move_mm: float = Field(2.0, gt=0, description="checked only when the actuator model moved the piston at least this much in the window, mm")
+    stall_fraction: float = Field(0.2, gt=0, lt=1, description="a piston that moved less than this share of what was asked is stalled")
+    neutral_window_s: float = Field(60.0, gt=0, description="the neutral estimate's rate is measured over this, s (while holding)")
+    max_neutral_rate_mm_per_min: float = Field(2.0, gt=0, description="abort when the neutral estimate moves faster while holding, mm/min (DESIGN §4's leak example: 0.5 mm/min)")
+    neutral_margin_mm: float = Field(1.0, ge=0, description="abort and drop the weight when the neutral position is this close to the high stop, mm")
+    not_rising_after_s: float = Field(30.0, gt=0, description="after an abort, drop the weight if the float is not rising by then, s")
+    rising_speed_m_s: float = Field(0.01, gt=0, description="... rising means faster upward than this, m/s")
+
+
 class FloatConfig(Params):
     """What the brain believes (`--config FLOAT.yaml`); every key optional."""
 
@@ -113,6 +129,7 @@ class FloatConfig(Params):
     neutral_drift_mm_per_m: float = Field(0.0, description="believed d x_n / dz, mm/m")
     estimation: Estimation = Estimation()
     tracking: Tracking = Tracking()
+    safety: Safety = Safety()
     paper: PaperGains = PaperGains()
     limits: Limits = Limits()
     settle: Settle = Settle()

@@ -102,7 +102,7 @@ class Executive:
         self._trial: ActuatorTrial | BodyTrial | None = None   # the experiment segment's trial
         self._trial_command = TrialCommand()
         self._trial_timeout_s: float | None = None
-        self._piston: tuple[float | None, float | None, float | None] = (None, None, None)
+        self._piston: tuple[float | None, ...] = (None, None, None, None)
         self.trials = 0                                         # trials begun so far
 
     # -- transitions -------------------------------------------------------------------
@@ -199,13 +199,14 @@ class Executive:
 
     def step(self, t_s: float, depth_m: float | None, velocity_m_s: float | None,
              depth_valid: bool, *, piston_mm: float | None = None,
-             piston_velocity_mm_s: float | None = None, neutral_mm: float | None = None) -> Decision:
+             piston_velocity_mm_s: float | None = None, neutral_mm: float | None = None,
+             piston_reading_mm: float | None = None) -> Decision:
         """Advance with this tick's estimates (depth_m None until a first reading). The
-        experiment segments also need the piston's (mm, mm/s) and the believed neutral piston
-        position at the current depth (mm)."""
+        experiment segments also need the piston's (mm, mm/s), the believed neutral piston
+        position at the current depth (mm) and this tick's piston reading (mm)."""
         self.events = []
         self._reset = False
-        self._piston = (piston_mm, piston_velocity_mm_s, neutral_mm)
+        self._piston = (piston_mm, piston_velocity_mm_s, neutral_mm, piston_reading_mm)
         self._trial_command = TrialCommand()
         cfg = self.config
         if depth_valid:
@@ -287,11 +288,11 @@ class Executive:
         """Step the experiment segment's trial; its marks become events; done once it is."""
         trial = self._trial
         assert trial is not None
-        x_mm, v_mm_s, neutral_mm = self._piston
+        x_mm, v_mm_s, neutral_mm, reading_mm = self._piston
         if isinstance(trial, ActuatorTrial):
             if self._trial_timeout_s is None:
                 self._trial_timeout_s = 3.0 * trial.expected_duration_s(self.config, x_mm) + 30.0
-            self._trial_command = trial.step(t_s, x_mm, v_mm_s)
+            self._trial_command = trial.step(t_s, x_mm, v_mm_s, reading_mm)
         else:
             self._trial_command = trial.step(t_s, depth_m, x_mm, neutral_mm)
         for kind, reason in trial.events:

@@ -5,8 +5,9 @@ position: no depth loop) and marks its start and end for `profiler identify`, wh
 data between the two marks (/mission/event kinds `trial_start` and `trial_end`).
 
 actuator_step (experiment 1, eq. 9): MOVE (the inner loop takes the piston to the start
-position), REST (0 V, rest_s), STEP (voltage_v until travel_mm travelled or end_margin_mm from
-an end stop), TAIL (0 V, tail_s). The trial is REST to TAIL: at rest, the step, at rest again.
+position), REST (0 V: SETTLE_BEFORE_MARK_S, then rest_s), STEP (voltage_v until travel_mm
+travelled, end_margin_mm from an end stop, or the piston stalls), TAIL (0 V, tail_s). The
+trial is the rest_s of REST to the end of TAIL: at rest, the step, at rest again.
 
 piston_step (experiment 2, eq. 10): REST (the inner loop holds from_mm, rest_s), STEP (it holds
 from_mm + step_mm) until the estimated depth is beyond stop_depth_m, above surface_stop_m, or
@@ -17,6 +18,7 @@ Reasons are words followed by key=value pairs (numbers with their unit in the ke
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 from profiler.config import FloatConfig
@@ -32,6 +34,18 @@ MOVE_SPEED_MM_S = 1.0
 MOVE_SETTLE_S = 0.5
 # The inner loop never aims closer than this to an end stop, mm.
 TRAVEL_MARGIN_MM = 1.0
+# At 0 V after the move, before the trial's mark: the piston stops (11 time constants of
+# eq. 9), so that the trial starts at rest, s.
+SETTLE_BEFORE_MARK_S = 1.0
+# A piston that covers less than this share of the believed speed over the last stall window
+# (the time for STALL_TRAVEL_MM at the believed speed, at least STALL_MIN_WINDOW_S) has
+# stalled: the trial ends, usually before the safety supervisor's own check aborts.
+STALL_SHARE = 0.35
+STALL_TRAVEL_MM = 3.0
+STALL_MIN_WINDOW_S = 0.5
+# During the step the trial watches the readings themselves, averaged over this many (the
+# piston filter may take a stopped piston's readings for outliers and coast on its model).
+READINGS_AVERAGED = 5
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,6 +76,13 @@ class ActuatorTrial:
         self._step_x0 = 0.0
         self._step_t0 = 0.0
         self._why = ""
+        self._outcome = "travelled"
+        self._marked = False
+        self._recent: deque[tuple[float, float]] = deque()   # (t_s, x_mm) over the stall window
+        self._readings: deque[float] = deque(maxlen=READINGS_AVERAGED)
+        speed = config.actuator.gain_mm_per_s_per_v * abs(spec.voltage_v)   # believed, mm/s
+        self._stall_window_s = max(STALL_MIN_WINDOW_S, STALL_TRAVEL_MM / speed)
+        self._stall_mm = STALL_SHARE * speed * self._stall_window_s
         self._label = f"actuator_step trial {number}"
 
     def expected_duration_s(self, config: FloatConfig, x_mm: float | None) -> float:
@@ -69,10 +90,14 @@ class ActuatorTrial:
         act = config.actuator
         move = abs(self._start_mm - (x_mm if x_mm is not None else 0.0)) / (0.25 * act.max_speed_mm_s)
         step = self.spec.travel_mm / (act.gain_mm_per_s_per_v * abs(self.spec.voltage_v))
-        return move + MOVE_SETTLE_S + self.spec.rest_s + step + self.spec.tail_s
+        return move + MOVE_SETTLE_S + SETTLE_BEFORE_MARK_S + self.spec.rest_s + step + self.spec.tail_s
 
-    def step(self, t_s: float, x_mm: float | None, v_mm_s: float | None) -> TrialCommand:
+    def step(self, t_s: float, x_mm: float | None, v_mm_s: float | None,
+             reading_mm: float | None = None) -> TrialCommand:
+        """One tick: the piston estimate (mm, mm/s) and this tick's piston reading (mm)."""
         self.events = []
+        if reading_mm is not None:
+            self._readings.append(reading_mm)
         spec = self.spec
         if self.phase == "move":
             if x_mm is None or v_mm_s is None:
@@ -86,22 +111,40 @@ class ActuatorTrial:
             if t_s - self._since < MOVE_SETTLE_S:
                 return TrialCommand(piston_ref_mm=self._start_mm)
             self.phase, self._phase_t0 = "rest", t_s
-            self.events.append((TRIAL_START, (
-                f"{self._label}: voltage_v={_num(spec.voltage_v)} start_mm={_num(self._start_mm)} "
-                f"travel_mm={spec.travel_mm:g} rest_s={spec.rest_s:g} tail_s={spec.tail_s:g}")))
         if self.phase == "rest":
-            if t_s - self._phase_t0 < spec.rest_s or x_mm is None:
+            resting = t_s - self._phase_t0
+            if not self._marked and resting >= SETTLE_BEFORE_MARK_S:
+                self._marked = True
+                self.events.append((TRIAL_START, (
+                    f"{self._label}: voltage_v={_num(spec.voltage_v)} start_mm={_num(self._start_mm)} "
+                    f"travel_mm={spec.travel_mm:g} rest_s={spec.rest_s:g} tail_s={spec.tail_s:g}")))
+            if resting < SETTLE_BEFORE_MARK_S + spec.rest_s or x_mm is None:
                 return TrialCommand(voltage_v=0.0)
             self.phase, self._phase_t0 = "step", t_s
             self._step_x0, self._step_t0 = x_mm, t_s
         if self.phase == "step":
             up = spec.voltage_v > 0
+            if self._readings:
+                x_mm = sum(self._readings) / len(self._readings)
             if x_mm is not None:
                 travelled = (x_mm - self._step_x0) * (1.0 if up else -1.0)
                 at_stop = x_mm >= self._hi - spec.end_margin_mm if up else x_mm <= self._lo + spec.end_margin_mm
-                if travelled >= spec.travel_mm or at_stop:
-                    why = (f"travelled {travelled:.2f} mm" if travelled >= spec.travel_mm else
-                           f"{spec.end_margin_mm:g} mm from the end stop after {travelled:.2f} mm")
+                why = None
+                if travelled >= spec.travel_mm:
+                    why, self._outcome = f"travelled {travelled:.2f} mm", "travelled"
+                elif at_stop:
+                    why, self._outcome = (f"{spec.end_margin_mm:g} mm from the end stop after "
+                                          f"{travelled:.2f} mm"), "end_margin"
+                else:
+                    self._recent.append((t_s, x_mm))
+                    while len(self._recent) > 1 and t_s - self._recent[1][0] >= self._stall_window_s:
+                        self._recent.popleft()   # keep the newest sample at least a window old
+                    t0, x0 = self._recent[0]
+                    progress = (x_mm - x0) * (1.0 if up else -1.0)
+                    if t_s - t0 >= self._stall_window_s and progress < self._stall_mm:
+                        why, self._outcome = (f"stalled: {progress:.2f} mm in the last {t_s - t0:.2f} s, "
+                                              f"after {travelled:.2f} mm"), "stalled"
+                if why is not None:
                     self._why = f"{why} in {t_s - self._step_t0:.2f} s"
                     self.phase, self._phase_t0 = "tail", t_s
             if self.phase == "step":
@@ -111,12 +154,12 @@ class ActuatorTrial:
                 return TrialCommand(voltage_v=0.0)
             self.phase = "done"
             self.done = f"{self._label}: {self._why}"
-            self.events.append((TRIAL_END, f"{self.done}; outcome=travelled"))
+            self.events.append((TRIAL_END, f"{self.done}; outcome={self._outcome}"))
         return TrialCommand(voltage_v=0.0)
 
     @property
     def started(self) -> bool:
-        return self.phase not in ("move",)
+        return self._marked
 
 
 class BodyTrial:

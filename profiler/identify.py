@@ -11,26 +11,31 @@ each trial; /float/state gives its input and output at every tick:
   the neutral position x_n is fitted too (the paper assumed 0).
 
 The fit is an output-error fit, as MATLAB's System Identification Toolbox makes one: the
-model is simulated from the measured input with its own initial conditions per trial
-(x_0, v_0; or z_0, w_0), exactly discretised (zero-order hold for u, first-order hold for x),
-and the sum of squared differences between the simulated and the measured output is
-minimised over all trials at once. The output is the measured position (piston x, depth z),
-not a velocity by finite differences: the sensors' noise is white on the position, while a
-centred difference makes it coloured and, at 50 Hz, some 35 times larger (0.3 mm of piston
-noise becomes 10.6 mm/s). Every parameter but the time constant enters the simulated output
+model is simulated from the measured input, exactly discretised (zero-order hold for u,
+first-order hold for x), with its own initial conditions per trial (x_0, the piston starting
+at rest, which the trial's second at 0 V before its mark ensures; or z_0 and w_0), and the
+sum of squared differences between the simulated and the measured output is minimised over
+all trials at once. The output is the measured position (piston x, depth z), not a velocity
+by finite differences: the sensors' noise is white on the position, while a centred
+difference makes it coloured and, at 50 Hz, some 35 times larger (0.3 mm of piston noise
+becomes 10.6 mm/s). Every parameter but the time constant enters the simulated output
 linearly, so the fit is separable (variable projection, Golub and Pereyra): for a time
 constant tau the others follow from one linear least-squares problem, and the residual norm
-is minimised over log(tau) by a grid and then scipy.optimize.minimize_scalar.
+is minimised over log(tau) by a grid and then scipy.optimize.minimize_scalar (bounded).
 
-Confidence intervals: the covariance of all the parameters (gain, time constant, neutral
-position and every initial condition) is s² (JᵀJ)⁻¹, with J the Jacobian of the simulated
-outputs at the solution (exact columns for the linear parameters, a central difference for
-the time constant) and s² the residual variance RSS / (N - p). This assumes white residuals;
-the interval is widened by sqrt((1 + rho) / (1 - rho)), rho the residuals' lag-1
-autocorrelation (the variance inflation of an AR(1) error), and given at 95 %
-(Student's t). With a good model the residuals are the sensor noise and nearly white; a
-structurally wrong model (the physical plant's quadratic drag) shows as rho near 1 and wide
-intervals, which is what they should say.
+Confidence intervals, 95 %, two of them, and the larger is the one quoted:
+- white residuals (what the toolbox reports): the covariance s² (JᵀJ)⁻¹, J the Jacobian of
+  the simulated outputs at the solution in the reported parameters (exact columns for the
+  linear ones, a central difference for the time constant), with every trial's initial
+  conditions eliminated (the Schur complement: exactly their block of the full covariance),
+  s² = RSS / (N - p), Student's t with N - p degrees of freedom;
+- clustered by trial (the sandwich B⁻¹ M B⁻¹, B = JᵀJ, M the sum over trials of the outer
+  products of each trial's score Jᵀr, times G / (G - 1); t with G - 1 degrees of freedom for
+  G trials): it allows any correlation of the residuals within a trial. That matters for the
+  body: the measured piston, its input, carries the sensor's noise, whose slow part the body
+  integrates twice (0.3 mm of noise moves the simulated depth by a few mm over 30 s, a random
+  walk the white interval knows nothing of), and for a structurally wrong model (the physical
+  plant's quadratic drag).
 
 Fit: 100 (1 - |y - y_hat| / |y - mean(y)|), MATLAB's normalised RMS (NRMSE) fit, per trial, on
 the fitted output (position or depth) and on the velocity (centred differences of the
@@ -71,9 +76,12 @@ class IdentifyLimits(Params):
     min_travel_mm: float = Field(
         5.0, gt=0, description="actuator: the piston must travel this far, mm (17 times the 0.3 mm noise)")
     stall_fraction: float = Field(
-        0.5, gt=0, lt=1, description="actuator: a piston slower than this share of its mean speed in the "
-                                     "last stall_window_s of the step stopped (an end stop or a stall)")
-    stall_window_s: float = Field(0.5, gt=0, description="actuator: see stall_fraction, s")
+        0.5, gt=0, lt=1, description="actuator: a piston slower than this share of its mean speed over "
+                                     "its last stall_travel_mm with the voltage on had stopped (an end "
+                                     "stop, a stall)")
+    stall_travel_mm: float = Field(
+        3.0, gt=0, description="actuator: see stall_fraction, mm (10 times the 0.3 mm noise: the "
+                               "speed over it is known to about 5 %)")
     surface_contact_m: float = Field(
         0.1, ge=0, description="body: a depth under this is the float at the surface, not free "
                                "motion; the trial is cut there, m")
@@ -185,6 +193,10 @@ def find_trials(contents: LogContents) -> Found:
             if outcome == "aborted":
                 left_out.append(_named(path, start, f"aborted: {ev.get('reason', '')}"))
                 continue
+            if outcome == "stalled":
+                left_out.append(_named(path, start, f"saturated: the piston stopped with the voltage "
+                                                    f"on ({ev.get('reason', '')})"))
+                continue
             experiment = _KIND_OF_STATE.get(start.get("from_state", ""))
             if experiment is None:
                 notes.append(_named(path, start, f"unknown experiment state {start.get('from_state')!r}"))
@@ -260,16 +272,17 @@ def _screen_actuator(trial: Trial, limits: IdentifyLimits, h: float) -> tuple[Tr
     if not travel >= limits.min_travel_mm:
         return None, (f"too short: the piston travelled {travel:.2f} mm (at least "
                       f"{limits.min_travel_mm:g} mm)")
-    window = max(3, round(limits.stall_window_s / h))
-    if len(on) >= 3 * window:
+    mean_speed = travel / duration
+    window_s = limits.stall_travel_mm / mean_speed
+    window = max(3, round(window_s / h))
+    if len(on) >= 2 * window:
         k = np.arange(len(trial.t_s))
-        mean_speed = travel / duration
         seg = on[-window:]
         sel = seg[ok[seg]]
         end_speed = abs(np.polyfit(k[sel] * h, x[sel], 1)[0]) if len(sel) > 2 else 0.0
         if end_speed < limits.stall_fraction * mean_speed:
             return None, (f"saturated: the piston stopped with the voltage on (at {x[sel].mean():+.1f} mm: "
-                          f"{end_speed:.2f} mm/s in the last {limits.stall_window_s:g} s against "
+                          f"{end_speed:.2f} mm/s over the last {window_s:.2g} s against "
                           f"{mean_speed:.2f} mm/s on average): an end stop or a stall")
     return trial, None
 
@@ -345,39 +358,53 @@ def _fill(values: np.ndarray) -> np.ndarray:
     return np.interp(k, k[ok], values[ok])
 
 
-def actuator_basis(u_v: np.ndarray, h_s: float, tau_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Unit responses of eq. 9 discretised exactly for u held over each period:
-    (x per unit gain, v per unit gain, x per unit v_0, v per unit v_0), x in mm for K_x in
-    mm/s per V and v_0 in mm/s. x_hat = x_0 + K_x x_u + v_0 x_v."""
+def held_response(u: np.ndarray, h_s: float, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(y, dy/dt) of dy/dt = v, tau dv/dt + v = u, from rest at 0, u held over each period
+    (zero-order hold), exactly: eq. 9 per unit gain (u in V, y in mm for K_x in mm/s per V)."""
     e = math.exp(-h_s / tau_s)
     a = tau_s * (1.0 - e)
-    v_u = lfilter([0.0, 1.0 - e], [1.0, -e], u_v)
-    dx = a * v_u[:-1] + (h_s - a) * u_v[:-1]
-    x_u = np.concatenate(([0.0], np.cumsum(dx)))
-    powers = e ** np.arange(len(u_v))
-    return x_u, v_u, tau_s * (1.0 - powers), powers
+    v = lfilter([0.0, 1.0 - e], [1.0, -e], u)
+    dy = a * v[:-1] + (h_s - a) * u[:-1]
+    return np.concatenate(([0.0], np.cumsum(dy))), v
 
 
-def body_basis(x_mm: np.ndarray, h_s: float, tau_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Unit responses of tau w' + w = r, z' = w, discretised exactly for r linear between
-    samples (first-order hold): (z, w) for r = x, for r = 1, and for a unit w_0."""
+def ramp_response(r: np.ndarray, h_s: float, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(y, dy/dt) of dy/dt = w, tau dw/dt + w = r, from rest at 0, r linear between samples
+    (first-order hold), exactly: eq. 10 per unit gain (r = x in mm, y in m for K_b in m/s
+    per mm)."""
     e = math.exp(-h_s / tau_s)
     a = tau_s * (1.0 - e)
-    n = len(x_mm)
+    m = np.diff(r) / h_s
+    s = r[1:] - e * r[:-1] - a * m
+    w = lfilter([1.0], [1.0, -e], np.concatenate(([0.0], s)))
+    dy = r[:-1] * h_s + m * (0.5 * h_s * h_s - tau_s * h_s) + (w[:-1] - r[:-1] + tau_s * m) * a
+    return np.concatenate(([0.0], np.cumsum(dy))), w
 
-    def response(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        m = np.diff(r) / h_s
-        s = r[1:] - e * r[:-1] - a * m
-        w = lfilter([1.0], [1.0, -e], np.concatenate(([0.0], s)))
-        dz = r[:-1] * h_s + m * (0.5 * h_s * h_s - tau_s * h_s) + (w[:-1] - r[:-1] + tau_s * m) * a
-        return np.concatenate(([0.0], np.cumsum(dz))), w
 
-    z_x, w_x = response(x_mm)
-    k = np.arange(n)
-    powers = e ** k
-    w_1 = 1.0 - powers
-    z_1 = k * h_s - tau_s * (1.0 - powers)
-    return z_x, w_x, z_1, w_1, tau_s * (1.0 - powers), powers
+def free_response(n: int, h_s: float, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(y, dy/dt) with no input from y = 0, dy/dt = 1: the unit initial velocity."""
+    powers = math.exp(-h_s / tau_s) ** np.arange(n)
+    return tau_s * (1.0 - powers), powers
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A fitted parameter and its 95 % intervals (half-widths): `ci95` assuming white
+    residuals (the Jacobian and the residual variance), `ci95_robust` clustered by trial (any
+    correlation within a trial); `ci95_max` is the larger, the one to quote."""
+
+    value: float
+    ci95: float
+    ci95_robust: float
+
+    @property
+    def ci95_max(self) -> float:
+        vals = [v for v in (self.ci95, self.ci95_robust) if math.isfinite(v)]
+        return max(vals) if vals else math.nan
+
+    @property
+    def relative_ci95(self) -> float:
+        return self.ci95_max / abs(self.value) if self.value else math.inf
 
 
 @dataclass(frozen=True)
@@ -388,15 +415,14 @@ class TrialFit:
     log: str
     samples: int
     t_s: np.ndarray
-    output: np.ndarray           # measured position or depth (NaN where missing)
+    output: np.ndarray           # measured position (piston mm) or depth (m), NaN where missing
     predicted: np.ndarray        # simulated
     velocity: np.ndarray         # centred differences of the measured output (NaN at the ends)
     predicted_velocity: np.ndarray
-    true_velocity: np.ndarray | None
-    fit_pct: float               # on the output
+    true_velocity: np.ndarray | None   # simulation: centred differences of the true piston, or w
+    fit_pct: float               # on the position or depth
     fit_velocity_pct: float      # on the centred-difference velocity (Figures 7, 8)
     fit_true_velocity_pct: float | None
-    initial: tuple[float, float]  # (x_0 mm, v_0 mm/s) or (z_0 m, w_0 m/s)
 
 
 @dataclass(frozen=True)
@@ -404,18 +430,20 @@ class ModelFit:
     """A first-order model fitted to the trials of one experiment."""
 
     experiment: str
-    gain: float                  # K_x mm/s per V, or K_b m/s per mm (a magnitude)
-    gain_ci95: float             # half-width of the 95 % interval
-    time_constant_s: float
-    time_constant_ci95_s: float
-    neutral_mm: float | None     # body: the fitted x_n, mm
-    neutral_ci95_mm: float | None
-    residual_rms: float          # mm or m
-    residual_lag1: float         # rho: lag-1 autocorrelation of the residuals
-    ci_widening: float           # sqrt((1 + rho) / (1 - rho)), at least 1
+    output: str                  # what was fitted: "position" (piston, depth) or "velocity"
+    gain: Estimate               # K_x mm/s per V, or K_b m/s per mm (a magnitude)
+    time_constant: Estimate      # s
+    neutral: Estimate | None     # body: x_n, mm
+    pressure: Estimate | None    # actuator: piston speed lost per metre of depth, mm/s per m
+    residual_rms: float          # in the output's unit (mm, m, mm/s, m/s)
+    residual_lag1: float         # lag-1 autocorrelation of the residuals
     samples: int
-    parameters: int
+    parameters: int              # with every trial's initial conditions
     trials: list[TrialFit] = field(default_factory=list)
+
+    @property
+    def time_constant_s(self) -> float:
+        return self.time_constant.value
 
     @property
     def fit_pct(self) -> float:
@@ -450,73 +478,115 @@ def centred_velocity(t_s: np.ndarray, y: np.ndarray) -> np.ndarray:
     return v
 
 
-def _lag1(residuals: list[np.ndarray]) -> float:
-    num = den = 0.0
-    for r in residuals:
-        r = r[np.isfinite(r)]
-        if len(r) > 1:
-            num += float(np.dot(r[1:], r[:-1]))
-            den += float(np.dot(r, r))
-    return num / den if den > 0 else 0.0
+def _project(ell: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """(a minus its projection on the columns of ell, Q, R) by Gram-Schmidt: ell has 0 to 2
+    columns (np.linalg.qr costs more than the rest of an evaluation)."""
+    if ell.shape[1] == 0:
+        return a, None, None
+    n1 = float(np.linalg.norm(ell[:, 0]))
+    q1 = ell[:, 0] / n1
+    if ell.shape[1] == 1:
+        q, r = q1[:, None], np.array([[n1]])
+    else:
+        r12 = float(q1 @ ell[:, 1])
+        v = ell[:, 1] - r12 * q1
+        n2 = float(np.linalg.norm(v))
+        q, r = np.column_stack([q1, v / n2]), np.array([[n1, r12], [0.0, n2]])
+    return a - q @ (q.T @ a), q, r
 
 
-class _Problem:
-    """The separable least-squares problem of one experiment (see the module docstring)."""
+class _Separable:
+    """The separable least-squares problem of one experiment (see the module docstring).
 
-    def __init__(self, experiment: str, trials: list[Trial]):
+    For a time constant tau the simulated output of trial i is G_i theta + L_i l_i: theta
+    the global linear parameters, l_i the trial's initial conditions:
+
+    - actuator: theta = (K_x[, K_z]), G = (response to u[, minus the response to the depth]),
+      l = (x_0) on the position; on the velocity no initial condition (from rest);
+    - body: theta = (K_b, c = K_b x_n), G = (minus the response to x, response to 1),
+      l = (z_0, w_0) on the depth, (w_0) on the velocity.
+
+    The initial conditions are eliminated trial by trial (Frisch-Waugh-Lovell: project each
+    trial's data and G_i on the complement of its L_i), so an evaluation costs one pass over
+    the samples, however many trials there are.
+    """
+
+    def __init__(self, experiment: str, trials: list[Trial], output: str, pressure: bool):
         self.experiment = experiment
+        self.output = output
+        self.pressure = pressure
         self.trials = trials
         self.h = [t.period_s for t in trials]
         if experiment == ACTUATOR:
             self.inputs = [t.voltage_v for t in trials]
-            self.outputs = [t.piston_mm for t in trials]
+            self.depths = [_fill(t.depth_m) for t in trials] if pressure else None
+            measured = [t.piston_mm for t in trials]
         else:
             self.inputs = [_fill(t.piston_mm) for t in trials]
-            self.outputs = [t.depth_m for t in trials]
+            self.depths = None
+            measured = [t.depth_m for t in trials]
+        self.positions = measured
+        self.outputs = measured if output == "position" else [
+            centred_velocity(t.t_s, y) for t, y in zip(trials, measured)]
         self.masks = [np.isfinite(y) for y in self.outputs]
-        self.y = np.concatenate([y[m] for y, m in zip(self.outputs, self.masks)])
-        self.n_global = 1 if experiment == ACTUATOR else 2   # K (and K x_n)
-        self.p = self.n_global + 2 * len(trials)             # + two initial conditions each
+        self.ys = [y[m] for y, m in zip(self.outputs, self.masks)]
+        self.n = int(sum(len(y) for y in self.ys))
 
-    def design(self, tau_s: float) -> tuple[np.ndarray, list[tuple]]:
-        """The linear model's matrix at tau (rows: the finite outputs) and the bases."""
-        rows = []
-        bases = []
-        n_tr = len(self.trials)
-        for i, (u, h, m) in enumerate(zip(self.inputs, self.h, self.masks)):
-            cols = np.zeros((len(u), self.p))
-            if self.experiment == ACTUATOR:
-                b = actuator_basis(u, h, tau_s)
-                cols[:, 0] = b[0]                      # K_x
-                cols[:, 1 + i] = 1.0                   # x_0
-                cols[:, 1 + n_tr + i] = b[2]           # v_0
-            else:
-                b = body_basis(u, h, tau_s)
-                cols[:, 0] = -b[0]                     # K_b (z from x)
-                cols[:, 1] = b[2]                      # c = K_b x_n
-                cols[:, 2 + i] = 1.0                   # z_0
-                cols[:, 2 + n_tr + i] = b[4]           # w_0
-            bases.append(b)
-            rows.append(cols[m])
-        return np.vstack(rows), bases
+    def responses(self, i: int, tau_s: float) -> tuple[list[tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, np.ndarray]]:
+        """([(position, velocity) per unit global parameter], (position, velocity) per unit
+        initial velocity) of trial i at tau."""
+        u, h = self.inputs[i], self.h[i]
+        if self.experiment == ACTUATOR:
+            per = [held_response(u, h, tau_s)]
+            if self.pressure:
+                y, v = held_response(self.depths[i], h, tau_s)
+                per.append((-y, -v))
+        else:
+            y, v = ramp_response(u, h, tau_s)
+            y1, v1 = ramp_response(np.ones(len(u)), h, tau_s)
+            per = [(-y, -v), (y1, v1)]
+        return per, free_response(len(u), h, tau_s)
 
-    def solve(self, tau_s: float) -> tuple[float, np.ndarray]:
-        a, _ = self.design(tau_s)
-        scale = np.linalg.norm(a, axis=0)
+    def columns(self, i: int, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(G_i, L_i) of trial i at tau, all samples."""
+        per, free = self.responses(i, tau_s)
+        k = 0 if self.output == "position" else 1
+        g = np.column_stack([r[k] for r in per])
+        n = len(self.inputs[i])
+        if self.experiment == ACTUATOR:
+            ell = np.ones((n, 1)) if self.output == "position" else np.zeros((n, 0))
+        else:
+            ell = np.column_stack([np.ones(n), free[0]]) if self.output == "position" else free[1][:, None]
+        return g, ell
+
+    def solve(self, tau_s: float) -> tuple[float, np.ndarray, list[np.ndarray]]:
+        """(RSS, theta, the initial conditions of each trial) at tau."""
+        g_t, y_t, parts = [], [], []
+        for i, (m, y) in enumerate(zip(self.masks, self.ys)):
+            g, ell = self.columns(i, tau_s)
+            g, ell = g[m], ell[m]
+            gp, q, r = _project(ell, g)
+            yp = y if q is None else y - q @ (q.T @ y)
+            g_t.append(gp)
+            y_t.append(yp)
+            parts.append((g, q, r, y))
+        gg, yy = np.vstack(g_t), np.concatenate(y_t)
+        scale = np.linalg.norm(gg, axis=0)
         scale[scale == 0] = 1.0
-        theta, *_ = np.linalg.lstsq(a / scale, self.y, rcond=None)
-        theta = theta / scale
-        r = a @ theta - self.y
-        return float(r @ r), theta
+        theta = np.linalg.lstsq(gg / scale, yy, rcond=None)[0] / scale
+        res = gg @ theta - yy
+        initials = [np.zeros(0) if q is None else np.linalg.solve(r, q.T @ (y - g @ theta))
+                    for g, q, r, y in parts]
+        return float(res @ res), theta, initials
 
     def tau_s(self, bounds: tuple[float, float]) -> float:
         lo, hi = math.log(bounds[0]), math.log(bounds[1])
-        grid = np.linspace(lo, hi, 41)
+        grid = np.linspace(lo, hi, 25)
         costs = [self.solve(math.exp(g))[0] for g in grid]
         i = int(np.argmin(costs))
         a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
         res = minimize_scalar(lambda g: self.solve(math.exp(g))[0], bounds=(a, b), method="bounded",
-                              options={"xatol": 1e-7})
+                              options={"xatol": 1e-6})
         return float(math.exp(res.x))
 
 
@@ -524,72 +594,119 @@ class _Problem:
 # beyond anything the trials could show.
 ACTUATOR_TAU_BOUNDS_S = (0.002, 5.0)
 BODY_TAU_BOUNDS_S = (0.2, 500.0)
+# The pressure term of the actuator (eq. 7) is fitted only when the trials' depths span this
+# much, m: otherwise it cannot be told from a gain error.
+PRESSURE_MIN_DEPTH_SPAN_M = 1.0
 
 
-def fit_model(experiment: str, trials: list[Trial]) -> ModelFit:
-    """Fit eq. 9 (ACTUATOR) or eq. 10 (BODY) to trials by output error (module docstring)."""
+def depth_span_m(trials: list[Trial]) -> float:
+    """How far apart the trials' depth readings are, m (0 when there are none)."""
+    z = np.concatenate([t.depth_m for t in trials]) if trials else np.array([])
+    z = z[np.isfinite(z)]
+    return float(z.max() - z.min()) if len(z) else 0.0
+
+
+def fit_model(experiment: str, trials: list[Trial], output: str = "position",
+              pressure: bool | None = None) -> ModelFit:
+    """Fit eq. 9 (ACTUATOR; with eq. 7's pressure term when `pressure`, by default when the
+    trials' depths span PRESSURE_MIN_DEPTH_SPAN_M) or eq. 10 (BODY) to the trials by output
+    error on the measured position (output "position") or on its centred differences
+    ("velocity", as the paper's toolbox fit). See the module docstring."""
     if not trials:
         raise ValueError("no trials to fit")
-    prob = _Problem(experiment, trials)
-    bounds = ACTUATOR_TAU_BOUNDS_S if experiment == ACTUATOR else BODY_TAU_BOUNDS_S
-    tau = prob.tau_s(bounds)
-    rss, theta = prob.solve(tau)
-    n_tr = len(trials)
-    # Jacobian in the reported parameters: the linear ones' columns, and d/dtau.
-    a, bases = prob.design(tau)
+    if output not in ("position", "velocity"):
+        raise ValueError(f"output must be 'position' or 'velocity', got {output!r}")
+    if experiment != ACTUATOR:
+        pressure = False
+    elif pressure is None:
+        pressure = depth_span_m(trials) >= PRESSURE_MIN_DEPTH_SPAN_M
+    prob = _Separable(experiment, trials, output, pressure)
+    tau = prob.tau_s(ACTUATOR_TAU_BOUNDS_S if experiment == ACTUATOR else BODY_TAU_BOUNDS_S)
+    rss, theta, initials = prob.solve(tau)
+    gain = float(theta[0])
+    neutral = float(theta[1]) / gain if experiment == BODY else None
+    k_out = 0 if output == "position" else 1
+    # The Jacobian in the reported parameters (K, tau, then x_n or K_z), each trial's rows
+    # projected on the complement of its initial conditions' columns: the Schur complement,
+    # whose inverse is the reported parameters' block of the whole covariance.
     d = 1e-4 * tau
-    a_plus, _ = prob.design(tau + d)
-    a_minus, _ = prob.design(tau - d)
-    j_tau = (a_plus @ theta - a_minus @ theta) / (2 * d)
-    if experiment == ACTUATOR:
-        gain = float(theta[0])
-        jac = np.column_stack([a[:, 0], j_tau, a[:, 1:]])
-        neutral = None
-    else:
-        gain, c = float(theta[0]), float(theta[1])
-        neutral = c / gain
-        # z = -K z_x + K x_n z_1 + ...: d/dK = -z_x + x_n z_1 = a0 + x_n a1, d/dx_n = K a1
-        jac = np.column_stack([a[:, 0] + neutral * a[:, 1], j_tau, gain * a[:, 1], a[:, 2:]])
-    n, p = len(prob.y), jac.shape[1]
-    dof = max(n - p, 1)
-    s2 = rss / dof
-    scale = np.linalg.norm(jac, axis=0)
-    scale[scale == 0] = 1.0
-    js = jac / scale
-    cov = np.linalg.pinv(js.T @ js) / np.outer(scale, scale) * s2
-    sigma = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    # Per-trial predictions and fits.
-    fits: list[TrialFit] = []
-    residuals = []
-    for i, (tr, b, h) in enumerate(zip(trials, bases, prob.h)):
-        y = prob.outputs[i]
+    j_rows, scores, residuals, fits = [], [], [], []
+    for i, tr in enumerate(trials):
+        m = prob.masks[i]
+        g, ell = prob.columns(i, tau)
+        g_p, ell_p = prob.columns(i, tau + d)
+        g_m, ell_m = prob.columns(i, tau - d)
+        l0 = initials[i]
+        pred_out = g @ theta + ell @ l0
+        dtau = ((g_p @ theta + ell_p @ l0) - (g_m @ theta + ell_m @ l0)) / (2 * d)
         if experiment == ACTUATOR:
-            x0, v0 = float(theta[1 + i]), float(theta[1 + n_tr + i])
-            pred = x0 + gain * b[0] + v0 * b[2]
-            pred_v = gain * b[1] + v0 * b[3]
-            true_v = None
-            if tr.true_piston_mm is not None:
-                true_v = centred_velocity(tr.t_s, tr.true_piston_mm)   # noise-free
-            initial = (x0, v0)
+            cols = [g[:, 0], dtau] + ([g[:, 1]] if pressure else [])
         else:
-            z0, w0 = float(theta[2 + i]), float(theta[2 + n_tr + i])
-            pred = z0 - gain * b[0] + gain * neutral * b[2] + w0 * b[4]
-            pred_v = -gain * b[1] + gain * neutral * b[3] + w0 * b[5]
-            true_v = tr.true_velocity_m_s
-            initial = (z0, w0)
-        vel = centred_velocity(tr.t_s, y)
-        residuals.append(np.where(np.isfinite(y), pred - y, np.nan))
-        fits.append(TrialFit(
-            tr.name, tr.log, int(np.sum(np.isfinite(y))), tr.t_s, y, pred, vel, pred_v, true_v,
-            fit_pct(y, pred), fit_pct(vel, pred_v),
-            fit_pct(true_v, pred_v) if true_v is not None else None, initial))
-    rho = _lag1(residuals)
-    widen = math.sqrt((1 + rho) / (1 - rho)) if 0 < rho < 1 else (1.0 if rho <= 0 else math.inf)
-    q = float(student_t.ppf(0.975, dof)) * widen
-    return ModelFit(
-        experiment, abs(gain), q * float(sigma[0]), tau, q * float(sigma[1]),
-        neutral, q * float(sigma[2]) if neutral is not None else None,
-        math.sqrt(rss / n), rho, widen, n, p, fits)
+            cols = [g[:, 0] + neutral * g[:, 1], dtau, gain * g[:, 1]]
+        jac = np.column_stack(cols)[m]
+        jm, _, _ = _project(ell[m], jac)
+        r = pred_out[m] - prob.ys[i]
+        j_rows.append(jm)
+        scores.append(jm.T @ r)
+        residuals.append(r)
+        fits.append(_trial_fit(prob, i, tau, theta, l0, k_out))
+    jj = np.vstack(j_rows)
+    k = jj.shape[1]
+    p = k + sum(len(v) for v in initials)
+    dof = max(prob.n - p, 1)
+    bread = np.linalg.pinv(jj.T @ jj)
+    ci = float(student_t.ppf(0.975, dof)) * np.sqrt(np.maximum(np.diag(bread * (rss / dof)), 0.0))
+    n_tr = len(trials)
+    if n_tr >= 2:
+        meat = sum(np.outer(s, s) for s in scores)
+        robust = n_tr / (n_tr - 1) * bread @ meat @ bread
+        ci_r = float(student_t.ppf(0.975, n_tr - 1)) * np.sqrt(np.maximum(np.diag(robust), 0.0))
+    else:
+        ci_r = np.full(k, math.nan)
+    est = [Estimate(v, float(a), float(b)) for v, a, b in zip(
+        [abs(gain), tau] + ([neutral] if experiment == BODY else [float(theta[1])] if pressure else []),
+        ci, ci_r)]
+    return ModelFit(experiment, output, est[0], est[1],
+                    est[2] if experiment == BODY else None,
+                    est[2] if experiment == ACTUATOR and pressure else None,
+                    math.sqrt(rss / prob.n), _lag1(residuals), prob.n, p, fits)
+
+
+def _trial_fit(prob: _Separable, i: int, tau: float, theta: np.ndarray, initial: np.ndarray,
+               k_out: int) -> TrialFit:
+    """Position and velocity of trial i under the model; the initial position of a velocity
+    fit (which does not have one) is the least-squares one."""
+    tr = prob.trials[i]
+    per, free = prob.responses(i, tau)
+    pos = sum(c * r[0] for c, r in zip(theta, per))
+    vel = sum(c * r[1] for c, r in zip(theta, per))
+    y = prob.positions[i]
+    if prob.experiment == BODY:
+        w0 = float(initial[1] if k_out == 0 else initial[0])
+        pos, vel = pos + w0 * free[0], vel + w0 * free[1]
+    ok = np.isfinite(y)
+    pos = pos + (float(initial[0]) if k_out == 0 else float(np.mean(y[ok] - pos[ok])))
+    measured_v = centred_velocity(tr.t_s, y)
+    if prob.experiment == ACTUATOR:
+        # the true velocity by the same centred differences, of the true and the simulated
+        # position: what the measured velocity would be without noise
+        true_v = centred_velocity(tr.t_s, tr.true_piston_mm) if tr.true_piston_mm is not None else None
+        model_v = centred_velocity(tr.t_s, pos)
+    else:
+        true_v, model_v = tr.true_velocity_m_s, vel
+    return TrialFit(
+        tr.name, tr.log, int(np.sum(ok)), tr.t_s, y, pos, measured_v, vel, true_v,
+        fit_pct(y, pos), fit_pct(measured_v, vel),
+        fit_pct(true_v, model_v) if true_v is not None else None)
+
+
+def _lag1(residuals: list[np.ndarray]) -> float:
+    num = den = 0.0
+    for r in residuals:
+        if len(r) > 1:
+            num += float(np.dot(r[1:], r[:-1]))
+            den += float(np.dot(r, r))
+    return num / den if den > 0 else 0.0
 
 
 # --------------------------------------------------------------------------- noise
@@ -633,10 +750,11 @@ class Identification:
     notes: list[Problem]          # trials cut, and other remarks
     base: FloatConfig             # the configuration the experiments ran with (first log's)
     trial_counts: dict[str, int] = field(default_factory=dict)   # found, per experiment
+    actuator_depth_span_m: float = 0.0
 
 
-def identify(logs: list[tuple[LogContents, FloatConfig]],
-             limits: IdentifyLimits = IdentifyLimits()) -> Identification:
+def identify(logs: list[tuple[LogContents, FloatConfig]], limits: IdentifyLimits = IdentifyLimits(),
+             output: str = "position") -> Identification:
     """Find, screen and fit the trials of all the logs (each with its embedded float
     configuration). Fits the experiments that have usable trials; the others are None."""
     usable: dict[str, list[Trial]] = {ACTUATOR: [], BODY: []}
@@ -657,15 +775,15 @@ def identify(logs: list[tuple[LogContents, FloatConfig]],
                 notes.append(Problem(f"{tr.name}: {why}", tr.log))
             usable[tr.experiment].append(kept)
     base = logs[0][1] if logs else FloatConfig()
-    actuator = fit_model(ACTUATOR, usable[ACTUATOR]) if usable[ACTUATOR] else None
-    body = fit_model(BODY, usable[BODY]) if usable[BODY] else None
+    actuator = fit_model(ACTUATOR, usable[ACTUATOR], output) if usable[ACTUATOR] else None
+    body = fit_model(BODY, usable[BODY], output) if usable[BODY] else None
     all_trials = usable[ACTUATOR] + usable[BODY]
     rate = 1.0 / float(np.median([t.period_s for t in all_trials])) if all_trials else None
     return Identification(
         [c.path for c, _ in logs], actuator, body,
-        piston_noise_mm(usable[ACTUATOR] + usable[BODY]),
+        piston_noise_mm(all_trials),
         depth_noise_m(usable[BODY], base.sensors.depth_resolution_m) if usable[BODY] else None,
-        rate, left_out, notes, base, counts)
+        rate, left_out, notes, base, counts, depth_span_m(usable[ACTUATOR]))
 
 
 # --------------------------------------------------------------------------- the model file
@@ -674,54 +792,69 @@ def _g(value: float, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
+def _pm(e: Estimate) -> str:
+    return f"+-{e.ci95_max:.2g} ({100 * e.relative_ci95:.2g} %)"
+
+
 def model_yaml(ident: Identification, command: str = "profiler identify") -> str:
     """MODEL.yaml: a plant file (`profiler simulate --plant`) that is also a float
     configuration (`--config`): only the keys both accept. What was not identified comes from
     the configuration the experiments ran with, and says so."""
     base = ident.base
     act, body = ident.actuator, ident.body
-    lines = ["# Identified by profiler identify (§3.2: first-order models, output-error fit) from:"]
+    lines = ["# The float's model, identified by profiler identify (§3.2: first-order models fitted",
+             "# by output error) from:"]
     lines += [f"#   {p}" for p in ident.logs]
-    lines += [f"# {command}", "# 95 % confidence intervals from the Jacobian and the residual variance,",
-              "# widened for the residuals' autocorrelation (profiler/identify.py).",
+    lines += [f"# with: {command}",
+              "# +-: 95 % intervals, the larger of the white-residual and the trial-clustered one",
+              "# (profiler/identify.py).",
               "model: identified", "actuator:"]
     lo, hi = base.actuator.travel_mm
     if act is not None:
-        lines += [f"  gain_mm_per_s_per_v: {_g(act.gain, 5)}      # K_x, +-{_g(act.gain_ci95, 2)}; "
-                  f"{len(act.trials)} trials, fit {act.fit_pct:.2f} % (position)",
-                  f"  time_constant_s: {_g(act.time_constant_s, 4)}          # tau_x, +-{_g(act.time_constant_ci95_s, 2)}"]
+        lines += [f"  gain_mm_per_s_per_v: {_g(act.gain.value, 5)}   # K_x {_pm(act.gain)}; "
+                  f"{len(act.trials)} trials, fit {act.fit_pct:.2f} % on the {act.output}",
+                  f"  time_constant_s: {_g(act.time_constant.value, 4)}   # tau_x {_pm(act.time_constant)}"]
+        if act.pressure is not None:
+            lines += [f"  # pressure load (eq. 7): {act.pressure.value:+.4g} mm/s per m of depth "
+                      f"+-{act.pressure.ci95_max:.2g}, fitted but not part of this model;",
+                      "  # the gain is the speed per volt at the surface"]
     else:
         lines += ["  # K_x, tau_x not identified (no usable actuator_step trials): the experiments' configuration",
                   f"  gain_mm_per_s_per_v: {base.actuator.gain_mm_per_s_per_v!r}",
                   f"  time_constant_s: {base.actuator.time_constant_s!r}"]
-    lines += [f"  max_voltage_v: {float(base.actuator.max_voltage_v)!r}              # not identified: the experiments' configuration",
-              f"  travel_mm: [{float(lo)!r}, {float(hi)!r}]           # idem",
+    lines += [f"  max_voltage_v: {float(base.actuator.max_voltage_v)!r}   # not identified: the experiments' configuration",
+              f"  travel_mm: [{float(lo)!r}, {float(hi)!r}]   # idem",
               "body:"]
     if body is not None:
-        lines += [f"  gain_m_per_s_per_mm: {_g(body.gain, 5)}     # K_b, +-{_g(body.gain_ci95, 2)}; "
-                  f"{len(body.trials)} trials, fit {body.fit_pct:.2f} % (depth)",
-                  f"  time_constant_s: {_g(body.time_constant_s, 4)}          # tau_b, +-{_g(body.time_constant_ci95_s, 2)}",
-                  f"neutral_offset_mm: {_g(body.neutral_mm or 0.0, 4)}           # x_n, +-{_g(body.neutral_ci95_mm or 0.0, 2)}, "
+        assert body.neutral is not None
+        lines += [f"  gain_m_per_s_per_mm: {_g(body.gain.value, 5)}   # K_b {_pm(body.gain)}; "
+                  f"{len(body.trials)} trials, fit {body.fit_pct:.2f} % on the {'depth' if body.output == 'position' else 'velocity'}",
+                  f"  time_constant_s: {_g(body.time_constant.value, 4)}   # tau_b {_pm(body.time_constant)}",
+                  f"neutral_offset_mm: {body.neutral.value:.4f}   # x_n +-{body.neutral.ci95_max:.2g}, taken "
                   "constant over the trials' depths"]
     else:
         lines += ["  # K_b, tau_b not identified (no usable piston_step trials): the experiments' configuration",
                   f"  gain_m_per_s_per_mm: {base.body.gain_m_per_s_per_mm!r}",
                   f"  time_constant_s: {base.body.time_constant_s!r}",
-                  f"neutral_offset_mm: {float(base.neutral_offset_mm)!r}"]
-    lines += [f"neutral_drift_mm_per_m: {float(base.neutral_drift_mm_per_m)!r}       # not identified: "
+                  f"neutral_offset_mm: {float(base.neutral_offset_mm)!r}   # not identified"]
+    lines += [f"neutral_drift_mm_per_m: {float(base.neutral_drift_mm_per_m)!r}   # not identified: "
               "the experiments' configuration (profiler calibrate at several depths measures it)"]
     s = base.sensors
     rate = ident.sample_rate_hz or s.rate_hz
-    pn = ident.piston_noise_mm if ident.piston_noise_mm is not None else s.piston_noise_mm
-    dn = ident.depth_noise_m if ident.depth_noise_m is not None else s.depth_noise_m
+    pn, dn = ident.piston_noise_mm, ident.depth_noise_m
     lines += ["sensors:",
-              f"  rate_hz: {float(round(rate, 6))!r}",
-              f"  depth_noise_m: {_g(dn, 3)}" + ("            # from the depth's second differences"
-                                                 if ident.depth_noise_m is not None else "   # not measured"),
-              f"  depth_resolution_m: {float(s.depth_resolution_m)!r}     # not identified: the experiments' configuration",
-              f"  piston_noise_mm: {_g(pn, 3)}" + ("            # from the piston's second differences"
-                                                  if ident.piston_noise_mm is not None else "   # not measured")]
+              f"  rate_hz: {float(round(rate, 6))!r}   # the logs' sample rate",
+              f"  depth_noise_m: {_g(dn, 3)}   # from the depth's second differences" if dn is not None
+              else f"  depth_noise_m: {float(s.depth_noise_m)!r}   # not measured: the experiments' configuration",
+              f"  depth_resolution_m: {float(s.depth_resolution_m)!r}   # not identified: the experiments' configuration",
+              f"  piston_noise_mm: {_g(pn, 3)}   # from the piston's second differences" if pn is not None
+              else f"  piston_noise_mm: {float(s.piston_noise_mm)!r}   # not measured: the experiments' configuration"]
     return "\n".join(lines) + "\n"
+
+
+def _estimate_dict(e: Estimate | None) -> dict | None:
+    return None if e is None else {"value": e.value, "ci95": e.ci95, "ci95_robust": e.ci95_robust,
+                                   "ci95_max": e.ci95_max}
 
 
 def as_dict(ident: Identification) -> dict:
@@ -729,49 +862,92 @@ def as_dict(ident: Identification) -> dict:
     def model(m: ModelFit | None) -> dict | None:
         if m is None:
             return None
-        out = {"gain": m.gain, "gain_ci95": m.gain_ci95, "time_constant_s": m.time_constant_s,
-               "time_constant_ci95_s": m.time_constant_ci95_s, "fit_pct": m.fit_pct,
-               "fit_velocity_pct": m.fit_velocity_pct, "fit_true_velocity_pct": m.fit_true_velocity_pct,
-               "residual_rms": m.residual_rms, "residual_lag1": m.residual_lag1,
-               "ci_widening": m.ci_widening, "samples": m.samples, "parameters": m.parameters,
-               "trials": [{"trial": t.name, "log": t.log, "samples": t.samples, "fit_pct": t.fit_pct,
-                           "fit_velocity_pct": t.fit_velocity_pct,
-                           "fit_true_velocity_pct": t.fit_true_velocity_pct,
-                           "initial": list(t.initial)} for t in m.trials]}
-        if m.neutral_mm is not None:
-            out |= {"neutral_mm": m.neutral_mm, "neutral_ci95_mm": m.neutral_ci95_mm}
-        return out
+        return {"output": m.output, "gain": _estimate_dict(m.gain),
+                "time_constant_s": _estimate_dict(m.time_constant),
+                "neutral_mm": _estimate_dict(m.neutral),
+                "pressure_mm_s_per_m": _estimate_dict(m.pressure),
+                "fit_pct": m.fit_pct, "fit_velocity_pct": m.fit_velocity_pct,
+                "fit_true_velocity_pct": m.fit_true_velocity_pct,
+                "residual_rms": m.residual_rms, "residual_lag1": m.residual_lag1,
+                "samples": m.samples, "parameters": m.parameters,
+                "trials": [{"trial": t.name, "log": t.log, "samples": t.samples, "fit_pct": t.fit_pct,
+                            "fit_velocity_pct": t.fit_velocity_pct,
+                            "fit_true_velocity_pct": t.fit_true_velocity_pct} for t in m.trials]}
     return {"logs": ident.logs, "actuator": model(ident.actuator), "body": model(ident.body),
             "piston_noise_mm": ident.piston_noise_mm, "depth_noise_m": ident.depth_noise_m,
             "sample_rate_hz": ident.sample_rate_hz, "trials_found": ident.trial_counts,
             "left_out": [str(p) for p in ident.left_out], "notes": [str(p) for p in ident.notes]}
 
 
+def cautions(ident: Identification) -> list[str]:
+    """What a user should know before trusting the model, in words (none: nothing to say)."""
+    out = []
+    for name, fit, kind in (("actuator", ident.actuator, "actuator_step"), ("body", ident.body, "piston_step")):
+        experiment = ACTUATOR if name == "actuator" else BODY
+        if fit is None:
+            found = ident.trial_counts.get(experiment, 0)
+            what = f"all {found} {kind} trials were left out" if found else f"no {kind} trials"
+            out.append(f"the {name} is not identified ({what}): a model file keeps the "
+                       f"experiments' configuration for it")
+            continue
+        for label, e in (("gain", fit.gain), ("time constant", fit.time_constant)):
+            if e.relative_ci95 > 0.2:
+                out.append(f"the {name}'s {label} is poorly determined (+-{100 * e.relative_ci95:.0f} % "
+                           f"at 95 %): more, longer or larger trials, or the model does not fit")
+        if fit.fit_pct < 90.0:
+            out.append(f"the {name}'s first-order model fits poorly ({fit.fit_pct:.1f} %): the "
+                       f"float may not be first order, or the trials are disturbed")
+        bound = ACTUATOR_TAU_BOUNDS_S if experiment == ACTUATOR else BODY_TAU_BOUNDS_S
+        if not 1.01 * bound[0] < fit.time_constant.value < 0.99 * bound[1]:
+            out.append(f"the {name}'s time constant {fit.time_constant.value:.3g} s is at the end of the "
+                       f"range searched {bound}: not identifiable from these trials")
+    act = ident.actuator
+    if act is not None and act.pressure is None:
+        out.append(f"the actuator trials' depths span {ident.actuator_depth_span_m:.2f} m (under "
+                   f"{PRESSURE_MIN_DEPTH_SPAN_M:g} m): the pressure load (eq. 7) is not fitted")
+    return out
+
+
 def summary(ident: Identification) -> str:
     """The report `profiler identify` prints."""
     out: list[str] = []
-    for m, title, unit_k, unit_y in (
-            (ident.actuator, "actuator, eq. 9: X(s)s = K_x / (tau_x s + 1) U(s)", "mm/s per V", "mm"),
-            (ident.body, "body, eq. 10: Z(s)s = -K_b / (tau_b s + 1) (X(s) - x_n)", "m/s per mm", "m")):
+
+    def row(name: str, e: Estimate, unit: str, paper: str, digits: int = 4) -> str:
+        rel = f" ({100 * e.relative_ci95:.2g} %)" if name in ("K_x", "tau_x", "K_b", "tau_b") else ""
+        return (f"  {name:<6} = {e.value:.{digits}g} {unit:<11} +-{e.ci95_max:.2g}{rel}   [white residuals "
+                f"+-{e.ci95:.2g}, clustered by trial +-{e.ci95_robust:.2g}]   paper {paper}")
+
+    for m in (ident.actuator, ident.body):
         if m is None:
             continue
-        paper = (0.444, 0.09) if m.experiment == ACTUATOR else (0.0156, 10.1)
-        k_name, t_name = ("K_x", "tau_x") if m.experiment == ACTUATOR else ("K_b", "tau_b")
-        out.append(f"{title}: {len(m.trials)} trials, {m.samples} samples")
-        out.append(f"  {k_name:<6} = {m.gain:.5g} {unit_k}  +- {m.gain_ci95:.2g} (95 %)   paper {paper[0]:g}")
-        out.append(f"  {t_name:<6} = {m.time_constant_s:.4g} s  +- {m.time_constant_ci95_s:.2g} (95 %)   paper {paper[1]:g}")
-        if m.neutral_mm is not None:
-            out.append(f"  x_n    = {m.neutral_mm:+.3f} mm  +- {m.neutral_ci95_mm:.2g} (95 %)   paper 0")
+        actuator = m.experiment == ACTUATOR
+        title = ("actuator, eq. 9: X(s)s = K_x / (tau_x s + 1) U(s)" if actuator and m.pressure is None else
+                 "actuator, eq. 7: X(s)s = (K_x U(s) - K_z Z(s)) / (tau_x s + 1)" if actuator else
+                 "body, eq. 10: Z(s)s = -K_b / (tau_b s + 1) (X(s) - x_n)")
+        out.append(f"{title}, fitted on the {m.output}: {len(m.trials)} trials, {m.samples} samples; "
+                   "+-: 95 %")
+        if actuator:
+            out.append(row("K_x", m.gain, "mm/s per V", "0.444", 5))
+            out.append(row("tau_x", m.time_constant, "s", "0.09"))
+            if m.pressure is not None:
+                out.append(row("K_z", m.pressure, "mm/s per m", "(neglected)", 3))
+        else:
+            out.append(row("K_b", m.gain, "m/s per mm", "0.0156"))
+            out.append(row("tau_b", m.time_constant, "s", "10.1"))
+            assert m.neutral is not None
+            out.append(row("x_n", m.neutral, "mm", "0 (assumed)", 3))
         true = m.fit_true_velocity_pct
-        out.append(f"  fit {m.fit_pct:.2f} % on the {'position' if m.experiment == ACTUATOR else 'depth'}, "
-                   f"{m.fit_velocity_pct:.1f} % on the velocity by centred differences"
+        where = "piston position" if actuator else "depth"
+        unit = ("mm" if actuator else "m") + ("/s" if m.output == "velocity" else "")
+        out.append(f"  fit {m.fit_pct:.2f} % on the {where}, {m.fit_velocity_pct:.1f} % on the velocity "
+                   "by centred differences"
                    + (f", {true:.2f} % on the true velocity" if true is not None else "")
-                   + f"; residual RMS {m.residual_rms:.3g} {unit_y}, lag-1 autocorrelation "
-                     f"{m.residual_lag1:.2f} (intervals widened x{m.ci_widening:.2f})")
-        out.append(f"  {'trial':<58} {'fit':>8} {'fit v':>7}" + (f" {'fit v true':>10}" if true is not None else ""))
+                   + f"; residual RMS {m.residual_rms:.3g} {unit}, lag-1 autocorrelation {m.residual_lag1:.2f}")
+        width = max(len(t.name) for t in m.trials)
+        out.append(f"  {'trial':<{width}} {'fit':>8} {'fit v':>7}" + (f" {'fit v true':>10}" if true is not None else ""))
         for t in m.trials:
-            tv = f" {t.fit_true_velocity_pct:9.2f} %" if t.fit_true_velocity_pct is not None else ""
-            out.append(f"  {t.name:<58} {t.fit_pct:6.2f} % {t.fit_velocity_pct:5.1f} %{tv}")
+            tv = f" {t.fit_true_velocity_pct:8.2f} %" if t.fit_true_velocity_pct is not None else ""
+            out.append(f"  {t.name:<{width}} {t.fit_pct:6.2f} % {t.fit_velocity_pct:5.1f} %{tv}")
     if ident.piston_noise_mm is not None or ident.depth_noise_m is not None:
         parts = []
         if ident.piston_noise_mm is not None:
@@ -783,7 +959,8 @@ def summary(ident: Identification) -> str:
     return "\n".join(out)
 
 
-__all__ = ["ACTUATOR", "BODY", "Found", "Identification", "IdentifyLimits", "ModelFit", "Trial",
-           "TrialFit", "actuator_basis", "as_dict", "body_basis", "centred_velocity", "depth_noise_m",
-           "find_trials", "fit_model", "fit_pct", "identify", "model_yaml", "parse_reason",
-           "piston_noise_mm", "screen", "summary"]
+__all__ = ["ACTUATOR", "BODY", "Estimate", "Found", "Identification", "IdentifyLimits", "ModelFit",
+           "Trial", "TrialFit", "as_dict", "cautions", "centred_velocity", "depth_noise_m",
+           "depth_span_m", "find_trials", "fit_model", "fit_pct", "free_response", "held_response",
+           "identify", "model_yaml", "parse_reason", "piston_noise_mm", "ramp_response", "screen",
+           "summary"]

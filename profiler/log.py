@@ -136,7 +136,7 @@ _TIMING_FIELDS = (
 )
 _LINK_FIELDS = (
     _T_S,
-    _Field("frames_ok", "number", "valid telemetry frames received"),
+    _Field("frames_ok", "number", "valid frames received (telemetry and info)"),
     _Field("frames_bad", "number", "corrupted frames received (CRC, COBS, length, version)"),
     _Field("frames_lost", "number", "frames the board sent that never arrived intact (sequence gaps)"),
     _Field("frames_late", "number", "telemetry that came after its sample was declared missing"),

@@ -70,6 +70,9 @@ class LogHal:
     def command(self, voltage_v: float) -> None:
         self.voltages_v.append(voltage_v)
 
+    def drop_weight(self) -> None:
+        """Nothing to release in a replay."""
+
     def failsafe(self) -> None:
         """Nothing to drive: a replay moves no float."""
 

@@ -86,6 +86,8 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
                 brain.request_abort(reason)
             tick = brain.tick(sample)
             hal.command(tick.voltage_v)
+            if tick.drop_weight:
+                hal.drop_weight()
             ticks += 1
             if timer is not None:
                 tt = timer.commanded(getattr(hal, "received_s", None), sample.missing)

@@ -111,9 +111,35 @@ class LinkSilence(Fault):
     duration_s: float | None = _duration()
 
 
+class PistonNoiseBurst(Fault):
+    """The piston transmitter gets much noisier: extra Gaussian noise of std_mm."""
+
+    kind: Literal["piston_noise_burst"]
+    at_s: float = _at()
+    duration_s: float | None = _duration()
+    std_mm: float = Field(3.0, gt=0, description="extra noise standard deviation, mm")
+
+
+class SampleCorrupt(Fault):
+    """Corrupted samples through the HAL: both readings are NaN while active."""
+
+    kind: Literal["sample_corrupt"]
+    at_s: float = _at()
+    duration_s: float | None = _duration()
+
+
+class DensityLayer(Fault):
+    """A sudden density layer: x_n jumps by neutral_step_mm at at_s (negative: denser water,
+    the float is lighter and neutral with less piston out)."""
+
+    kind: Literal["density_layer"]
+    at_s: float = _at()
+    neutral_step_mm: float = Field(description="jump of the neutral piston position, mm")
+
+
 AnyFault = Annotated[
     Union[DepthDropout, DepthFrozen, DepthSpike, DepthDrift, PistonFrozen, PistonStall, Leak,
-          LinkSilence],
+          LinkSilence, PistonNoiseBurst, SampleCorrupt, DensityLayer],
     Field(discriminator="kind"),
 ]
 

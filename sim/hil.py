@@ -64,7 +64,7 @@ class HilRig:
         self.board = board
         self.speed = speed
         self.step_s = step_s
-        self._plant = _warm_plant(plant)
+        self._plant = _warm_plant(plant, step_s)
         self._sensors = Sensors(plant.sensors, plant.faults, np.random.default_rng(seed))
         self._state: PlantState = self._plant.initial_state()
         self._harness, self._firmware = Path(harness), Path(firmware)
@@ -90,6 +90,11 @@ class HilRig:
     @property
     def port(self) -> str:
         return str(self._link) if self._link is not None else self._pty
+
+    @property
+    def pty(self) -> str:
+        """The pseudo-terminal itself (it changes at each replug; `port` does not)."""
+        return self._pty
 
     @property
     def state(self) -> PlantState:
@@ -122,7 +127,11 @@ class HilRig:
         ours.settimeout(10.0)
         self._rfile = ours.makefile("r", encoding="ascii", newline="\n")
         self._wfile = ours.makefile("w", encoding="ascii", newline="\n")
-        self._read_pty_line()
+        try:
+            self._read_pty_line()
+        except BaseException:
+            self.close()
+            raise
         self._thread = threading.Thread(target=self._run, name="hil-rig", daemon=True)
         self._thread.start()
 
@@ -254,3 +263,45 @@ def _direction(direction: str) -> str:
     if direction not in ("rx", "tx"):
         raise ValueError(f"direction must be 'rx' (host to board) or 'tx' (board to host), got {direction!r}")
     return direction
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m sim.hil`: the emulated board on a pty until Ctrl-C, for `profiler run --port`."""
+    import argparse
+    import signal
+    import sys
+    import tempfile
+
+    from hal.errors import InputError
+    from sim.virtual_arduino import load_plant
+
+    ap = argparse.ArgumentParser(prog="python -m sim.hil", description="The firmware in simavr on a "
+                                 "pseudo-terminal, against the simulated plant, until Ctrl-C.")
+    ap.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
+    ap.add_argument("--link", metavar="PATH", help="a stable symlink to the pty (default: a temporary one)")
+    ap.add_argument("--speed", type=float, default=1.0, help="x real time (default 1; 0: as fast as it goes)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    try:
+        plant = load_plant(args.plant)
+    except InputError as e:
+        print(e, file=sys.stderr)
+        return 2
+    build()
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    with tempfile.TemporaryDirectory() as tmp, \
+            HilRig(plant, seed=args.seed, speed=args.speed, link=args.link or Path(tmp) / "ttyUNO") as rig:
+        print(f"the emulated board is on {rig.port} (pty {rig.pty}); Ctrl-C to stop", flush=True)
+        while not stop.wait(1.0):
+            if rig.error is not None:
+                raise rig.error
+            s = rig.state
+            print(f"t {rig.t_s:8.1f} s  depth {s.depth_m:6.3f} m  piston {s.piston_mm:+6.2f} mm  "
+                  f"duty {rig.duty_bp / 100:+7.2f} %", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -72,6 +72,10 @@ class PlantConfig(Params):
     neutral_drift_mm_per_m: float = Field(
         0.0, description="d in x_n(z) = neutral_offset_mm + d z, mm/m (hull deformation, §1; 0 in eq. 10)")
     sensors: SensorParams = Field(default_factory=SensorParams, description="§2, §4.2")
+    drop_weight_mm: float = Field(
+        30.0, ge=0, description="the drop weight's buoyancy as piston travel, mm: released, x_n moves in "
+                                "by this much; 30 mm (about 420 g at 14 cm³/mm) is more than the half travel, "
+                                "so the float rises with the piston stuck fully in")
     water: WaterParams = Field(default_factory=WaterParams, description="the water column")
     initial: InitialParams = Field(default_factory=InitialParams, validate_default=True,
                                    description="state at t = 0")

@@ -9,14 +9,14 @@ does not shift the noise of the samples after it.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from hal.params import SensorParams
 from hal.types import Sample
-from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike,
-                        Fault, LinkSilence, PistonFrozen)
+from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, Fault, LinkSilence, PistonFrozen, PistonNoiseBurst, SampleCorrupt)
 
 _BATCH = 4096  # normals per draw; even, so that each sample's pair comes from one batch
 
@@ -24,7 +24,8 @@ _BATCH = 4096  # normals per draw; even, so that each sample's pair comes from o
 class Sensors:
     """Turns the true depth (m) and piston position (mm) into a Sample."""
 
-    def __init__(self, params: SensorParams, faults: Sequence[Fault], rng: np.random.Generator):
+    def __init__(self, params: SensorParams, faults: Sequence[Fault], rng: np.random.Generator,
+                 fault_rng: np.random.Generator | None = None):
         self._rng = rng
         self._depth_noise_m = params.depth_noise_m
         self._resolution_m = params.depth_resolution_m
@@ -37,8 +38,12 @@ class Sensors:
         self._drifts = [f for f in faults if isinstance(f, DepthDrift)]
         self._piston_frozen = [f for f in faults if isinstance(f, PistonFrozen)]
         self._silences = [f for f in faults if isinstance(f, LinkSilence)]
+        self._bursts = [f for f in faults if isinstance(f, PistonNoiseBurst)]
+        self._corrupt = [f for f in faults if isinstance(f, SampleCorrupt)]
+        # A burst's noise comes from a stream of its own, so the other noise stays the same.
+        self._burst_rng = fault_rng if fault_rng is not None else np.random.default_rng(1)
         self._faulty = bool(self._dropouts or self._depth_frozen or self._spikes or self._drifts
-                            or self._piston_frozen or self._silences)
+                            or self._piston_frozen or self._silences or self._bursts or self._corrupt)
         self._spent_spikes: set[int] = set()
         self._held: dict[int, float] = {}          # id(fault) -> frozen reading
         self._last_depth_m: float | None = None    # last depth reading that was not None
@@ -77,6 +82,9 @@ class Sensors:
                 self._spent_spikes.add(i)
                 d_m += f.magnitude_m
         depth_reading: float | None = self._hold(self._depth_frozen, t_s, d_m, self._last_depth_m)
+        for f in self._bursts:
+            if f.active(t_s):
+                p_mm += f.std_mm * float(self._burst_rng.standard_normal())
         p_mm = self._hold(self._piston_frozen, t_s, p_mm, self._last_piston_mm)
         if any(f.active(t_s) for f in self._dropouts):
             depth_reading = None
@@ -85,6 +93,8 @@ class Sensors:
         self._last_piston_mm = p_mm
         if any(f.active(t_s) for f in self._silences):
             return Sample(t_s, None, None, missing=True)
+        if any(f.active(t_s) for f in self._corrupt):
+            return Sample(t_s, math.nan, math.nan)
         return Sample(t_s, depth_reading, p_mm)
 
     def _hold(self, faults: list, t_s: float, value: float, last: float | None) -> float:

@@ -2,6 +2,7 @@
 (DESIGN.md §3): each `read()` after the first advances the plant by one sample period."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ import numpy as np
 from hal.errors import HalError
 from hal.types import Sample, Truth
 from sim.plant import PlantConfig, PlantState, make_plant
+from sim.faults import TIME_TOLERANCE_S, DensityLayer
 from sim.sensors import Sensors
 
 
@@ -23,7 +25,12 @@ class SimHal:
     def __init__(self, config: PlantConfig, seed: int = 0):
         self.config = config
         self._plant = make_plant(config)   # identified or physical, as the plant file says
-        self._sensors = Sensors(config.sensors, config.faults, np.random.default_rng(seed))
+        self._sensors = Sensors(config.sensors, config.faults, np.random.default_rng(seed),
+                                np.random.default_rng([seed, 1]))
+        # Sudden changes of x_n, applied between periods: density layers and the drop weight.
+        self._steps = sorted((f.at_s, f.neutral_step_mm) for f in config.faults
+                             if isinstance(f, DensityLayer))
+        self.drop_weight_released = False
         self._period_s = 1.0 / config.sensors.rate_hz
         self._max_voltage_v = config.actuator.max_voltage_v
         self._state: PlantState = self._plant.initial_state()
@@ -52,6 +59,8 @@ class SimHal:
         if tick:
             state = self._state = self._plant.step(state, self._voltage_v, self._period_s,
                                                    tick * self._period_s)
+            while self._steps and self._steps[0][0] <= state.t_s + TIME_TOLERANCE_S:
+                state = self._shift_neutral(self._steps.pop(0)[1])
         return self._sensors.measure(state.t_s, state.depth_m, state.piston_mm)
 
     def command(self, voltage_v: float) -> None:
@@ -63,6 +72,17 @@ class SimHal:
             raise ValueError(f"voltage_v must be finite, got {voltage_v!r}")
         if not self._failsafe:
             self._voltage_v = min(max(voltage_v, -self._max_voltage_v), self._max_voltage_v)
+
+    def _shift_neutral(self, step_mm: float) -> PlantState:
+        self._state = dataclasses.replace(self._state, leak_offset_mm=self._state.leak_offset_mm + step_mm)
+        return self._state
+
+    def drop_weight(self) -> None:
+        """Release the drop weight: the float loses drop_weight_mm of piston-equivalent
+        weight, x_n moves inward by that much (it rises). Once; never raises."""
+        if not self.drop_weight_released and not self._closed:
+            self.drop_weight_released = True
+            self._shift_neutral(-self.config.drop_weight_mm)
 
     def failsafe(self) -> None:
         """+max_voltage_v from now on: piston out to its stop, full buoyancy (the firmware's

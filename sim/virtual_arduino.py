@@ -38,23 +38,25 @@ from sim.sensors import Sensors
 STANDARD_GRAVITY_M_S2 = 9.80665
 
 
-_PLANTS: dict[PlantConfig, object] = {}
+_PLANTS: dict[tuple[PlantConfig, float], object] = {}
 
 
-def _warm_plant(config: PlantConfig):
+def _warm_plant(config: PlantConfig, step_s: float | None = None):
     """The plant of a configuration, shared (a plant is stateless apart from its caches) and
-    warmed up: the first crossing of each contact (leaving the surface, the end stops) builds
-    caches that take up to half a second, which would stall a real-time board."""
-    plant = _PLANTS.get(config)
+    warmed up for steps of step_s (default: the sensor period): the first crossing of each
+    contact (leaving the surface, the end stops) with a new step builds caches that take up
+    to half a second, which would stall a real-time board."""
+    step_s = 1.0 / config.sensors.rate_hz if step_s is None else step_s
+    key = (config, step_s)
+    plant = _PLANTS.get(key)
     if plant is None:
-        plant = make_plant(config)  # identified or physical, as the plant file says
+        plant = next((p for (c, _), p in _PLANTS.items() if c == config), None) or make_plant(config)
         s = plant.initial_state()
         max_v = config.actuator.max_voltage_v
-        period = 1.0 / config.sensors.rate_hz
         for voltage_v, duration_s in ((0.0, 0.1), (-max_v, 8.0), (max_v, 12.0), (0.0, 0.1)):
-            for _ in range(round(duration_s / period)):
-                s = plant.step(s, voltage_v, period)
-        _PLANTS[config] = plant
+            for _ in range(round(duration_s / step_s)):
+                s = plant.step(s, voltage_v, step_s)
+        _PLANTS[key] = plant
     return plant
 
 
@@ -341,3 +343,61 @@ def wait_for_port(path: str, timeout_s: float = 5.0) -> None:
             raise TimeoutError(f"{path} did not appear within {timeout_s} s")
         time.sleep(0.01)
 
+
+
+def load_plant(path: str | None) -> PlantConfig:
+    """A plant file (InputError with the place when it is wrong), or the default plant."""
+    if path is None:
+        return PlantConfig()
+    from hal.errors import InputError, Problem
+
+    import yaml
+    try:
+        text = Path(path).read_text()
+        data = yaml.safe_load(text) or {}
+        return PlantConfig.model_validate(data)
+    except (OSError, yaml.YAMLError, ValueError) as e:
+        raise InputError(Problem(str(e).splitlines()[0], path)) from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m sim.virtual_arduino`: the virtual board on a pty until Ctrl-C."""
+    import argparse
+    import signal
+    import sys
+    import tempfile
+
+    from hal.errors import InputError
+
+    ap = argparse.ArgumentParser(prog="python -m sim.virtual_arduino", description="A virtual I/O "
+                                 "board on a pseudo-terminal, against the simulated plant, until Ctrl-C.")
+    ap.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
+    ap.add_argument("--link", metavar="PATH", help="a stable symlink to the pty (default: a temporary one)")
+    ap.add_argument("--speed", type=float, default=1.0, help="x real time (default 1)")
+    ap.add_argument("--lockstep", action="store_true", help="run as fast as the host answers")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    try:
+        plant = load_plant(args.plant)
+    except InputError as e:
+        print(e, file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    with tempfile.TemporaryDirectory() as tmp, \
+            VirtualArduino(plant, seed=args.seed, speed=args.speed, lockstep=args.lockstep,
+                           link=args.link or Path(tmp) / "ttyVIRTUAL") as dev:
+        print(f"the virtual board is on {dev.port}; Ctrl-C to stop", flush=True)
+        while not stop.wait(1.0):
+            if dev.error is not None:
+                raise dev.error
+            s = dev.state
+            print(f"t {dev.t_s:8.1f} s  depth {s.depth_m:6.3f} m  piston {s.piston_mm:+6.2f} mm  "
+                  f"duty {dev.firmware.duty_bp / 100:+7.2f} %{'  FAILSAFE' if dev.firmware.failsafe else ''}",
+                  flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

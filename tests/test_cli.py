@@ -3,6 +3,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
@@ -149,16 +150,22 @@ class FakeHal:
 
     def __init__(self, fail_at: int | None = None):
         self.k, self.fail_at, self.failsafe_called, self.voltages = 0, fail_at, False, []
+        self.rng = np.random.default_rng(0)
+        self.dropped = False
 
     def read(self):
         if self.k == self.fail_at:
             raise RuntimeError("boom")
-        s = Sample(10.0 + self.k * 0.02, 1.0, 0.0)  # HAL time need not start at 0
+        # HAL time need not start at 0; readings as noisy as the configuration says.
+        s = Sample(10.0 + self.k * 0.02, 1.0 + self.rng.normal(0, 0.002), self.rng.normal(0, 0.3))
         self.k += 1
         return s
 
     def command(self, voltage_v):
         self.voltages.append(voltage_v)
+
+    def drop_weight(self):
+        self.dropped = True
 
     def failsafe(self):
         self.failsafe_called = True
@@ -191,6 +198,7 @@ def test_fly_rebases_time_and_completes():
     assert outcome.completed and log.states[0][0] == 0.0
     assert outcome.duration_s == pytest.approx(5.0)
     assert not hal.failsafe_called and len(hal.voltages) == len(log.states)
+    assert not hal.dropped  # never on a healthy float
 
 
 def test_an_exception_in_the_loop_commands_the_failsafe():
@@ -210,6 +218,8 @@ def test_a_stop_request_aborts_to_the_surface():
     assert not outcome.completed
     assert log.events[1][1] == "abort" and log.events[1][4] == "stopped by SIGINT"
     assert log.events[-1][1] == "surfaced"
+    # ... and since it does not rise at full buoyancy, the supervisor lets the weight go.
+    assert hal.dropped and any(e[1] == "drop_weight" for e in log.events)
 
 
 def test_sigint_on_a_running_simulation_surfaces_and_exits_3(tmp_path):

@@ -8,7 +8,6 @@ unplugged cable) it runs on at `speed` times real time. Waits are on conditions 
 timeouts, never fixed sleeps.
 """
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -246,7 +245,7 @@ def test_an_untrustworthy_link_aborts_and_the_float_surfaces(tmp_path, board, ca
     assert code == 3, out
     assert f"ABORTED (surfaced after abort: {reason}" in out
     events = read_log(log).topic("/mission/event")
-    assert [e["kind"] for e in events][-2:] == ["abort", "surfaced"]
+    assert [e["kind"] for e in events if e["kind"] != "fault"][-2:] == ["abort", "surfaced"]
     assert board.state.depth_m < 0.2
     assert board.firmware.configured  # configured again after a restart
 
@@ -422,3 +421,21 @@ def test_firmware_model_watchdog_and_limits():
     frames = Decoder(synced=True).feed(out)
     t = next(f for f in frames if isinstance(f, Telemetry))
     assert t.rx_bad == 1 and t.status & Status.LIMIT_LOW and t.ack_seq == 1
+
+
+def test_run_shows_a_live_status_line_on_a_terminal(tmp_path, monkeypatch, capsys):
+    import io
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    term = Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    m, f = files(tmp_path, mission="name: short\nsegments:\n  - hold: {depth_m: 0.2, duration_s: 1}\n"
+                                   "  - surface: {}\n", config="surface_duration_s: 0.5\n")
+    assert main(["run", str(m), "--hal", "sim", "--config", str(f), "--log", str(tmp_path / "r.mcap")]) == 0
+    shown = term.getvalue()
+    assert "\rt " in shown and "hold 1/2" in shown and "late " in shown
+    assert shown.endswith("\r")  # the line is cleared before the summary
+    assert "mission short completed" in capsys.readouterr().out

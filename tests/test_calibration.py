@@ -1,0 +1,331 @@
+"""Neutral-buoyancy calibration (issue 4): the estimator, the calibration file, `profiler
+calibrate` on plants whose neutral position the brain is not told, and runs that start from a
+calibration."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hal.errors import InputError
+from hal.params import BodyParams, SensorParams
+from profiler.calibration import (CalibrationFile, CalibrationPoint, apply_calibration, calibration_text,
+                                  fit_line, load_calibration, neutral_from_hold, parse_calibration,
+                                  write_atomically)
+from profiler.cli import main
+from profiler.config import CalibrateParams, FloatConfig
+from profiler.executive import Executive, State
+from profiler.log import read_log
+from profiler.mission import parse_mission
+from profiler.yamlfile import parse
+from sim.plant import IdentifiedPlant, PlantConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
+QUIET = SensorParams(depth_noise_m=0.0, depth_resolution_m=0.0, piston_noise_mm=0.0)
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    p = tmp_path / name
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(text)
+    return p
+
+
+def check_log(path: Path) -> None:
+    if not CHECK_LOG.exists():
+        pytest.skip(f"{CHECK_LOG} not found (shared/ is beside the repository)")
+    r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), "--sim"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def eq10_flight(neutral_mm: float, drift_mm_per_m: float = 0.0, seconds: float = 60.0):
+    """The identified plant (exact) at 2 m, the piston driven along a slow sine around
+    neutral: the float moves by several centimetres, far from a steady state."""
+    plant = IdentifiedPlant(PlantConfig.model_validate({
+        "neutral_offset_mm": neutral_mm, "neutral_drift_mm_per_m": drift_mm_per_m, "water": {"bottom_m": 50.0},
+        "initial": {"depth_m": 2.0, "piston_mm": neutral_mm + 2.0 * drift_mm_per_m}}))
+    s = plant.initial_state()
+    t, z, x, xn = [0.0], [s.depth_m], [s.piston_mm], [plant.neutral_piston_mm(s)]
+    for k in range(1, int(seconds * 50) + 1):
+        ref = neutral_mm + 2.0 * drift_mm_per_m + 0.8 * np.sin(0.25 * k * 0.02)
+        s = plant.step(s, float(np.clip(15.44 * (ref - s.piston_mm), -14, 14)), 0.02, k * 0.02)
+        t.append(s.t_s), z.append(s.depth_m), x.append(s.piston_mm), xn.append(plant.neutral_piston_mm(s))
+    return np.array(t), np.array(z), np.array(x), np.array(xn)
+
+
+# -- the estimator ---------------------------------------------------------------------------
+
+def test_the_estimator_is_exact_on_eq10_however_the_float_moves():
+    t, z, x, _ = eq10_flight(3.3)
+    assert np.ptp(z) > 0.05 and np.ptp(x) > 1.5          # nowhere near a steady state
+    exact = CalibrateParams(hover_damping_fraction=1.0)   # the plant is eq. 10, damping and all
+    e = neutral_from_hold(t, z, x, BodyParams(), QUIET, exact)
+    assert e.neutral_mm == pytest.approx(3.3, abs=2e-3)
+    # the mean piston position alone is far off: the inertia and damping terms carry it
+    assert abs(e.mean_piston_mm - 3.3) > 10 * abs(e.neutral_mm - 3.3)
+    # the default counts half the damping and says how unsure that leaves it
+    d = neutral_from_hold(t, z, x, BodyParams(), QUIET, CalibrateParams())
+    assert abs(d.neutral_mm - 3.3) <= d.uncertainty_mm
+    assert d.model_mm > 0 and d.noise_mm < 1e-3
+
+
+def test_with_a_drift_it_finds_the_neutral_position_at_the_mean_depth():
+    t, z, x, xn = eq10_flight(-2.0, drift_mm_per_m=0.5)
+    e = neutral_from_hold(t, z, x, BodyParams(), QUIET, CalibrateParams(hover_damping_fraction=1.0))
+    assert e.neutral_mm == pytest.approx(-2.0 + 0.5 * e.depth_m, abs=2e-3)
+
+
+def test_the_uncertainty_is_the_noise_propagated_and_shrinks_with_the_window():
+    rng = np.random.default_rng(7)
+    n = 50 * 120
+    t = np.arange(n) * 0.02
+    z = 2.0 + 0.002 * rng.standard_normal(n)
+    x = 1.25 + 0.3 * rng.standard_normal(n)
+    sensors = SensorParams()
+    us, errs = [], []
+    for seconds in (20, 60, 120):
+        m = t <= seconds
+        e = neutral_from_hold(t[m], z[m], x[m], BodyParams(), sensors, CalibrateParams())
+        us.append(e.uncertainty_mm)
+        errs.append(e.neutral_mm - 1.25)
+        # the sin² window's noise gain: sigma sqrt(3 / (2 N)) for N samples
+        assert e.noise_mm == pytest.approx(0.3 * np.sqrt(3.0 / (2 * m.sum())), rel=0.15)
+    assert us[0] > us[1] > us[2]
+    assert all(abs(err) < 3 * u for err, u in zip(errs, us))
+
+
+def test_the_line_through_several_depths_and_one_depth_keeps_the_prior_slope():
+    pts = [CalibrationPoint(depth_m=z, neutral_piston_mm=1.0 + 0.4 * z, uncertainty_mm=0.02, hold_s=30,
+                            window_s=25) for z in (1.0, 2.5, 4.0)]
+    n, slope, u, u_slope = fit_line(pts, 1.0, 0.0)
+    assert (n, slope) == (pytest.approx(1.4), pytest.approx(0.4))
+    assert 0 < u < 0.02 and 0 < u_slope < 0.02
+    n1, slope1, u1, _ = fit_line(pts[1:2], 2.0, 0.3)
+    assert (n1, slope1, u1) == (pytest.approx(2.0 - 0.15), 0.3, pytest.approx(0.02))
+
+
+# -- the calibration file ---------------------------------------------------------------------
+
+def test_a_calibration_file_round_trips_and_refers_the_neutral_to_the_surface(tmp_path):
+    cal = CalibrationFile(depth_m=2.0, neutral_piston_mm=1.83, neutral_drift_mm_per_m=0.25, uncertainty_mm=0.05)
+    path = tmp_path / "cal.yaml"
+    write_atomically(path, calibration_text(cal, ["a comment"]))
+    back, text = load_calibration(path)
+    assert back == cal and text.startswith("# a comment\n")
+    assert back.neutral_at(4.0) == pytest.approx(2.33) and back.surface_neutral_mm == pytest.approx(1.33)
+    cfg = apply_calibration(FloatConfig(), back)
+    assert (cfg.neutral_offset_mm, cfg.neutral_drift_mm_per_m) == (pytest.approx(1.33), 0.25)
+    assert os.listdir(tmp_path) == ["cal.yaml"]   # no temporary file left
+
+
+def test_a_failed_write_leaves_the_old_file(tmp_path, monkeypatch):
+    path = write(tmp_path, "cal.yaml", "old\n")
+
+    def boom(*_):
+        raise OSError("disk full")
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(OSError):
+        write_atomically(path, "new\n")
+    assert path.read_text() == "old\n" and os.listdir(tmp_path) == ["cal.yaml"]
+
+
+@pytest.mark.parametrize("text, where", [
+    ("depth_m: 2\nneutral_piston_mm: 1.0\nuncertainty_mm: -0.1\n", "3:1: uncertainty_mm"),
+    ("depth_m: 2\nneutral_piston_mm: 1.0\nuncertainty_mm: 0.1\ndrift: 3\n", "4:1: unknown key 'drift'"),
+    ("depth_m: 2\nneutral_piston_mm: [1]\nuncertainty_mm: 0.1\n", "2:1: neutral_piston_mm"),
+    ("depth_m: 2\nneutral_piston_mm: 1\n  uncertainty_mm: 0.1\n", "YAML syntax error"),
+    ("- 1\n", "1:1: a calibration file must be a mapping"),
+])
+def test_calibration_file_errors_are_placed(text, where):
+    with pytest.raises(InputError) as e:
+        parse_calibration(parse(text, "cal.yaml"))
+    assert any(where in str(p) for p in e.value.problems), e.value
+
+
+# -- profiler calibrate --------------------------------------------------------------------
+
+def calibrate(tmp_path, plant: str, *extra: str, config: str | None = None):
+    args = ["calibrate", "--plant", str(write(tmp_path, "plant.yaml", plant)), "--out", str(tmp_path / "cal.yaml"),
+            "--log", str(tmp_path / "cal.mcap")]
+    if config is not None:
+        args += ["--config", str(write(tmp_path, "float.yaml", config))]
+    return main(args + list(extra))
+
+
+def test_calibrate_finds_an_offset_it_is_not_told(tmp_path, capsys):
+    plant = "neutral_offset_mm: 3.2\nneutral_drift_mm_per_m: 0.3\n"
+    assert calibrate(tmp_path, plant, "--seed", "3") == 0
+    out = capsys.readouterr().out
+    assert "calibrated at 2 m" in out and "wrote" in out
+    cal, _ = load_calibration(tmp_path / "cal.yaml")
+    assert cal.depth_m == 2.0 and cal.neutral_drift_mm_per_m == 0.0     # one depth: the prior
+    assert cal.neutral_piston_mm == pytest.approx(3.2 + 0.3 * 2.0, abs=0.1)
+    assert 0 < cal.uncertainty_mm <= FloatConfig().calibrate.target_uncertainty_mm
+    assert cal.points[0].hold_s <= 120
+    log = tmp_path / "cal.mcap"
+    check_log(log)
+    contents = read_log(log)
+    kinds = [e["kind"] for e in contents.topic("/mission/event")]
+    assert "calibrated" in kinds and kinds[-1] == "segment_done"
+    assert contents.metadata["run"]["command"] == "calibrate"
+    assert "calibration-result.yaml" in contents.attachments and "calibration.yaml" not in contents.attachments
+    assert contents.topic("/float/state")[-1]["state"] == "done"
+
+
+def test_calibrate_at_two_depths_measures_the_drift(tmp_path):
+    plant = "model: physical\nneutral_offset_mm: -1.5\nneutral_drift_mm_per_m: -0.4\n"
+    assert calibrate(tmp_path, plant, "--depth", "1", "4", "--quiet") == 0
+    cal, _ = load_calibration(tmp_path / "cal.yaml")
+    assert cal.depth_m == 1.0 and len(cal.points) == 2
+    # the physical plant's own hull and pressure terms are linear in depth, 0 by default
+    assert cal.neutral_drift_mm_per_m == pytest.approx(-0.4, abs=0.05)
+    assert cal.neutral_piston_mm == pytest.approx(-1.9, abs=0.1)
+
+
+def test_no_convergence_exits_4_and_leaves_the_old_file(tmp_path, capsys):
+    old = write(tmp_path, "cal.yaml", "depth_m: 2\nneutral_piston_mm: 0.5\nuncertainty_mm: 0.05\n").read_text()
+    assert calibrate(tmp_path, "neutral_offset_mm: 1.0\n", config="calibrate: {hold_timeout_s: 15}\n") == 4
+    err = capsys.readouterr().err
+    assert "FAILED: no convergence at 2 m within 15 s" in err and "left untouched" in err
+    assert (tmp_path / "cal.yaml").read_text() == old
+    events = read_log(tmp_path / "cal.mcap").topic("/mission/event")
+    assert "calibration_failed" in [e["kind"] for e in events]
+
+
+def test_a_float_that_cannot_hold_the_depth_exits_4(tmp_path, capsys):
+    # a fast leak during the hold: the neutral position leaves the piston's travel and the
+    # float sinks away (to the bottom, where it stays: surfacing is not confirmed)
+    plant = "neutral_offset_mm: 3.2\nfaults:\n  - {kind: leak, at_s: 40, rate_mm_per_min: 60}\n"
+    assert calibrate(tmp_path, plant, config="surface_timeout_s: 60\n") == 4
+    err = capsys.readouterr().err
+    assert "FAILED: could not hold 2 m" in err and "surfacing not confirmed" in err
+    assert not (tmp_path / "cal.yaml").exists()
+
+
+def test_an_abort_exits_3_and_writes_nothing(tmp_path, capsys):
+    plant = "neutral_offset_mm: 1.0\nfaults:\n  - {kind: depth_dropout, at_s: 45, duration_s: 5}\n"
+    assert calibrate(tmp_path, plant) == 3
+    err = capsys.readouterr().err
+    assert "ABORTED" in err and "no depth reading" in err
+    assert not (tmp_path / "cal.yaml").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--depth", "0.25"], "must be deeper than"),
+    (["--depth", "150"], "beyond the float configuration's max_depth_m"),
+    (["--depth", "1", "1.05"], "closer than 0.1 m"),
+    (["--hal", "serial", "--plant", "p.yaml"], "--plant is the simulated float"),
+    (["--hal", "sim", "--port", "/dev/ttyX"], "--port is the board's serial port"),
+    (["--port", "/nonexistent/tty"], "cannot open the port"),
+])
+def test_calibrate_bad_input_exits_2_with_nothing_started(tmp_path, capsys, args, message):
+    log = tmp_path / "x.mcap"
+    assert main(["calibrate", *args, "--out", str(tmp_path / "c.yaml"), "--log", str(log)]) == 2
+    assert message in capsys.readouterr().err
+    assert not log.exists() and not (tmp_path / "c.yaml").exists()
+
+
+def test_calibrate_over_the_serial_link(tmp_path, capsys):
+    from sim.virtual_arduino import VirtualArduino
+
+    cfg = write(tmp_path, "f.yaml", "surface_duration_s: 2.0\nsettle: {duration_s: 2.0}\n"
+                                    "serial: {link_lost_s: 1.5, connect_timeout_s: 2.0}\n")
+    # Lockstep at real time: the board waits for a host that keeps up, and runs on in real time
+    # when it stalls. The paper's PID holds: the default controller's first LP plan can stall
+    # the loop for longer than link_timeout_s (0.2 s) on a loaded machine.
+    plant = PlantConfig.model_validate({"neutral_offset_mm": 2.5, "initial": {"depth_m": 2.0, "piston_mm": 2.5}})
+    with VirtualArduino(plant, seed=2, speed=1, link=tmp_path / "ttyFLOAT") as dev:
+        code = main(["calibrate", "--port", str(dev.port), "--config", str(cfg), "--out", str(tmp_path / "c.yaml"),
+                     "--log", str(tmp_path / "c.mcap"), "--controller", "pid"])
+    assert dev.error is None, dev.error
+    assert code == 0, capsys.readouterr()
+    cal, _ = load_calibration(tmp_path / "c.yaml")
+    assert cal.neutral_piston_mm == pytest.approx(2.5, abs=0.1)
+    assert read_log(tmp_path / "c.mcap").metadata["run"]["hal"] == "serial"
+
+
+# -- runs that start calibrated ------------------------------------------------------------
+
+MISSION = """\
+name: short
+limits: {max_depth_m: 4.5}
+segments:
+  - dive: {depth_m: 1.5, timeout_s: 300}
+  - hold: {duration_s: 10}
+  - surface: {timeout_s: 300}
+"""
+CAL = "# test\ndepth_m: 2.0\nneutral_piston_mm: 3.8\nneutral_drift_mm_per_m: 0.3\nuncertainty_mm: 0.03\n"
+
+
+def test_simulate_starts_at_the_calibrated_neutral_and_replay_uses_the_embedded_one(tmp_path, capsys):
+    mission = write(tmp_path, "m.yaml", MISSION)
+    cal = write(tmp_path, "cal.yaml", CAL)
+    plant = write(tmp_path, "p.yaml", "neutral_offset_mm: 3.2\nneutral_drift_mm_per_m: 0.3\n")
+    log = tmp_path / "run.mcap"
+    assert main(["simulate", str(mission), "--plant", str(plant), "--calibration", str(cal), "--log", str(log),
+                 "--quiet"]) == 0
+    contents = read_log(log)
+    assert contents.attachments["calibration.yaml"] == CAL
+    meta = contents.metadata["calibration"]
+    assert meta["from"] == "--calibration" and float(meta["surface_neutral_mm"]) == pytest.approx(3.2)
+    # the default controller's neutral estimate at the surface: the calibrated one
+    assert contents.topic("/float/state")[0]["integrator_mm"] == pytest.approx(3.2)
+    check_log(log)
+    # the paper's PI starts its integrator there too
+    pi = write(tmp_path, "pi.yaml", MISSION.replace("name: short\n", "name: short\ncontroller: pi\n"))
+    assert main(["simulate", str(pi), "--plant", str(plant), "--calibration", str(cal), "--log",
+                 str(tmp_path / "pi.mcap"), "--quiet"]) == 0
+    assert read_log(tmp_path / "pi.mcap").topic("/float/state")[0]["integrator_mm"] == pytest.approx(3.2, abs=0.01)
+    # the replay starts from the embedded calibration (the file is gone) and reproduces the run
+    cal.unlink()
+    capsys.readouterr()
+    assert main(["replay", str(log), "--log", str(tmp_path / "re.mcap")]) == 0
+    assert "the voltage is the recorded one at every tick" in capsys.readouterr().out
+    assert read_log(tmp_path / "re.mcap").metadata["calibration"] == meta
+    assert main(["report", str(log)]) == 0
+    assert "started calibrated (--calibration" in capsys.readouterr().out
+
+
+def test_the_float_configuration_names_its_calibration_relative_to_itself(tmp_path, monkeypatch, capsys):
+    write(tmp_path, "float/cal.yaml", CAL)
+    cfg = write(tmp_path, "float/float.yaml", "calibration: cal.yaml\n")
+    mission = write(tmp_path, "m.yaml", MISSION)
+    monkeypatch.chdir(tmp_path / "float")
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    log = tmp_path / "run.mcap"
+    assert main(["simulate", str(mission), "--config", str(cfg), "--log", str(log), "--quiet"]) == 0
+    meta = read_log(log).metadata["calibration"]
+    assert meta["from"] == "the float configuration" and meta["file"].endswith("float/cal.yaml")
+    # without a calibration anywhere none is used: never picked up silently
+    assert main(["simulate", str(mission), "--log", str(tmp_path / "plain.mcap"), "--quiet"]) == 0
+    plain = read_log(tmp_path / "plain.mcap")
+    assert "calibration" not in plain.metadata and "calibration.yaml" not in plain.attachments
+
+
+def test_bad_calibration_inputs_exit_2_with_places(tmp_path, capsys):
+    mission = write(tmp_path, "m.yaml", MISSION)
+    bad = write(tmp_path, "bad.yaml", "depth_m: 2\nneutral_piston_mm: x\nuncertainty_mm: 0.1\n")
+    assert main(["simulate", str(mission), "--calibration", str(bad)]) == 2
+    assert f"{bad}:2:1: neutral_piston_mm" in capsys.readouterr().err
+    cfg = write(tmp_path, "f.yaml", "limits: {max_depth_m: 10}\ncalibration: missing.yaml\n")
+    assert main(["simulate", str(mission), "--config", str(cfg)]) == 2
+    assert f"{cfg}:2:1: calibration: " in capsys.readouterr().err
+    assert main(["validate", str(mission), "--config", str(cfg)]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_the_executive_ends_a_segment_on_request():
+    cfg = FloatConfig()
+    m = parse_mission(parse("name: h\nsegments:\n  - hold: {depth_m: 1, duration_s: 100}\n  - surface: {}\n"), cfg)
+    ex = Executive(m, cfg)
+    ex.step(0.0, 1.0, 0.0, True)
+    assert ex.state == State.HOLD
+    ex.request_segment_done("calibrated")
+    d = ex.step(0.02, 1.0, 0.0, True)
+    assert d.state == State.SURFACE
+    assert [(e.kind, e.reason, e.segment) for e in ex.events] == [("segment_done", "calibrated", 0)]
+    assert ex.step(0.04, 1.0, 0.0, True).state == State.SURFACE   # used once
