@@ -87,8 +87,9 @@ def parse(text: str, file: str = "<string>") -> Document:
     """Parse YAML text; raise InputError with every problem's place."""
     doc = Document(file=file, data=None, text=text)
     problems: list[Problem] = []
-    loader = yaml.SafeLoader(text)
+    loader = None
     try:
+        loader = yaml.SafeLoader(text)
         node = loader.get_single_node()
         data = {} if node is None else _construct(node, (), doc, loader, problems)
     except yaml.MarkedYAMLError as e:
@@ -97,10 +98,16 @@ def parse(text: str, file: str = "<string>") -> Document:
         raise InputError(Problem(f"YAML syntax error: {msg}", file,
                                  mark.line + 1 if mark else None,
                                  mark.column + 1 if mark else None)) from None
+    except yaml.reader.ReaderError as e:
+        line = text.count("\n", 0, e.position) + 1
+        column = e.position - (text.rfind("\n", 0, e.position) + 1) + 1
+        raise InputError(Problem(f"YAML error: character {e.character!r} is not allowed in a YAML "
+                                 "file", file, line, column)) from None
     except yaml.YAMLError as e:
         raise InputError(Problem(f"YAML error: {e}", file)) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     if problems:
         raise InputError(problems)
     return Document(file=file, data=data, text=text, keys=doc.keys, values=doc.values)
