@@ -12,7 +12,12 @@ read back from the run's log:
   loop, UART both ways (a 32-byte frame takes 2.8 ms at 115200 baud), pty, host;
 - host latency: from the frame's arrival on the host to its command leaving (/float/timing);
 - jitter: the host's period between samples minus 20 ms (/float/timing);
-- missed deadlines (host latency over one period), missing samples, bad and lost frames.
+- missed deadlines (host latency over one period), missing samples (and the longest run of
+  them: about 20 ms each plus the 40 ms before the first), bad and lost frames.
+
+The float configuration sets `link_timeout_s: 1.0` (default 0.2 s): on a shared virtual
+machine the emulator itself stalls for a few hundred milliseconds now and then, which would
+otherwise abort the mission and end the measurement.
 
 A real Uno adds its USB serial bridge (ATmega16U2) both ways, which this does not model.
 """
@@ -57,6 +62,14 @@ def stats_ms(values: list[float]) -> dict:
             "mean": round(sum(values) / len(values) * 1e3, 3)}
 
 
+def longest_missing_run(timing: list[dict]) -> int:
+    run = best = 0
+    for t in timing:
+        run = run + 1 if t["missing"] else 0
+        best = max(best, run)
+    return best
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speed", type=float, default=1.0, help="emulator speed, x real time (default 1)")
@@ -76,11 +89,16 @@ def main() -> int:
         mission = Path(args.mission) if args.mission else tmp / "mission.yaml"
         if not args.mission:
             mission.write_text(MISSION)
+        config = tmp / "float.yaml"
+        # the executive aborts after 0.2 s without a depth reading; on a shared (virtual)
+        # machine the emulator itself stalls for up to a few hundred ms now and then, which
+        # would end the measurement: ride it out (the stalls are counted as missing samples)
+        config.write_text("link_timeout_s: 1.0\n")
         log = tmp / "run.mcap"
         wall0 = time.monotonic()
         with hil.HilRig(seed=1, speed=args.speed, link=tmp / "ttyUNO", stderr_path=tmp / "hil.err") as rig:
             host = subprocess.run([sys.executable, "-m", "profiler.cli", "run", str(mission), "--port", rig.port,
-                                   "--log", str(log), "--quiet"], cwd=ROOT, capture_output=True, text=True)
+                                   "--config", str(config), "--log", str(log), "--quiet"], cwd=ROOT, capture_output=True, text=True)
             avr_s = rig.t_s
         wall_s = time.monotonic() - wall0
         contents = read_log(log)
@@ -111,6 +129,7 @@ def main() -> int:
         "period_ms": stats_ms(periods),
         "missed_deadlines": sum(1 for t in timing if t["missed"]),
         "missing_samples": sum(1 for t in timing if t["missing"]),
+        "longest_silence_ms": round(longest_missing_run(timing) * 20 + 40, 1) if timing else None,
         "frames_ok": last.get("frames_ok"), "frames_bad": last.get("frames_bad"),
         "frames_lost": last.get("frames_lost"), "frames_late": last.get("frames_late"),
         "board_rejected": last.get("remote_bad"), "watchdog_trips": last.get("watchdog_trips"),

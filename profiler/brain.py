@@ -46,6 +46,24 @@ class Tick:
     drop_weight: bool = False  # release the drop weight now (profiler.supervisor)
 
 
+def planned_moves(mission: Mission) -> list[tuple[float, float, float | None]]:
+    """The moves from rest a mission makes, as (start m, target m, speed m/s or None): a dive,
+    a hold at a new depth, a profile; from the previous target, or the surface."""
+    moves, previous = [], 0.0
+    for seg in mission.segments:
+        spec = seg.spec
+        target = getattr(spec, "depth_m", None) if seg.kind in ("dive", "hold") else \
+            getattr(spec, "to_depth_m", None) if seg.kind == "profile" else None
+        speed = getattr(spec, "speed_m_s", None) if seg.kind == "profile" else None
+        if seg.kind == "surface":
+            previous = 0.0
+        elif target is not None:
+            if target != previous:
+                moves.append((previous, target, speed))
+            previous = target
+    return moves
+
+
 def _valid(reading: float | None) -> float | None:
     return reading if reading is not None and math.isfinite(reading) else None
 
@@ -71,6 +89,8 @@ class Brain:
         self._neutral0 = config.neutral_offset_mm if neutral_mm is None else neutral_mm
         self._pid = PidState(self._neutral0, None)
         self._tracking = TrackingController(config) if self.controller == "tracking" else None
+        if self._tracking is not None:
+            self._tracking.prepare(planned_moves(mission), self._neutral0)
         self._last_t: float | None = None
         self._last_u = 0.0
         self.executive = Executive(mission, config)
@@ -119,8 +139,8 @@ class Brain:
             if z < 0.0:
                 # The float cannot rise above the surface: there it is held, not rising.
                 z, w = 0.0, max(w, 0.0)
-            if z < self.config.surface_threshold_m:
-                # Partly out of the water buoyancy is not eq. 10's: learn nothing of x_n.
+            if z < self.config.estimation.neutral_min_depth_m:
+                # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n.
                 b = b_before
             df.x = [z, w, b]
         if df.x is None:

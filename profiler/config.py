@@ -56,6 +56,8 @@ class Estimation(Params):
     piston_still_psd_mm2_s3: float = Field(
         0.01, gt=0, description="... while the voltage is under still_below_v: an undriven piston does not move, mm²/s³")
     still_below_v: float = Field(0.5, ge=0, description="the piston counts as undriven under this voltage, V")
+    neutral_min_depth_m: float = Field(
+        0.05, ge=0, description="the neutral position is learnt only deeper than this, m: at the surface the float is held up, not neutral")
     gate_sigma: float = Field(6.0, gt=2, description="a reading this many innovation sigmas off is an outlier")
     reacquire_after: int = Field(25, ge=1, description="... unless this many in a row: then it is followed")
 

@@ -63,23 +63,17 @@ class TrackingController:
         self._plan_neutral = (0.0, 0.0)  # (neutral_mm, drift) the plan was made with
         self._smoothed: float | None = None
         self._predive = False
+        self._cache: dict[tuple, tuple[list, float] | None] = {}
         self.plans = 0
+        self.cache_hits = 0
         self.replans = 0
         self.plan_failures = 0
 
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:
         cfg = self.config
-        tr = cfg.tracking
         drift = cfg.neutral_drift_mm_per_m
         model = Model(cfg.actuator, cfg.body, neutral_mm, drift)
-        lo, hi = cfg.actuator.travel_mm
-        reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
-        # Small corrections may start moving away from the target: no overshoot constraint.
-        limits = Limits(tr.plan_voltage_fraction * cfg.actuator.max_voltage_v,
-                        (lo + reserve, hi - reserve), speed,
-                        no_overshoot=abs(target_m - z) > 0.1)
-        start = np.array([v, clamp(x, lo, hi), w, max(z, 0.0)])
         self._t0 = t_s
         self._plan_neutral = (neutral_mm, drift)
         neutral_here = model.neutral_at(max(z, 0.0))
@@ -91,6 +85,53 @@ class TrackingController:
             self._plan_end_s = t_s
             return
         self._predive = False
+        near_rest = abs(w) < 0.005 and abs(v) < 0.5 and abs(x - neutral_here) < 0.5
+        key = self._key(z, target_m, speed, neutral_mm)
+        cached = self._cache.get(key) if near_rest else None
+        if cached is None:
+            cached = self._solve(target_m, speed, z, w, neutral_mm, x, v)
+            self.plans += 1
+        else:
+            self.cache_hits += 1
+        if cached is None:
+            # No move fits (a neutral position outside the usable travel, say): feedback alone,
+            # on the target itself.
+            self.plan_failures += 1
+            self._rows = [(0.0, model.neutral_at(target_m), 0.0, target_m, 0.0)]
+            self._plan_end_s = t_s
+            return
+        self._rows, duration_s = cached
+        self._plan_end_s = t_s + duration_s
+
+    @staticmethod
+    def _key(z: float, target_m: float, speed: float | None, neutral_mm: float) -> tuple:
+        # Plans shift with the neutral estimate (see step), so 1 mm buckets are close enough;
+        # a start within 1 cm of the planned one is left to the feedback.
+        return (round(max(z, 0.0) * 50) / 50, round(target_m, 3), speed, round(neutral_mm))
+
+    def prepare(self, moves: list[tuple[float, float, float | None]], neutral_mm: float) -> None:
+        """Plan ahead the moves a mission will make from rest, (start m, target m, speed or
+        None), so that the tick that starts them does not wait for the LP (on the float a
+        tick has 20 ms; the LP takes tens to hundreds)."""
+        for z0, target_m, speed in moves:
+            key = self._key(z0, target_m, speed, neutral_mm)
+            if key not in self._cache:
+                x0 = neutral_mm + self.config.neutral_drift_mm_per_m * max(z0, 0.0)
+                self._cache[key] = self._solve(target_m, speed, z0, 0.0, neutral_mm, x0, 0.0)
+
+    def _solve(self, target_m: float, speed: float | None, z: float, w: float, neutral_mm: float,
+               x: float, v: float) -> tuple[list, float] | None:
+        """The plan's rows every tick and its duration, or None: the LP (profiler.trajectory)."""
+        cfg = self.config
+        tr = cfg.tracking
+        model = Model(cfg.actuator, cfg.body, neutral_mm, cfg.neutral_drift_mm_per_m)
+        lo, hi = cfg.actuator.travel_mm
+        reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
+        # Small corrections may start moving away from the target: no overshoot constraint.
+        limits = Limits(tr.plan_voltage_fraction * cfg.actuator.max_voltage_v,
+                        (lo + reserve, hi - reserve), speed,
+                        no_overshoot=abs(target_m - z) > 0.1)
+        start = np.array([v, clamp(x, lo, hi), w, max(z, 0.0)])
         # The plan's step must be a whole number of ticks; long moves take longer steps so the
         # LP stays small (config.tracking.plan_steps).
         fastest_m_s = cfg.body.gain_m_per_s_per_mm * 0.25 * (hi - lo)
@@ -99,28 +140,22 @@ class TrackingController:
         guess_s = abs(target_m - z) / fastest_m_s + 0.5 * cfg.body.time_constant_s
         step = max(1, round(max(tr.plan_step_s, guess_s / tr.plan_steps) / self._dt)) * self._dt
         plan = fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
-        self.plans += 1
         if plan is None:
-            # No move fits (a neutral position outside the usable travel, say): feedback alone,
-            # on the target itself.
-            self.plan_failures += 1
-            self._rows = [(0.0, model.neutral_at(target_m), 0.0, target_m, 0.0)]
-            self._plan_end_s = t_s
-            return
-        self._rows = [tuple(r) for r in plan.sample(self._dt).tolist()]  # type: ignore[misc]
-        self._plan_end_s = t_s + plan.duration_s
+            return None
+        return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s
 
     def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
              neutral_mm: float, x: float, v: float) -> TrackingTerms:
         """One tick: estimates z (m), w (m/s), the neutral position at the surface (mm), the
         piston x (mm) and its speed v (mm/s)."""
         cfg = self.config
-        if target_m != self._target or speed_m_s != self._speed:
+        # A new target is a new move; a profile's speed limit ending at its own target is not.
+        if target_m != self._target or (speed_m_s is not None and speed_m_s != self._speed):
             self._target, self._speed = target_m, speed_m_s
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
         k = int(round((t_s - self._t0) / self._dt))
         tr = cfg.tracking
-        if self._predive and x < self._rows[0][1] + 0.5:
+        if self._predive and x < self._rows[0][1] + 0.5 and abs(v) < 0.5:
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
             k = 0
         elif (not self._predive and k < len(self._rows) and abs(z - self._rows[k][3]) > tr.replan_error_m

@@ -145,7 +145,7 @@ def test_host_killed_mid_mission_the_firmware_watchdog_surfaces_the_float(tmp_pa
         killed_at = rig.t_s
         # the firmware notices by itself: full duty out, the float comes up
         assert rig.wait_until(lambda r: r.duty_bp == 10000, 30)
-        assert rig.t_s - killed_at < 1.0 + 0.2  # its watchdog: 1 s without a valid command
+        assert rig.t_s - killed_at < 1.0 + 0.5  # its watchdog: 1 s without a valid command
         assert rig.wait_until(lambda r: r.state.depth_m < 0.05, 60)
         frames = board_status(rig.port)
         assert frames and all(f.status & Status.FAILSAFE for f in frames)

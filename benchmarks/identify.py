@@ -1,0 +1,206 @@
+"""Model identification from the experiment missions (issue 7, §3.2), through the whole
+pipeline: `profiler simulate` flies missions/experiment-actuator.yaml and
+missions/experiment-body.yaml on a simulated plant with the default sensor noise, then
+profiler.identify (what `profiler identify` runs) fits eq. 9 (with eq. 7's pressure term) and
+eq. 10 to the logs. The brain is never told the plant: it believes the paper's float.
+
+- the paper's identified plant, seed 0, and the spread over seeds 0..N-1 beside the intervals;
+- plants with other parameters;
+- the physical plant (eq. 3, 4), fitted on the position and, as the paper did, on the velocity;
+- the paper's PI step (0.5 m -> 1.5 m) flown on the physical plant and on the model
+  identified from it: how well the identified model predicts the float.
+
+Writes benchmarks/results/identify.json and prints Markdown tables.
+
+    python benchmarks/identify.py [--seeds N]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from profiler import identify as ident
+from profiler.cli import main as profiler
+from profiler.log import read_log
+from profiler.metrics import step_metrics
+from profiler.report import embedded_config
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = [ROOT / "missions" / "experiment-actuator.yaml", ROOT / "missions" / "experiment-body.yaml"]
+PAPER = {"K_x": 0.444, "tau_x": 0.09, "K_b": 0.0156, "tau_b": 10.1, "x_n": 0.0}
+PLANTS = {   # name: (plant file text, the truth)
+    "identified (the paper's eq. 9, 10)": ("", PAPER | {"K_z": 0.0}),
+    "faster actuator, lighter body, x_n -2 mm": (
+        "actuator: {gain_mm_per_s_per_v: 0.55, time_constant_s: 0.13}\n"
+        "body: {gain_m_per_s_per_mm: 0.019, time_constant_s: 7.5}\nneutral_offset_mm: -2.0\n",
+        {"K_x": 0.55, "tau_x": 0.13, "K_z": 0.0, "K_b": 0.019, "tau_b": 7.5, "x_n": -2.0}),
+    "slower actuator, heavier body, x_n +1.5 mm": (
+        "actuator: {gain_mm_per_s_per_v: 0.40, time_constant_s: 0.06}\n"
+        "body: {gain_m_per_s_per_mm: 0.0135, time_constant_s: 12.0}\nneutral_offset_mm: 1.5\n",
+        {"K_x": 0.40, "tau_x": 0.06, "K_z": 0.0, "K_b": 0.0135, "tau_b": 12.0, "x_n": 1.5}),
+}
+PHYSICAL = "model: physical\n"
+
+
+def fly(workdir: Path, tag: str, plant_text: str, seed: int) -> tuple[list[Path], list[int]]:
+    plant = workdir / f"{tag}-plant.yaml"
+    plant.write_text(plant_text or "# the paper's identified float\n")
+    logs, statuses = [], []
+    for mission in MISSIONS:
+        log = workdir / f"{tag}-{mission.stem}-seed{seed}.mcap"
+        statuses.append(profiler(["simulate", str(mission), "--plant", str(plant), "--seed", str(seed),
+                                  "--log", str(log), "--quiet"]))
+        logs.append(log)
+    return logs, statuses
+
+
+def identify(logs: list[Path], output: str = "position") -> ident.Identification:
+    pairs = []
+    for p in logs:
+        contents = read_log(p)
+        pairs.append((contents, embedded_config(contents)[0]))
+    return ident.identify(pairs, output=output)
+
+
+def numbers(r: ident.Identification) -> dict:
+    out: dict = {}
+    for key, e in (("K_x", r.actuator and r.actuator.gain), ("tau_x", r.actuator and r.actuator.time_constant),
+                   ("K_z", r.actuator and r.actuator.pressure), ("K_b", r.body and r.body.gain),
+                   ("tau_b", r.body and r.body.time_constant), ("x_n", r.body and r.body.neutral)):
+        if e:
+            out[key] = {"value": e.value, "ci95": e.ci95_max, "ci95_white": e.ci95, "ci95_clustered": e.ci95_robust}
+    for key, m in (("actuator", r.actuator), ("body", r.body)):
+        if m is not None:
+            out[f"{key}_fit_pct"] = round(m.fit_pct, 3)
+            out[f"{key}_fit_velocity_pct"] = round(m.fit_velocity_pct, 2)
+            if m.fit_true_velocity_pct is not None:
+                out[f"{key}_fit_true_velocity_pct"] = round(m.fit_true_velocity_pct, 3)
+            out[f"{key}_trials"] = len(m.trials)
+    out["piston_noise_mm"] = r.piston_noise_mm
+    out["depth_noise_m"] = r.depth_noise_m
+    out["left_out"] = [str(p) for p in r.left_out]
+    return out
+
+
+def errors(found: dict, truth: dict) -> dict:
+    out = {}
+    for key, true in truth.items():
+        if key in found:
+            v = found[key]["value"]
+            out[key] = (100 * (v - true) / true) if key not in ("x_n", "K_z") else v - true
+    return out
+
+
+def step(workdir: Path, tag: str, plant_text: str, config_text: str) -> dict:
+    """The paper's PI, 0.5 m -> 1.5 m from rest, no noise: overshoot and settling on the truth."""
+    quiet = "sensors: {depth_noise_m: 0.0, depth_resolution_m: 0.0, piston_noise_mm: 0.0}\n"
+    body = "\n".join(line for line in plant_text.splitlines() if not line.startswith("sensors"))
+    plant = workdir / f"{tag}-step-plant.yaml"
+    plant.write_text(body + "\n" + quiet + "initial: {depth_m: 0.5, piston_mm: 0.0}\n")
+    config = workdir / f"{tag}-step-config.yaml"
+    config.write_text(config_text)
+    mission = workdir / "step.yaml"
+    mission.write_text("name: step\ncontroller: pi\nsegments:\n  - hold: {depth_m: 1.5, duration_s: 300}\n")
+    log = workdir / f"{tag}-step.mcap"
+    status = profiler(["simulate", str(mission), "--plant", str(plant), "--config", str(config),
+                       "--log", str(log), "--quiet"])
+    truth = read_log(log).topic("/sim/truth")
+    t = np.array([m["t_s"] for m in truth])
+    z = np.array([m["depth_m"] for m in truth])
+    m = step_metrics(t, z, 0.5, 1.5)
+    return {"status": status, "overshoot_pct": round(m.overshoot_pct, 1), "settling_s": round(m.settling_s, 1)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5, help="seeds on the identified plant (default 5)")
+    args = parser.parse_args(argv)
+    out: dict = {"command": "python benchmarks/identify.py" + (f" --seeds {args.seeds}" if args.seeds != 5 else ""),
+                 "missions": [str(m.relative_to(ROOT)) for m in MISSIONS], "plants": {}}
+    wall0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for i, (name, (text, truth)) in enumerate(PLANTS.items()):
+            logs, statuses = fly(work, f"p{i}", text, 0)
+            t0 = time.perf_counter()
+            r = identify(logs)
+            found = numbers(r)
+            out["plants"][name] = {"plant": text, "truth": truth, "mission_exit": statuses,
+                                   "identified": found, "error_pct_or_abs": errors(found, truth),
+                                   "fit_s": round(time.perf_counter() - t0, 2)}
+            if i == 0:
+                paper_way = numbers(identify(logs, "velocity"))
+                out["identified_plant_velocity_output"] = {"identified": paper_way,
+                                                           "error_pct_or_abs": errors(paper_way, truth)}
+                spread: dict[str, list[float]] = {}
+                cis: dict[str, list[float]] = {}
+                for seed in range(1, args.seeds):
+                    more, _ = fly(work, f"p{i}", text, seed)
+                    for key, v in numbers(identify(more)).items():
+                        if isinstance(v, dict):
+                            spread.setdefault(key, [found[key]["value"]]).append(v["value"])
+                            cis.setdefault(key, [found[key]["ci95"]]).append(v["ci95"])
+                out["seeds"] = {key: {"values": vals, "mean": float(np.mean(vals)),
+                                      "std": float(np.std(vals, ddof=1)) if len(vals) > 1 else None,
+                                      "mean_ci95": float(np.mean(cis[key])),
+                                      "mean_ci95_over_1.96_std": float(np.mean(cis[key]) / (1.96 * np.std(vals, ddof=1)))
+                                      if len(vals) > 2 else None}
+                                for key, vals in spread.items()}
+        logs, statuses = fly(work, "phys", PHYSICAL, 0)
+        phys = {"mission_exit": statuses, "position": numbers(identify(logs)),
+                "velocity": numbers(identify(logs, "velocity"))}
+        model = work / "physical-identified.yaml"
+        model.write_text(ident.model_yaml(identify(logs)))
+        phys["model_yaml"] = model.read_text()
+        phys["pi_step_0.5_to_1.5_m"] = {
+            "physical plant": step(work, "s-phys", PHYSICAL, ""),
+            "model identified from it": step(work, "s-model", model.read_text(), ""),
+            "the paper's eq. 9, 10": step(work, "s-paper", "", "")}
+        out["physical"] = phys
+    out["wall_s"] = round(time.perf_counter() - wall0, 1)
+    path = ROOT / "benchmarks" / "results" / "identify.json"
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(json.dumps(out, indent=1) + "\n")
+
+    def cell(d: dict, key: str, digits: int) -> str:
+        if key not in d:
+            return "-"
+        return f"{d[key]['value']:.{digits}g} ± {d[key]['ci95']:.2g}"
+
+    keys = (("K_x", 4), ("tau_x", 3), ("K_z", 2), ("K_b", 4), ("tau_b", 4), ("x_n", 2))
+    print("| plant | " + " | ".join(k for k, _ in keys) + " | fit x / z |")
+    print("|---|" + "---|" * (len(keys) + 1))
+    for name, p in out["plants"].items():
+        truth, found, err = p["truth"], p["identified"], p["error_pct_or_abs"]
+        print(f"| {name}: truth | " + " | ".join(f"{truth.get(k, 0):g}" for k, _ in keys) + " | |")
+        print(f"| identified | " + " | ".join(cell(found, k, d) for k, d in keys)
+              + f" | {found.get('actuator_fit_pct', '-')} % / {found.get('body_fit_pct', '-')} % |")
+        print("| error | " + " | ".join(
+            (f"{err[k]:+.2f} %" if k not in ("x_n", "K_z") else f"{err[k]:+.3g}") if k in err else "-"
+            for k, _ in keys) + " | |")
+    v = out["identified_plant_velocity_output"]["identified"]
+    print(f"| identified plant, fitted on the velocity (the paper's way) | "
+          + " | ".join(cell(v, k, d) for k, d in keys) + " | |")
+    for label in ("position", "velocity"):
+        print(f"| physical plant, fitted on the {label} | " + " | ".join(cell(phys[label], k, d) for k, d in keys)
+              + f" | {phys[label].get('actuator_fit_pct', '-')} % / {phys[label].get('body_fit_pct', '-')} % |")
+    print()
+    print("Seeds on the identified plant: mean, standard deviation, mean 95 % interval")
+    for key, s in out.get("seeds", {}).items():
+        print(f"  {key}: {s['mean']:.5g}, sd {s['std']:.2g}, ci95 {s['mean_ci95']:.2g} "
+              f"(ci95 / 1.96 sd = {s['mean_ci95_over_1.96_std']:.2f})" if s["std"] else f"  {key}: {s['mean']}")
+    print()
+    print("The paper's PI, 0.5 m -> 1.5 m: " + "; ".join(
+        f"{k}: {v['overshoot_pct']} %, {v['settling_s']} s" for k, v in phys["pi_step_0.5_to_1.5_m"].items()))
+    print(f"written to {path} in {out['wall_s']} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
