@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from profiler import identify as ident
 from profiler.cli import main as profiler
@@ -40,10 +41,10 @@ PLANTS = {   # name: (plant file text, the truth)
         "actuator: {gain_mm_per_s_per_v: 0.55, time_constant_s: 0.13}\n"
         "body: {gain_m_per_s_per_mm: 0.019, time_constant_s: 7.5}\nneutral_offset_mm: -2.0\n",
         {"K_x": 0.55, "tau_x": 0.13, "K_z": 0.0, "K_b": 0.019, "tau_b": 7.5, "x_n": -2.0}),
-    "slower actuator, heavier body, x_n +1.5 mm": (
-        "actuator: {gain_mm_per_s_per_v: 0.40, time_constant_s: 0.06}\n"
+    "quicker actuator, heavier body, x_n +1.5 mm": (
+        "actuator: {gain_mm_per_s_per_v: 0.50, time_constant_s: 0.07}\n"
         "body: {gain_m_per_s_per_mm: 0.0135, time_constant_s: 12.0}\nneutral_offset_mm: 1.5\n",
-        {"K_x": 0.40, "tau_x": 0.06, "K_z": 0.0, "K_b": 0.0135, "tau_b": 12.0, "x_n": 1.5}),
+        {"K_x": 0.50, "tau_x": 0.07, "K_z": 0.0, "K_b": 0.0135, "tau_b": 12.0, "x_n": 1.5}),
 }
 PHYSICAL = "model: physical\n"
 
@@ -99,10 +100,11 @@ def errors(found: dict, truth: dict) -> dict:
 
 def step(workdir: Path, tag: str, plant_text: str, config_text: str) -> dict:
     """The paper's PI, 0.5 m -> 1.5 m from rest, no noise: overshoot and settling on the truth."""
-    quiet = "sensors: {depth_noise_m: 0.0, depth_resolution_m: 0.0, piston_noise_mm: 0.0}\n"
-    body = "\n".join(line for line in plant_text.splitlines() if not line.startswith("sensors"))
+    data = yaml.safe_load(plant_text) or {}
+    data["sensors"] = {"depth_noise_m": 0.0, "depth_resolution_m": 0.0, "piston_noise_mm": 0.0}
+    data["initial"] = {"depth_m": 0.5, "piston_mm": 0.0}
     plant = workdir / f"{tag}-step-plant.yaml"
-    plant.write_text(body + "\n" + quiet + "initial: {depth_m: 0.5, piston_mm: 0.0}\n")
+    plant.write_text(yaml.safe_dump(data))
     config = workdir / f"{tag}-step-config.yaml"
     config.write_text(config_text)
     mission = workdir / "step.yaml"

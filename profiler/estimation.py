@@ -147,6 +147,16 @@ class LinearFilter:
     def predict(self, u: float) -> list[float]:
         assert self.x is not None
         f, b, x = self._f, self._b, self.x
+        if self._n == 2:  # unrolled: this runs twice every tick
+            (f00, f01), (f10, f11) = f
+            x0, x1 = x
+            return [f00 * x0 + f01 * x1 + b[0] * u, f10 * x0 + f11 * x1 + b[1] * u]
+        if self._n == 3:
+            (f00, f01, f02), (f10, f11, f12), (f20, f21, f22) = f
+            x0, x1, x2 = x
+            return [f00 * x0 + f01 * x1 + f02 * x2 + b[0] * u,
+                    f10 * x0 + f11 * x1 + f12 * x2 + b[1] * u,
+                    f20 * x0 + f21 * x1 + f22 * x2 + b[2] * u]
         return [sum(fi[j] * x[j] for j in range(self._n)) + b[i] * u for i, fi in enumerate(f)]
 
     def step(self, reading: float | None, u: float) -> Estimate:

@@ -29,13 +29,17 @@ Confidence intervals, 95 %, two of them, and the larger is the one quoted:
   linear ones, a central difference for the time constant), with every trial's initial
   conditions eliminated (the Schur complement: exactly their block of the full covariance),
   s² = RSS / (N - p), Student's t with N - p degrees of freedom;
-- clustered by trial (the sandwich B⁻¹ M B⁻¹, B = JᵀJ, M the sum over trials of the outer
-  products of each trial's score Jᵀr, times G / (G - 1); t with G - 1 degrees of freedom for
-  G trials): it allows any correlation of the residuals within a trial. That matters for the
-  body: the measured piston, its input, carries the sensor's noise, whose slow part the body
-  integrates twice (0.3 mm of noise moves the simulated depth by a few mm over 30 s, a random
-  walk the white interval knows nothing of), and for a structurally wrong model (the physical
-  plant's quadratic drag).
+- clustered by trial, the leave-one-trial-out jackknife (the sandwich B⁻¹ M B⁻¹, B = JᵀJ, M
+  the sum over trials of the outer products of each trial's score Jᵀr with its own leverage
+  removed, (I - A_g B⁻¹)⁻¹ J_gᵀ r_g with A_g = J_gᵀ J_g, times (G - 1) / G: "CR3", the
+  jackknife in closed form; Student's t with G - 1 degrees of freedom for G trials): it
+  allows any correlation of the residuals within a trial and is slightly conservative with
+  few trials. That matters for the body: the measured piston, its input, carries the
+  sensor's noise, whose slow part the body integrates twice (0.3 mm of noise moves the
+  simulated depth by a few mm over 30 s, a random walk the white interval knows nothing of:
+  over 12 seeds of missions/experiment-body.yaml the white interval is 5 to 8 times too
+  narrow, the jackknife 1.2 to 1.3 times too wide), and for a structurally wrong model (the
+  physical plant's quadratic drag).
 
 Fit: 100 (1 - |y - y_hat| / |y - mean(y)|), MATLAB's normalised RMS (NRMSE) fit, per trial, on
 the fitted output (position or depth) and on the velocity (centred differences of the
@@ -647,7 +651,7 @@ def fit_model(experiment: str, trials: list[Trial], output: str = "position",
         jm, _, _ = _project(ell[m], jac)
         r = pred_out[m] - prob.ys[i]
         j_rows.append(jm)
-        scores.append(jm.T @ r)
+        scores.append((jm.T @ r, jm.T @ jm))
         residuals.append(r)
         fits.append(_trial_fit(prob, i, tau, theta, l0, k_out))
     jj = np.vstack(j_rows)
@@ -658,8 +662,12 @@ def fit_model(experiment: str, trials: list[Trial], output: str = "position",
     ci = float(student_t.ppf(0.975, dof)) * np.sqrt(np.maximum(np.diag(bread * (rss / dof)), 0.0))
     n_tr = len(trials)
     if n_tr >= 2:
-        meat = sum(np.outer(s, s) for s in scores)
-        robust = n_tr / (n_tr - 1) * bread @ meat @ bread
+        # CR3, the leave-one-trial-out jackknife in closed form: each trial's score with its
+        # own leverage removed, (I - A_g B)^-1 J_g'r_g with A_g = J_g'J_g.
+        eye = np.eye(k)
+        adjusted = [np.linalg.solve(eye - a_g @ bread, s_g) for s_g, a_g in scores]
+        meat = sum(np.outer(s_g, s_g) for s_g in adjusted)
+        robust = (n_tr - 1) / n_tr * bread @ meat @ bread
         ci_r = float(student_t.ppf(0.975, n_tr - 1)) * np.sqrt(np.maximum(np.diag(robust), 0.0))
     else:
         ci_r = np.full(k, math.nan)

@@ -58,6 +58,7 @@ class Supervisor:
         self._rejected = (0, 0)
         self._stalled = False
         self._v_model = 0.0   # the actuator model's piston speed, mm/s
+        self._expected = 0.0  # the model's piston displacement over the window, mm
         self._lag = math.exp(-self._dt / config.actuator.time_constant_s)
         self._depth_suspect = False
         self.open_loop = False
@@ -122,11 +123,15 @@ class Supervisor:
         act = cfg.actuator
         self._v_model = self._lag * self._v_model + (1.0 - self._lag) * act.gain_mm_per_s_per_v * voltage_v
         # A window with rejected piston readings is a noisy sensor, not a stalled piston.
-        self._pistons.append((piston_mm, self._v_model * self._dt, rejected[1]))
+        dx = self._v_model * self._dt
+        if len(self._pistons) == self._window:
+            self._expected -= self._pistons[0][1]  # the oldest leaves the window
+        self._pistons.append((piston_mm, dx, rejected[1]))
+        self._expected += dx
         if (len(self._pistons) == self._window and not self.open_loop and not self._stalled
                 and self._pistons[0][2] == rejected[1]):
             first = self._pistons[0][0]
-            expected = sum(dx for _, dx, _ in self._pistons)
+            expected = self._expected
             if first is not None and piston_mm is not None and abs(expected) > s.stall_min_move_mm:
                 moved = piston_mm - first
                 at_stop = (expected > 0 and piston_mm > hi - 1.0) or (expected < 0 and piston_mm < lo + 1.0)
