@@ -157,6 +157,18 @@ def main(argv: list[str] | None = None) -> int:
         logs, statuses = fly(work, "phys", PHYSICAL, 0)
         phys = {"mission_exit": statuses, "position": numbers(identify(logs)),
                 "velocity": numbers(identify(logs, "velocity"))}
+        # The linearisation depends on the speed (eq. 8): the body fitted to each step size alone.
+        pairs = [(c, embedded_config(c)[0]) for c in (read_log(p) for p in logs)]
+        body_trials = [t for t in ident.find_trials(pairs[1][0]).trials]
+        by_step = {}
+        for size in (9, 13, 17, 21):
+            chosen = [ident.screen(t, ident.IdentifyLimits())[0] for t in body_trials
+                      if abs(abs(t.params.get("step_mm", 0.0)) - size) < 1e-9]
+            m = ident.fit_model(ident.BODY, [t for t in chosen if t is not None])
+            by_step[f"{size} mm"] = {"K_b": m.gain.value, "tau_b": m.time_constant.value,
+                                     "fit_pct": round(m.fit_pct, 2),
+                                     "terminal_speed_m_s": m.gain.value * size}
+        phys["body_by_step_size"] = by_step
         model = work / "physical-identified.yaml"
         model.write_text(ident.model_yaml(identify(logs)))
         phys["model_yaml"] = model.read_text()
@@ -192,6 +204,9 @@ def main(argv: list[str] | None = None) -> int:
     for label in ("position", "velocity"):
         print(f"| physical plant, fitted on the {label} | " + " | ".join(cell(phys[label], k, d) for k, d in keys)
               + f" | {phys[label].get('actuator_fit_pct', '-')} % / {phys[label].get('body_fit_pct', '-')} % |")
+    print()
+    print("Physical plant, the body fitted to each step size alone (the rising and the sinking trial): "
+          + "; ".join(f"{k}: K_b {v['K_b']:.4g}, tau_b {v['tau_b']:.3g} s" for k, v in phys["body_by_step_size"].items()))
     print()
     print("Seeds on the identified plant: mean, standard deviation, mean 95 % interval")
     for key, s in out.get("seeds", {}).items():

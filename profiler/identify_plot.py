@@ -103,6 +103,6 @@ def save(ident: Identification, out: str | Path) -> list[Path]:
             continue
         path = out.with_name(f"{out.stem}-{name}{suffix}")
         fig = figure(fit)
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=90 if len(fit.trials) <= 8 else 60)   # many trials: a big page
         written.append(path)
     return written

@@ -49,7 +49,7 @@ class Supervisor:
         self._last_depth: float | None = None
         self._last_piston: float | None = None
         self._piston_invalid_s = 0.0
-        self._pistons: deque[tuple[float | None, float, int]] = deque(maxlen=self._window)
+        self._pistons: deque[tuple[float | None, float, int]] = deque(maxlen=self._window)  # reading, model, rejected
         self._neutrals: deque[float] = deque(maxlen=self._drift_window)
         self._hold_since: float | None = None
         self._abort_since: float | None = None
@@ -58,7 +58,7 @@ class Supervisor:
         self._rejected = (0, 0)
         self._stalled = False
         self._v_model = 0.0   # the actuator model's piston speed, mm/s
-        self._expected = 0.0  # the model's piston displacement over the window, mm
+        self._x_model = 0.0   # the actuator model's piston position, mm (only its changes count)
         self._lag = math.exp(-self._dt / config.actuator.time_constant_s)
         self._depth_suspect = False
         self.open_loop = False
@@ -122,20 +122,22 @@ class Supervisor:
         # show almost none of it, away from the end stops.
         act = cfg.actuator
         self._v_model = self._lag * self._v_model + (1.0 - self._lag) * act.gain_mm_per_s_per_v * voltage_v
-        # A window with rejected piston readings is a noisy sensor, not a stalled piston.
-        dx = self._v_model * self._dt
-        if len(self._pistons) == self._window:
-            self._expected -= self._pistons[0][1]  # the oldest leaves the window
-        self._pistons.append((piston_mm, dx, rejected[1]))
-        self._expected += dx
+        self._x_model += self._v_model * self._dt
+        self._pistons.append((piston_mm, self._x_model, rejected[1]))
+        # A window with rejected piston readings is a noisy sensor, not a stalled piston; the
+        # ends of the window are averaged over a fifth of it each, so that one noisy reading
+        # does not make a stall.
         if (len(self._pistons) == self._window and not self.open_loop and not self._stalled
-                and self._pistons[0][2] == rejected[1]):
-            first = self._pistons[0][0]
-            expected = self._expected
-            if first is not None and piston_mm is not None and abs(expected) > s.stall_min_move_mm:
-                moved = piston_mm - first
+                and self._pistons[0][2] == rejected[1] and piston_mm is not None):
+            n = max(1, self._window // 5)
+            head = [self._pistons[i] for i in range(n)]
+            tail = [self._pistons[-1 - i] for i in range(n)]
+            if all(r is not None for r, _, _ in head + tail):
+                expected = (sum(m for _, m, _ in tail) - sum(m for _, m, _ in head)) / n
+                moved = (sum(r for r, _, _ in tail) - sum(r for r, _, _ in head)) / n
                 at_stop = (expected > 0 and piston_mm > hi - 1.0) or (expected < 0 and piston_mm < lo + 1.0)
-                if not at_stop and abs(moved) < s.stall_fraction * abs(expected):
+                if (abs(expected) > s.stall_min_move_mm and not at_stop
+                        and abs(moved) < s.stall_fraction * abs(expected)):
                     out.append(Fault("piston_stall", f"piston does not follow its command: moved "
                                      f"{moved:+.2f} mm in {s.stall_window_s:g} s where the model says "
                                      f"{expected:+.1f} mm", True))

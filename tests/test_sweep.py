@@ -291,3 +291,12 @@ def test_stopping_keeps_the_runs_in_progress_and_cancels_the_rest():
     got = [first.index] + [r.index for r in rest]
     assert len(set(got)) == len(got) and len(got) < 8
     assert all(r.status == "completed" for r in [first, *rest])
+
+
+def test_the_example_plant_specs_are_valid():
+    specs = sorted((ROOT / "sweeps").glob("*.yaml"))
+    assert specs
+    for path in specs:
+        spec = sweep.load_spec(path)
+        assert spec.draws, path
+        sweep.check_plants(spec, sweep.plan_runs(spec, 0, 200), PlantConfig.model_validate)

@@ -4,7 +4,7 @@
 # between half and twice the paper's figures. The float configuration (what the brain
 # believes) stays the paper's, so every run flies with a model that is wrong by that much.
 #
-#   profiler sweep missions/pool-steps.yaml --plants missions/sweep-plants.yaml --runs 200 --workers 2 --out sweeps/pool-steps
+#   profiler sweep missions/pool-steps.yaml --plants sweeps/pool-plants.yaml --runs 200 --workers 2 --out sweeps/pool-steps
 #
 # Any plant-file key may be a distribution: {uniform: [low, high]}, {loguniform: [low, high]},
 # {normal: {mean: M, std: S, min: A, max: B}} (min, max optional: truncated), {choice: [a, b]};
