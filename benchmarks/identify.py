@@ -45,6 +45,10 @@ PLANTS = {   # name: (plant file text, the truth)
         "actuator: {gain_mm_per_s_per_v: 0.50, time_constant_s: 0.07}\n"
         "body: {gain_m_per_s_per_mm: 0.0135, time_constant_s: 12.0}\nneutral_offset_mm: 1.5\n",
         {"K_x": 0.50, "tau_x": 0.07, "K_z": 0.0, "K_b": 0.0135, "tau_b": 12.0, "x_n": 1.5}),
+    "slower actuator, x_n +1 mm": (
+        "actuator: {gain_mm_per_s_per_v: 0.36, time_constant_s: 0.06}\n"
+        "body: {gain_m_per_s_per_mm: 0.017, time_constant_s: 9.0}\nneutral_offset_mm: 1.0\n",
+        {"K_x": 0.36, "tau_x": 0.06, "K_z": 0.0, "K_b": 0.017, "tau_b": 9.0, "x_n": 1.0}),
 }
 PHYSICAL = "model: physical\n"
 

@@ -49,7 +49,7 @@ segments:
   - hold: {depth_m: 2.0, duration_s: 120}
   - hold: {depth_m: 3.0, duration_s: 120}
   - hold: {depth_m: 1.5, duration_s: 120}
-  - hold: {depth_m: 2.5, duration_s: 60}
+  - hold: {depth_m: 2.5, duration_s: 100}
   - surface: {}
 """
 

@@ -37,7 +37,7 @@ Confidence intervals, 95 %, two of them, and the larger is the one quoted:
   few trials. That matters for the body: the measured piston, its input, carries the
   sensor's noise, whose slow part the body integrates twice (0.3 mm of noise moves the
   simulated depth by a few mm over 30 s, a random walk the white interval knows nothing of:
-  over 12 seeds of missions/experiment-body.yaml the white interval is 5 to 8 times too
+  over 12 seeds of missions/experiment-body.yaml the white interval is 8 to 11 times too
   narrow, the jackknife 1.2 to 1.3 times too wide), and for a structurally wrong model (the
   physical plant's quadratic drag).
 

@@ -107,10 +107,8 @@ def test_bad_experiment_segments_name_the_place(segment, key, message):
         parse_mission(parse(text, "m.yaml"), FloatConfig())
     problem = e.value.problems[0]
     assert message in problem.message
-    line, column = problem.line, problem.column
-    assert line == 5
-    where = text.splitlines()[4]
-    assert where[column - 1:].startswith(key) or key == "piston_step" and where[column - 1:].startswith(key)
+    assert problem.line == 5    # at the offending key (the segment's kind for a missing one)
+    assert text.splitlines()[4][problem.column - 1:].startswith(key)
 
 
 def test_an_abort_during_a_trial_ends_it_with_a_mark():
