@@ -451,7 +451,10 @@ class IdentifiedPlant:
                 whole = False
                 events += 1
                 if events > _MAX_EVENTS_PER_STEP:
-                    raise RuntimeError(f"more than {_MAX_EVENTS_PER_STEP} events in one step of {h_s} s")
+                    # Chattering on a contact (a Zeno point, e.g. exactly neutral on a stop):
+                    # an inelastic contact sticks, so the rest of the step is spent at rest there.
+                    s[0] = 0.0 if pm != PISTON_FREE else s[0]
+                    return s, pm, bm
             done_s += seg_s
         return s, pm, bm
 
