@@ -103,11 +103,12 @@ class TrackingController:
         self._rows, duration_s = cached
         self._plan_end_s = t_s + duration_s
 
-    @staticmethod
-    def _key(z: float, target_m: float, speed: float | None, neutral_mm: float) -> tuple:
+    def _key(self, z: float, target_m: float, speed: float | None, neutral_mm: float) -> tuple:
         # Plans shift with the neutral estimate (see step), so 1 mm buckets are close enough;
         # a start within 1 cm of the planned one is left to the feedback.
-        return (round(max(z, 0.0) * 50) / 50, round(target_m, 3), speed, round(neutral_mm))
+        # Anywhere in the surface layer starts from the surface.
+        z = 0.0 if z < self.config.surface_threshold_m else z
+        return (round(z * 50) / 50, round(target_m, 3), speed, round(neutral_mm))
 
     def prepare(self, moves: list[tuple[float, float, float | None]], neutral_mm: float) -> None:
         """Plan ahead the moves a mission will make from rest, (start m, target m, speed or
