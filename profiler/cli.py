@@ -319,17 +319,23 @@ def _serial_hal(args: argparse.Namespace, config: FloatConfig):
                      max_voltage_v=config.actuator.max_voltage_v)
 
 
+def _hal_kind(args: argparse.Namespace) -> str:
+    """"sim" or "serial" for run and calibrate (DESIGN.md §4: --plant implies --hal sim)."""
+    kind = args.hal or ("sim" if args.plant else "serial")
+    if args.plant and kind != "sim":
+        raise InputError("--plant is the simulated float: it needs --hal sim (or no --hal)")
+    if args.port and kind != "serial":
+        raise InputError("--port is the board's serial port: it needs --hal serial")
+    return kind
+
+
 def _run(args: argparse.Namespace) -> int:
     from hal.errors import LinkLost
     from profiler.log import RunLog
     from profiler.runner import fly
     from profiler.timing import TickTimer
 
-    kind = args.hal or ("sim" if args.plant else "serial")
-    if args.plant and kind != "sim":
-        raise InputError("--plant is the simulated float: it needs --hal sim (or no --hal)")
-    if args.port and kind != "serial":
-        raise InputError("--port is the board's serial port: it needs --hal serial")
+    kind = _hal_kind(args)
     setup = _setup(args, simulated_plant=kind == "sim")
     mission, brain, config, log_path = setup.mission, setup.brain, setup.config, setup.log_path
     if kind == "sim":
@@ -708,11 +714,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     from profiler.mission import parse_mission
     from profiler.runner import fly
 
-    kind = args.hal or ("sim" if args.plant else "serial")
-    if args.plant and kind != "sim":
-        raise InputError("--plant is the simulated float: it needs --hal sim (or no --hal)")
-    if args.port and kind != "serial":
-        raise InputError("--port is the board's serial port: it needs --hal serial")
+    kind = _hal_kind(args)
     config, config_text = load_config(args.config)
     start = _load_calibration(args, config, config_text)
     depths = _calibration_depths(args, config)
