@@ -36,7 +36,7 @@ from pydantic import Field
 from hal.errors import LinkError, LinkLost
 from hal.params import Params
 from hal.types import LinkStatus, Sample, Truth
-from hal.wire import DUTY_FULL_SCALE, Config, Decoder, Info, Motor, Status, Telemetry, encode
+from hal.wire import DUTY_FULL_SCALE, Config, Decoder, Info, Motor, Release, Status, Telemetry, encode
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 
@@ -229,10 +229,15 @@ class SerialHal:
         self._send_motor(duty_from_voltage(voltage_v, self.params.supply_voltage_v))
 
     def drop_weight(self) -> None:
-        """The I/O board has no drop-weight release (protocol version 1 has no frame for one):
-        the request is recorded in `drop_weight_requested` and the float keeps surfacing on
-        its piston. Never raises."""
+        """Release the drop weight: a RELEASE frame (with its key) to the board, which drives
+        its burn-wire output and reports RELEASED in its status (`link_status().device_status`). A second call
+        sends it again (a frame lost on the wire); the board acts once. Never raises."""
         self.drop_weight_requested = True
+        try:
+            if self._ser is not None:
+                self._write(encode(Release(self._next_seq())))
+        except Exception:  # noqa: BLE001 - the last resort must not fail on the way
+            pass
 
     def failsafe(self) -> None:
         """Full buoyancy now and from then on. Never raises (it runs in error paths); if the

@@ -35,6 +35,7 @@ class FrameType(IntEnum):
     INFO = 0x02        # device -> host, once a second and after each CONFIG
     MOTOR = 0x10       # host -> device, every tick: the duty, and the heartbeat
     CONFIG = 0x11      # host -> device: travel limits, watchdog, failsafe
+    RELEASE = 0x12     # host -> device: release the drop weight (the last resort)
 
 
 class Status(IntFlag):
@@ -47,6 +48,7 @@ class Status(IntFlag):
     PRESSURE_FAULT = 1 << 4   # the MS5837 did not answer, bad PROM CRC or empty conversion
     PISTON_FAULT = 1 << 5     # the position ADC is outside its valid window
     CONFIG_REJECTED = 1 << 6  # the last CONFIG had impossible values and was ignored
+    RELEASED = 1 << 7         # the drop weight was released (RELEASE received)
 
 
 # --------------------------------------------------------------------------- CRC and COBS
@@ -179,8 +181,23 @@ class Config:
     full_travel_ms: int        # failsafe drive time when the position sensor has failed
 
 
-Frame = Union[Telemetry, Info, Motor, Config]
-_BY_TYPE: dict[int, type] = {cls.TYPE: cls for cls in (Telemetry, Info, Motor, Config)}
+#: A RELEASE must carry this key, so that no other byte pattern that passes the CRC releases.
+RELEASE_KEY = 0xA5
+
+
+@dataclass(frozen=True, slots=True)
+class Release:
+    """Host -> device: release the drop weight (the firmware drives its burn-wire output for
+    RELEASE_BURN_MS and reports RELEASED in every telemetry after). Does not feed the watchdog."""
+
+    TYPE: ClassVar[FrameType] = FrameType.RELEASE
+    FORMAT: ClassVar[str] = "<B"
+    seq: int
+    key: int = RELEASE_KEY
+
+
+Frame = Union[Telemetry, Info, Motor, Config, Release]
+_BY_TYPE: dict[int, type] = {cls.TYPE: cls for cls in (Telemetry, Info, Motor, Config, Release)}
 _STRUCTS = {t: struct.Struct(cls.FORMAT) for t, cls in _BY_TYPE.items()}
 _BODY_FIELDS = {t: tuple(f.name for f in fields(cls))[1:] for t, cls in _BY_TYPE.items()}
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hal.wire import DUTY_FULL_SCALE, Config, Decoder, Info, Motor, Status, Telemetry, encode
+from hal.wire import (DUTY_FULL_SCALE, RELEASE_KEY, Config, Decoder, Info, Motor, Release, Status,
+                      Telemetry, encode)
 
 FIRMWARE_VERSION = 0x0100          # board.h
 INFO_EVERY_FRAMES = 50
@@ -53,6 +54,7 @@ class FirmwareModel:
         self.last_motor: Motor | None = None
         self.motors_received = 0
         self.last_telemetry_seq = 0
+        self.released = False                 # the drop weight's burn wire was driven
 
     def piston_fault(self) -> bool:
         lo, hi = PISTON_VALID_COUNTS
@@ -79,6 +81,8 @@ class FirmwareModel:
             status |= Status.FAILSAFE
         if self.config_rejected:
             status |= Status.CONFIG_REJECTED
+        if self.released:
+            status |= Status.RELEASED
         c = self.config
         if self.piston_fault():
             status |= Status.PISTON_FAULT
@@ -132,6 +136,9 @@ class FirmwareModel:
                 self.config_rejected = True
             self.info_due = True
             self._apply(t_s)
+        elif isinstance(frame, Release):
+            if frame.key == RELEASE_KEY:
+                self.released = True
         else:
             self.rx_wrong_type += 1
             return

@@ -14,6 +14,7 @@ Use as a context manager; it runs in a thread of its own.
 """
 from __future__ import annotations
 
+import dataclasses
 import errno
 import os
 import random
@@ -104,6 +105,7 @@ class VirtualArduino:
         self._period_s = 1.0 / plant.sensors.rate_hz
         self._state: PlantState = self._plant.initial_state()
         self._fw = FirmwareModel(reset_cause=1)
+        self._weight_dropped = False
         self._link = Path(link) if link is not None else None
         self._master: int | None = None
         self._slave: int | None = None
@@ -292,6 +294,11 @@ class VirtualArduino:
             voltage = self._fw.duty_bp / DUTY_FULL_SCALE * self.board.supply_voltage_v
             k += 1
             self._state = self._plant.step(self._state, voltage, period, k * period)
+            if self._fw.released and not self._weight_dropped:
+                # The burn wire let the weight go: x_n moves in by its buoyancy (sim.simhal).
+                self._weight_dropped = True
+                self._state = dataclasses.replace(
+                    self._state, leak_offset_mm=self._state.leak_offset_mm - self.plant_config.drop_weight_mm)
 
     def _receive(self, t_s: float) -> None:
         try:

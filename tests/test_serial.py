@@ -157,6 +157,28 @@ def test_failsafe_drives_full_buoyancy_whatever_is_commanded(board):
         assert board.wait_until(lambda d: d.firmware.cmd_duty_bp == 10000, 5)
 
 
+def test_the_drop_weight_is_released_over_the_link(board):
+    """The last resort reaches the board: a RELEASE frame, the board's burn-wire output, the
+    RELEASED status in its telemetry, and the simulated float loses the weight's buoyancy."""
+    from hal.wire import Status
+    with SerialHal(board.port) as hal:
+        for _ in range(5):
+            hal.read()
+            hal.command(0.0)
+        assert not hal.link_status().device_status & Status.RELEASED
+        hal.drop_weight()
+        for _ in range(10):
+            hal.read()
+            hal.command(0.0)
+        assert board.wait_until(lambda d: d.firmware.released, 5)
+        for _ in range(10):
+            hal.read()
+            hal.command(0.0)
+        assert hal.link_status().device_status & Status.RELEASED
+        assert board.wait_until(
+            lambda d: abs(d.state.leak_offset_mm + d.plant_config.drop_weight_mm) < 1e-9, 5)
+
+
 def test_connect_failures_are_bad_input_and_start_nothing(tmp_path, capsys):
     m, f = files(tmp_path)
     log = tmp_path / "x.mcap"

@@ -8,12 +8,12 @@ from pathlib import Path
 import pytest
 
 from hal.errors import FrameError
-from hal.wire import (Config, Decoder, Info, Motor, Telemetry, cobs_decode, cobs_encode,
+from hal.wire import (Config, Decoder, Info, Motor, Release, Telemetry, cobs_decode, cobs_encode,
                       crc16_ccitt_false, decode_payload, encode, encode_payload)
 
 ROOT = Path(__file__).resolve().parents[1]
 VECTORS = ROOT / "firmware" / "test" / "wire_vectors.txt"
-TYPES = {"telemetry": Telemetry, "info": Info, "motor": Motor, "config": Config}
+TYPES = {"telemetry": Telemetry, "info": Info, "motor": Motor, "config": Config, "release": Release}
 
 
 def vectors(kind: str) -> list[list[str]]:

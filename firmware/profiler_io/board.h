@@ -11,6 +11,8 @@
 #define PIN_DIR 7                      /* motor driver direction: HIGH = piston out (PD7; not pin 8,
                                         * ICP1, which simavr lets clobber ICR1 = TOP) */
 #define PIN_POSITION A0                /* piston position transmitter, 0..5 V */
+#define PIN_RELEASE 4                  /* drop weight: HIGH drives the burn wire (or the release) */
+#define RELEASE_BURN_MS 10000UL        /* how long the burn wire is driven */
 
 #define PWM_TOP 400u                   /* Timer1 phase-correct, ICR1 = 400: 20 kHz */
 #define SLOT_US 10000UL                /* pressure D1/D2 alternate every 10 ms slot */

@@ -42,6 +42,8 @@ static int16_t applied_duty_bp;
 static uint32_t last_motor_ms;
 static uint8_t failsafe, watchdog_trips;
 static uint32_t failsafe_since_ms;
+static uint8_t released;
+static uint32_t released_since_ms;
 
 static uint16_t prom[MS5837_PROM_WORDS];
 static uint8_t sensor_ok, have_d1, have_d2;
@@ -189,6 +191,7 @@ static void send_telemetry(uint32_t t_ms)
     if (configured) status |= ST_CONFIGURED;
     if (failsafe) status |= ST_FAILSAFE;
     if (config_rejected) status |= ST_CONFIG_REJECTED;
+    if (released) status |= ST_RELEASED;
     if (piston_fault()) {
         status |= ST_PISTON_FAULT;
     } else {
@@ -244,6 +247,14 @@ static void handle(const proto_frame *f)
         apply_motor();
         break;
     }
+    case PROTO_RELEASE:
+        /* The last resort (the host's safety supervisor): drive the burn wire. Once. */
+        if (f->u.release.key == PROTO_RELEASE_KEY && !released) {
+            released = 1;
+            released_since_ms = millis();
+            digitalWrite(PIN_RELEASE, HIGH);
+        }
+        break;
     default: /* a device frame sent to the device: not for us */
         rx_wrong_type++;
         return;
@@ -279,6 +290,8 @@ void setup(void)
 
     /* motor off before anything else: Timer1 phase-correct PWM, TOP = ICR1 (mode 10) */
     pinMode(PIN_DIR, OUTPUT);
+    pinMode(PIN_RELEASE, OUTPUT);
+    digitalWrite(PIN_RELEASE, LOW);
     digitalWrite(PIN_DIR, LOW);
     pinMode(PIN_PWM, OUTPUT);
     TCCR1A = 0;
@@ -304,6 +317,8 @@ void setup(void)
 
 void loop(void)
 {
+    if (released && digitalRead(PIN_RELEASE) == HIGH && millis() - released_since_ms > RELEASE_BURN_MS)
+        digitalWrite(PIN_RELEASE, LOW); /* the wire has burnt through: save the battery */
     wdt_reset();
     while (Serial.available() > 0) {
         proto_frame f;

@@ -62,6 +62,7 @@ static int body_size(uint8_t type)
     case PROTO_INFO: return 13;
     case PROTO_MOTOR: return 3;
     case PROTO_CONFIG: return 10;
+    case PROTO_RELEASE: return 1;
     default: return -1;
     }
 }
@@ -113,6 +114,9 @@ size_t proto_encode(const proto_frame *f, uint8_t *out)
         p = put16(p, c->full_travel_ms);
         break;
     }
+    case PROTO_RELEASE:
+        *p++ = f->u.release.key;
+        break;
     default:
         return 0;
     }
@@ -178,6 +182,9 @@ enum proto_error proto_parse(const uint8_t *payload, size_t n, proto_frame *f)
         c->full_travel_ms = get16(p + 8);
         break;
     }
+    case PROTO_RELEASE:
+        f->u.release.key = p[0];
+        break;
     }
     return PROTO_OK;
 }

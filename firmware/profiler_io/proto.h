@@ -27,7 +27,10 @@ enum proto_type {
     PROTO_INFO = 0x02,
     PROTO_MOTOR = 0x10,
     PROTO_CONFIG = 0x11,
+    PROTO_RELEASE = 0x12,
 };
+
+#define PROTO_RELEASE_KEY 0xA5u          /* a RELEASE must carry this: no accidental release */
 
 enum proto_status {
     ST_CONFIGURED = 1u << 0,
@@ -37,6 +40,7 @@ enum proto_status {
     ST_PRESSURE_FAULT = 1u << 4,
     ST_PISTON_FAULT = 1u << 5,
     ST_CONFIG_REJECTED = 1u << 6,
+    ST_RELEASED = 1u << 7,
 };
 
 /* Why a frame was rejected (the Python decoder's reasons, same names). */
@@ -89,6 +93,10 @@ typedef struct {
 } proto_config;
 
 typedef struct {
+    uint8_t key;            /* PROTO_RELEASE_KEY, else the frame is ignored */
+} proto_release;
+
+typedef struct {
     uint8_t type;
     uint8_t seq;
     union {
@@ -96,6 +104,7 @@ typedef struct {
         proto_info info;
         proto_motor motor;
         proto_config config;
+        proto_release release;
     } u;
 } proto_frame;
 

@@ -109,6 +109,9 @@ static void check_frame(char *type, char **save)
         c->watchdog_ms = (uint16_t)num(save);
         c->failsafe_duty_bp = (int16_t)num(save);
         c->full_travel_ms = (uint16_t)num(save);
+    } else if (strcmp(type, "release") == 0) {
+        f.type = PROTO_RELEASE;
+        f.u.release.key = (uint8_t)num(save);
     } else {
         fprintf(stderr, "line %d: unknown frame type %s\n", lineno, type);
         exit(2);
