@@ -149,16 +149,24 @@ def build_brain(mission: Mission, config: FloatConfig,
     return Brain(mission, config, neutral_mm=config.neutral_offset_mm)
 
 
+def _terminal_tqdm(enabled: bool):
+    """tqdm when a bar is wanted, stderr is a terminal and tqdm (the `progress` extra) is
+    installed; else None: no bar, nothing printed."""
+    if not enabled or not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm
+
+
 @contextmanager
 def _progress(mission: Mission, enabled: bool) -> Iterator[Callable[["Tick"], None] | None]:
     """A progress bar on stderr when it is a terminal and tqdm (the `progress` extra) is
     installed; otherwise None: no bar, nothing printed, no cost per tick."""
-    if not enabled or not sys.stderr.isatty():
-        yield None
-        return
-    try:
-        from tqdm import tqdm
-    except ImportError:
+    tqdm = _terminal_tqdm(enabled)
+    if tqdm is None:
         yield None
         return
     from profiler.status import status_line
@@ -843,12 +851,8 @@ def _sweep_parser(sub: "argparse._SubParsersAction") -> None:
 @contextmanager
 def _sweep_progress(total: int, enabled: bool) -> Iterator[Callable[[object], None] | None]:
     """A bar of runs done on stderr when it is a terminal and tqdm is installed; else None."""
-    if not enabled or not sys.stderr.isatty():
-        yield None
-        return
-    try:
-        from tqdm import tqdm
-    except ImportError:
+    tqdm = _terminal_tqdm(enabled)
+    if tqdm is None:
         yield None
         return
     counts = {"aborted": 0, "failed": 0}

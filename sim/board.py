@@ -4,7 +4,9 @@ flags and counters, on the device's clock (s). Pure: bytes and times in, bytes o
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
+from typing import Any, Callable
 
 from hal.wire import (DUTY_FULL_SCALE, RELEASE_KEY, Config, Decoder, Info, Motor, Release, Status,
                       Telemetry, encode)
@@ -164,3 +166,40 @@ class FirmwareModel:
                 duty = 0
         self.duty_bp = duty
 
+
+
+class Rig:
+    """What the two stand-in boards on a pseudo-terminal share (the Python model,
+    sim.virtual_arduino, and the emulated firmware, sim.hil): a context manager over their
+    own start/close, and waiting on their thread. Subclasses set `_cond` (a Condition the
+    thread notifies after each step) and `error` (what stopped the thread, or None)."""
+
+    _cond: Any
+    error: BaseException | None
+
+    def start(self) -> None:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self):
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def wait_until(self, predicate: Callable[[Any], bool], timeout_s: float) -> bool:
+        """Block until predicate(self) holds after a step, or timeout_s of wall time; raise
+        what stopped the rig's thread, if anything did."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while not predicate(self):
+                if self.error is not None:
+                    raise self.error
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(min(left, 0.05))
+        return True

@@ -22,14 +22,13 @@ import os
 import socket
 import subprocess
 import threading
-import time
 from collections import deque
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from hal.wire import DUTY_FULL_SCALE
+from sim.board import Rig
 from sim.plant import PlantConfig, PlantState
 from sim.sensors import Sensors
 from sim.virtual_arduino import STANDARD_GRAVITY_M_S2, BoardParams, DeviceStep, _warm_plant
@@ -54,7 +53,7 @@ def build(timeout_s: float = 300.0) -> None:
         raise HilError(f"make -C firmware firmware hil failed:\n{r.stdout}{r.stderr}")
 
 
-class HilRig:
+class HilRig(Rig):
     def __init__(self, plant: PlantConfig = PlantConfig(), board: BoardParams = BoardParams(), *,
                  seed: int = 0, speed: float = 1.0, step_s: float = 0.005,
                  link: str | os.PathLike[str] | None = None, harness: Path = HARNESS,
@@ -99,13 +98,6 @@ class HilRig:
     @property
     def state(self) -> PlantState:
         return self._state
-
-    def __enter__(self) -> "HilRig":
-        self.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def start(self) -> None:
         for path in (self._harness, self._firmware):
@@ -180,17 +172,6 @@ class HilRig:
         """The AVR resets (as when the Uno's port is opened with DTR, or a brown-out)."""
         self._actions.append("r")
 
-    def wait_until(self, predicate: Callable[["HilRig"], bool], timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        with self._cond:
-            while not predicate(self):
-                if self.error is not None:
-                    raise self.error
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._cond.wait(min(left, 0.05))
-        return True
 
     # -- the rig thread --------------------------------------------------------------------
 

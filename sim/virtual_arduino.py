@@ -32,7 +32,7 @@ from pydantic import Field
 
 from hal.params import Params
 from hal.wire import DUTY_FULL_SCALE
-from sim.board import FirmwareModel
+from sim.board import FirmwareModel, Rig
 from sim.plant import PlantConfig, PlantState, make_plant
 from sim.sensors import Sensors
 
@@ -87,7 +87,7 @@ class DeviceStep:
     host_connected: bool
 
 
-class VirtualArduino:
+class VirtualArduino(Rig):
     """The virtual board; `port` is the pseudo-terminal (or the stable symlink `link`)."""
 
     def __init__(self, plant: PlantConfig = PlantConfig(), board: BoardParams = BoardParams(), *,
@@ -138,13 +138,6 @@ class VirtualArduino:
     def t_s(self) -> float:
         return self._t_s
 
-    def __enter__(self) -> "VirtualArduino":
-        self.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     def start(self) -> None:
         self._thread = threading.Thread(target=self._run, name="virtual-arduino", daemon=True)
         self._thread.start()
@@ -188,18 +181,6 @@ class VirtualArduino:
             self._boot_s = self._t_s
         self._actions.append(reboot)
 
-    def wait_until(self, predicate: Callable[["VirtualArduino"], bool], timeout_s: float) -> bool:
-        """Block until predicate(self) holds after a step, or timeout_s of wall time."""
-        deadline = time.monotonic() + timeout_s
-        with self._cond:
-            while not predicate(self):
-                if self.error is not None:
-                    raise self.error
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._cond.wait(min(left, 0.05))
-        return True
 
     @property
     def state(self) -> PlantState:
