@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,8 +32,7 @@ class LinkStatus:
     temperature_c: float | None   # the pressure sensor's temperature, °C
 
 
-@dataclass(frozen=True, slots=True)
-class Sample:
+class Sample(NamedTuple):
     """One reading of the sensors, at HAL time t_s (s).
 
     A reading that is missing or invalid is None; a whole sample that did not arrive in its
@@ -48,8 +47,7 @@ class Sample:
     link: LinkStatus | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class Truth:
+class Truth(NamedTuple):
     """The simulated world at the same instant as the last Sample (simulation only)."""
 
     t_s: float

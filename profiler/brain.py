@@ -6,7 +6,7 @@ the float, runs in simulation as fast as the CPU allows, and replays a log.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from hal.types import Sample
 from profiler.config import FloatConfig
@@ -21,8 +21,7 @@ from profiler.tracking import TrackingController
 DEFAULT_CONTROLLER = "tracking"
 
 
-@dataclass(frozen=True, slots=True)
-class Tick:
+class Tick(NamedTuple):
     """Everything one tick decided, as the log's /float/state shows it."""
 
     t_s: float
@@ -64,10 +63,6 @@ def planned_moves(mission: Mission) -> list[tuple[float, float, float | None]]:
     return moves
 
 
-def _valid(reading: float | None) -> float | None:
-    return reading if reading is not None and math.isfinite(reading) else None
-
-
 class Brain:
     """Estimators + executive + controller for one mission."""
 
@@ -98,6 +93,14 @@ class Brain:
         self._hold_since: float | None = None
         self._abort_t: float | None = None
         self._dropped = False
+        # Per-tick constants, looked up once (the tick runs 50 times a second for hours).
+        lo, hi = config.actuator.travel_mm
+        safety = config.safety
+        self._travel_mm = (lo, hi)
+        self._depth_range_m = (-safety.depth_range_margin_m, 2 * config.limits.max_depth_m + 10)
+        self._piston_range_mm = (lo - safety.piston_range_margin_mm, hi + safety.piston_range_margin_mm)
+        self._neutral_min_depth_m = est.neutral_min_depth_m
+        self._drift_mm_per_m = config.neutral_drift_mm_per_m
 
     @property
     def finished(self) -> bool:
@@ -114,63 +117,73 @@ class Brain:
             float | None, float | None, float | None, float | None, float | None]:
         """(z, w, x_n at the surface, x, v) estimates; None until a first reading."""
         pf, df = self.piston_filter, self.depth_filter
-        lo, hi = self.config.actuator.travel_mm
-        x_before = pf.x[0] if pf.x is not None else None
-        if pf.x is None:
+        xs = pf.x
+        if xs is None:
+            x_before = None
             if piston is not None:
                 pf.initialise([piston, 0.0])
         else:
+            x_before = xs[0]
             pf.step(piston, self._last_u)
             # The end stops hold the piston whatever the model predicts.
+            lo, hi = self._travel_mm
             if pf.x[0] > hi or pf.x[0] < lo:
                 pf.x = [clamp(pf.x[0], lo, hi), 0.0]
-        x = v = None
-        if pf.x is not None:
-            x, v = pf.x
-        # The body moved with the piston as it was over the last period.
-        x_body = self._neutral0 if x is None else x if x_before is None else 0.5 * (x + x_before)
-        if df.x is None:
-            if depth is not None:
-                df.initialise([depth, 0.0, self._neutral0])
+        xs = pf.x
+        if xs is None:
+            x = v = None
+            x_body = self._neutral0
         else:
-            b_before = df.x[2]
-            df.step(depth, x_body)
-            z, w, b = df.x
-            if z < 0.0:
-                # The float cannot rise above the surface: there it is held, not rising.
-                z, w = 0.0, max(w, 0.0)
-            if z < self.config.estimation.neutral_min_depth_m:
-                # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n.
-                b = b_before
-            df.x = [z, w, b]
+            x, v = xs
+            # The body moved with the piston as it was over the last period.
+            x_body = x if x_before is None else 0.5 * (x + x_before)
         if df.x is None:
-            return None, None, None, x, v
+            if depth is None:
+                return None, None, None, x, v
+            df.initialise([depth, 0.0, self._neutral0])
+            z, w, b = df.x
+            return z, w, b, x, v
+        b_before = df.x[2]
+        df.step(depth, x_body)
         z, w, b = df.x
+        if z < 0.0:
+            # The float cannot rise above the surface: there it is held, not rising.
+            z, w = 0.0, max(w, 0.0)
+        if z < self._neutral_min_depth_m:
+            # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n.
+            b = b_before
+        df.x = [z, w, b]
         return z, w, b, x, v
 
     def tick(self, sample: Sample) -> Tick:
         cfg = self.config
-        depth = _valid(sample.depth_m)
-        piston = _valid(sample.piston_mm)
+        t_s, depth, piston = sample.t_s, sample.depth_m, sample.piston_mm
         # Readings no sensor in working order gives are taken as missing.
         out_of_range = ""
-        safety, (lo, hi) = cfg.safety, cfg.actuator.travel_mm
-        if depth is not None and not -safety.depth_range_margin_m <= depth <= 2 * cfg.limits.max_depth_m + 10:
-            out_of_range, depth = f"depth reading {depth:.3f} m is out of range", None
-        if piston is not None and not lo - safety.piston_range_margin_mm <= piston <= hi + safety.piston_range_margin_mm:
-            out_of_range = (out_of_range + "; " if out_of_range else "") + \
-                f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm"
-            piston = None
+        if depth is not None:
+            low, high = self._depth_range_m
+            if not low <= depth <= high:  # NaN too
+                if math.isfinite(depth):
+                    out_of_range = f"depth reading {depth:.3f} m is out of range"
+                depth = None
+        if piston is not None:
+            low, high = self._piston_range_mm
+            if not low <= piston <= high:
+                if math.isfinite(piston):
+                    lo, hi = self._travel_mm
+                    out_of_range = (out_of_range + "; " if out_of_range else "") + \
+                        f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm"
+                piston = None
         z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
 
-        neutral = (b_est + cfg.neutral_drift_mm_per_m * z_est
+        neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
-        faults = self._supervise(sample.t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
-        decision = self.executive.step(sample.t_s, z_est, w_est, depth is not None,
+        faults = self._supervise(t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
+        decision = self.executive.step(t_s, z_est, w_est, depth is not None,
                                        piston_mm=x_est, piston_velocity_mm_s=v_est, neutral_mm=neutral,
                                        piston_reading_mm=piston)
-        dt = sample.t_s - self._last_t if self._last_t is not None else cfg.sensors.dt_s
-        self._last_t = sample.t_s
+        dt = t_s - self._last_t if self._last_t is not None else cfg.sensors.dt_s
+        self._last_t = t_s
         travel = cfg.actuator.travel_mm
         ref = decision.reference_depth_m
         p = d = 0.0
@@ -211,7 +224,7 @@ class Brain:
         elif self._tracking is not None:
             assert z_est is not None and w_est is not None and b_est is not None and v_est is not None
             target = decision.target_depth_m if decision.target_depth_m is not None else ref
-            terms = self._tracking.step(sample.t_s, target, decision.speed_m_s, z_est, w_est,
+            terms = self._tracking.step(t_s, target, decision.speed_m_s, z_est, w_est,
                                         b_est, x, v_est)
             p, d, saturated = terms.p_mm, terms.d_mm, terms.saturated
             piston_ref, voltage, integrator = terms.piston_ref_mm, terms.voltage_v, terms.i_mm
@@ -226,18 +239,21 @@ class Brain:
             integrator = self._pid.integral_mm
         if decision.state == State.DONE:
             voltage = 0.0
-        voltage, piston_ref = self._open_loop(sample.t_s, decision.state, voltage, piston_ref)
+        voltage, piston_ref = self._open_loop(t_s, decision.state, voltage, piston_ref)
         self._last_u = voltage
-        events = tuple(Event(sample.t_s, "fault", decision.state.value, decision.state.value,
-                             f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
-                             decision.segment) for f in faults) + tuple(self.executive.events)
+        state = decision.state.value
+        events: tuple[Event, ...] = ()
+        if faults or self.executive.events:
+            events = tuple(Event(t_s, "fault", state, state,
+                                 f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
+                                 decision.segment) for f in faults) + tuple(self.executive.events)
         drop = self.supervisor.drop_weight and not self._dropped and decision.state in (State.ABORT, State.ABORTED)
         if drop:
             self._dropped = True
-            events += (Event(sample.t_s, "drop_weight", decision.state.value, decision.state.value,
+            events += (Event(t_s, "drop_weight", state, state,
                              "drop weight released: the piston cannot bring the float up", decision.segment),)
-        return Tick(sample.t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
-                    decision.target_depth_m, ref, integrator, decision.state.value, decision.segment,
+        return Tick(t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
+                    decision.target_depth_m, ref, integrator, state, decision.segment,
                     p, integrator, d, saturated, events, drop)
 
     def _supervise(self, t_s: float, depth: float | None, piston: float | None, z_est: float | None,

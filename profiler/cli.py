@@ -246,15 +246,16 @@ def _start_log(log, setup: _Setup, run: dict[str, str]) -> None:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from profiler.log import RunLog
+    from profiler.background_log import open_log
     from profiler.runner import fly
     from sim.simhal import SimHal  # only the CLI may import the simulator
 
     setup = _setup(args, simulated_plant=True)
     mission, brain, plant, log_path = setup.mission, setup.brain, setup.plant, setup.log_path
     wall0 = time.perf_counter()
+    # The log is written by a second process (same bytes): the tick loop does not wait for it.
     with _stop_on_signals() as stops, SimHal(plant, seed=args.seed) as hal, \
-            RunLog(log_path, simulated=True) as log, \
+            open_log(log_path, simulated=True, background=True) as log, \
             _progress(mission, enabled=not args.quiet) as on_tick:
         _start_log(log, setup, {"command": "simulate", "seed": str(args.seed)})
         extra = {"on_tick": on_tick} if on_tick else {}  # no bar: no per-tick call at all

@@ -9,14 +9,13 @@ error pushes (conditional integration, the anti-windup).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from hal.params import ActuatorParams
 from profiler.config import PaperGains
 
 
-@dataclass(frozen=True, slots=True)
-class OuterTerms:
+class OuterTerms(NamedTuple):
     """One step of C_z: its terms (mm), the saturated output, and whether it saturated."""
 
     p_mm: float
@@ -26,8 +25,7 @@ class OuterTerms:
     saturated: bool
 
 
-@dataclass(frozen=True, slots=True)
-class PidState:
+class PidState(NamedTuple):
     integral_mm: float       # the I term itself, mm (k_i already applied)
     last_error_m: float | None
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -104,8 +105,7 @@ def depth_design(body: BodyParams, sensors: SensorParams, drift_mm_per_m: float,
     return _design(f, bd, cd, np.array([[1.0, 0.0, 0.0]]), qd, max(r, 1e-10))
 
 
-@dataclass(frozen=True, slots=True)
-class Estimate:
+class Estimate(NamedTuple):
     """Posterior of one filter after a tick, and what happened to the reading."""
 
     x: tuple[float, ...]
@@ -136,6 +136,7 @@ class LinearFilter:
         self._still = (still.K[:, 0].tolist(), gate_sigma * still.innovation_std)
         self._still_below = still_below
         self._n = design.F.shape[0]
+        self._predict = _predictor(self._f, self._b)
         self.x: list[float] | None = None
         self.rejected = 0
         self.reacquired = 0
@@ -145,24 +146,15 @@ class LinearFilter:
         self.x = list(x)
 
     def predict(self, u: float) -> list[float]:
+        """The prior after one period with input u (the state is not changed)."""
         assert self.x is not None
-        f, b, x = self._f, self._b, self.x
-        if self._n == 2:  # unrolled: this runs twice every tick
-            (f00, f01), (f10, f11) = f
-            x0, x1 = x
-            return [f00 * x0 + f01 * x1 + b[0] * u, f10 * x0 + f11 * x1 + b[1] * u]
-        if self._n == 3:
-            (f00, f01, f02), (f10, f11, f12), (f20, f21, f22) = f
-            x0, x1, x2 = x
-            return [f00 * x0 + f01 * x1 + f02 * x2 + b[0] * u,
-                    f10 * x0 + f11 * x1 + f12 * x2 + b[1] * u,
-                    f20 * x0 + f21 * x1 + f22 * x2 + b[2] * u]
-        return [sum(fi[j] * x[j] for j in range(self._n)) + b[i] * u for i, fi in enumerate(f)]
+        return self._predict(self.x, u)
 
     def step(self, reading: float | None, u: float) -> Estimate:
-        if self.x is None:
+        x = self.x
+        if x is None:
             raise RuntimeError("filter used before initialise()")  # a bug of ours
-        prior = self.predict(u)
+        prior = self._predict(x, u)
         if reading is None:
             self.x = prior
             return Estimate(tuple(prior), None, False)
@@ -181,5 +173,38 @@ class LinearFilter:
             self.x = prior
             return Estimate(tuple(prior), r, False)
         self._in_a_row = 0
-        self.x = [p + k * r for p, k in zip(prior, gain)]
-        return Estimate(tuple(self.x), r, False)
+        if self._n == 2:  # unrolled: this runs twice every tick
+            self.x = x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r]
+        elif self._n == 3:
+            self.x = x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r, prior[2] + gain[2] * r]
+        else:
+            self.x = x = [p + k * r for p, k in zip(prior, gain)]
+        return Estimate(tuple(x), r, False)
+
+
+def _predictor(f: list[list[float]], b: list[float]):
+    """x, u -> F x + B u as a list, unrolled for the filters' 2 and 3 states (this runs twice
+    every tick), in the same order of operations as the general sum."""
+    n = len(f)
+    if n == 2:
+        (f00, f01), (f10, f11) = f
+        b0, b1 = b
+
+        def predict2(x: list[float], u: float) -> list[float]:
+            x0, x1 = x
+            return [f00 * x0 + f01 * x1 + b0 * u, f10 * x0 + f11 * x1 + b1 * u]
+        return predict2
+    if n == 3:
+        (f00, f01, f02), (f10, f11, f12), (f20, f21, f22) = f
+        b0, b1, b2 = b
+
+        def predict3(x: list[float], u: float) -> list[float]:
+            x0, x1, x2 = x
+            return [f00 * x0 + f01 * x1 + f02 * x2 + b0 * u,
+                    f10 * x0 + f11 * x1 + f12 * x2 + b1 * u,
+                    f20 * x0 + f21 * x1 + f22 * x2 + b2 * u]
+        return predict3
+
+    def predict(x: list[float], u: float) -> list[float]:
+        return [sum(fi[j] * x[j] for j in range(n)) + b[i] * u for i, fi in enumerate(f)]
+    return predict

@@ -12,8 +12,8 @@ abort during a trial ends it with a `trial_end` whose reason says `outcome=abort
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from enum import StrEnum
+from typing import NamedTuple
 
 from profiler.config import FloatConfig
 from profiler.experiment import TRIAL_END, ActuatorTrial, BodyTrial, TrialCommand, aborted_reason
@@ -52,10 +52,10 @@ TRANSITIONS: dict[State, dict[Trigger, State | str]] = {
     State.ABORTED: {},
 }
 FINAL = (State.DONE, State.ABORTED)
+_NO_TRIAL_COMMAND = TrialCommand()
 
 
-@dataclass(frozen=True, slots=True)
-class Event:
+class Event(NamedTuple):
     t_s: float
     kind: str
     from_state: str
@@ -64,8 +64,7 @@ class Event:
     segment: int | None
 
 
-@dataclass(frozen=True, slots=True)
-class Decision:
+class Decision(NamedTuple):
     """What the controller should do this tick."""
 
     state: State
@@ -100,10 +99,13 @@ class Executive:
         self._end_reason: str | None = None   # request_segment_done's, until used
         self._reset = False
         self._trial: ActuatorTrial | BodyTrial | None = None   # the experiment segment's trial
-        self._trial_command = TrialCommand()
+        self._trial_command = _NO_TRIAL_COMMAND
         self._trial_timeout_s: float | None = None
+        self._limit_s: float | None = None      # the segment's timeout (a trial's: its own)
         self._piston: tuple[float | None, ...] = (None, None, None, None)
         self.trials = 0                                         # trials begun so far
+        self._abort_limits = (mission.limits.max_depth_m, mission.limits.max_duration_s,
+                              config.link_timeout_s)
 
     # -- transitions -------------------------------------------------------------------
     def _fire(self, trigger: Trigger, t_s: float, reason: str, depth_m: float | None) -> None:
@@ -158,6 +160,7 @@ class Executive:
         if self._trial is not None:
             self.trials += 1
             self._trial_timeout_s = None
+        self._limit_s = self._timeout_s(seg)
         self._reset = True
 
     def request_abort(self, reason: str) -> None:
@@ -207,7 +210,7 @@ class Executive:
         self.events = []
         self._reset = False
         self._piston = (piston_mm, piston_velocity_mm_s, neutral_mm, piston_reading_mm)
-        self._trial_command = TrialCommand()
+        self._trial_command = _NO_TRIAL_COMMAND
         cfg = self.config
         if depth_valid:
             self._last_depth_t = t_s
@@ -226,7 +229,8 @@ class Executive:
             if done:
                 self._fire(Trigger.SEGMENT_DONE, t_s, done, depth_m)
                 continue
-            limit = self._timeout_s(seg)
+            # fixed at the segment's start, but for a trial's (it knows it once it has begun)
+            limit = self._limit_s if self._trial is None else self._timeout_s(seg)
             if limit is not None and t_s - self._seg_t0 > limit:
                 self._fire(Trigger.ABORT, t_s, f"segment {seg.index} ({seg.describe()}) timed out "
                                                f"after {limit:g} s", depth_m)
@@ -242,19 +246,19 @@ class Executive:
         speed = None
         if self.state == State.PROFILE:
             speed = self.mission.segments[self.index].spec.speed_m_s  # type: ignore[index,union-attr]
-        cmd = self._trial_command if self.state in EXPERIMENT_STATES else TrialCommand()
+        cmd = self._trial_command if self.state in EXPERIMENT_STATES else _NO_TRIAL_COMMAND
         return Decision(self.state, self.index, self._target, self._reference(t_s), self._reset, speed,
                         cmd.voltage_v, cmd.piston_ref_mm)
 
     def _abort_cause(self, t_s: float, depth_m: float | None) -> str | None:
-        limits = self.mission.limits
         if self._stop_reason:
             return self._stop_reason
-        if depth_m is not None and depth_m > limits.max_depth_m:
-            return f"depth {depth_m:.3f} m beyond max_depth_m {limits.max_depth_m:g} m"
-        if t_s - self._t0 > limits.max_duration_s:
-            return f"mission over max_duration_s {limits.max_duration_s:g} s"
-        if self._last_depth_t is not None and t_s - self._last_depth_t > self.config.link_timeout_s:
+        max_depth_m, max_duration_s, link_timeout_s = self._abort_limits
+        if depth_m is not None and depth_m > max_depth_m:
+            return f"depth {depth_m:.3f} m beyond max_depth_m {max_depth_m:g} m"
+        if t_s - self._t0 > max_duration_s:
+            return f"mission over max_duration_s {max_duration_s:g} s"
+        if self._last_depth_t is not None and t_s - self._last_depth_t > link_timeout_s:
             return f"no depth reading for {t_s - self._last_depth_t:.2f} s"
         return None
 

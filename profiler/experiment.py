@@ -19,7 +19,7 @@ Reasons are words followed by key=value pairs (numbers with their unit in the ke
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from profiler.config import FloatConfig
 from profiler.control import clamp
@@ -48,8 +48,7 @@ STALL_MIN_WINDOW_S = 0.5
 READINGS_AVERAGED = 5
 
 
-@dataclass(frozen=True, slots=True)
-class TrialCommand:
+class TrialCommand(NamedTuple):
     """What the brain does this tick: an open-loop voltage, or the inner loop on a position."""
 
     voltage_v: float | None = None

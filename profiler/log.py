@@ -445,6 +445,22 @@ class RunLog:
         finally:
             self._file.close()
 
+    def hand_over(self) -> None:
+        """Give the file up to another process that now writes it (profiler.background_log):
+        hand everything to the OS, then close this process's handle without writing the
+        summary. The log is closed here."""
+        self._writer.flush()
+        self._closed = True
+        self._add = _closed_add
+        self._file.close()
+
+    def hand_to_os(self) -> None:
+        """Hand everything written so far to the OS and close, without the summary: the file
+        reads as truncated, as after a SIGKILL (the process that fed it has died)."""
+        if self._closed:
+            return
+        self.hand_over()
+
     def state(self, t_s: float, depth_m: float | None, depth_est_m: float,
               velocity_est_m_s: float, piston_mm: float | None, piston_est_mm: float,
               piston_ref_mm: float, voltage_v: float, target_depth_m: float | None,

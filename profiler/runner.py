@@ -6,7 +6,6 @@ commanded before the exception goes on.
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
@@ -75,7 +74,7 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
             if t0 is None:
                 t0 = sample.t_s
             if t0:
-                sample = dataclasses.replace(sample, t_s=sample.t_s - t0)
+                sample = sample._replace(t_s=sample.t_s - t0)
             reason = stop_requested()
             link = sample.link
             if link is not None and not reason:

@@ -50,6 +50,9 @@ class Supervisor:
         self._last_piston: float | None = None
         self._piston_invalid_s = 0.0
         self._pistons: deque[tuple[float | None, float, int]] = deque(maxlen=self._window)  # reading, model, rejected
+        # |model steps| over the window: a bound on how far the model moved the piston in it
+        self._steps: deque[float] = deque(maxlen=self._window - 1)
+        self._path_mm = 0.0
         self._neutrals: deque[float] = deque(maxlen=self._drift_window)
         self._hold_since: float | None = None
         self._abort_since: float | None = None
@@ -60,6 +63,9 @@ class Supervisor:
         self._v_model = 0.0   # the actuator model's piston speed, mm/s
         self._x_model = 0.0   # the actuator model's piston position, mm (only its changes count)
         self._lag = math.exp(-self._dt / config.actuator.time_constant_s)
+        self._speed_per_v = (1.0 - self._lag) * config.actuator.gain_mm_per_s_per_v
+        self._depth_noisy = config.sensors.depth_noise_m > 0
+        self._piston_noisy = config.sensors.piston_noise_mm > 0
         self._depth_suspect = False
         self.open_loop = False
         self.drop_weight = False
@@ -73,10 +79,10 @@ class Supervisor:
         `voltage_v`: the voltage applied over the last period; `holding`: a hold is settled;
         `rejected`: the depth and piston filters' outlier counts; `out_of_range`: what the
         brain found impossible in this tick's readings (it took them as missing)."""
-        cfg, s = self.config, self.config.safety
+        cfg = self.config
+        s = cfg.safety
         out: list[Fault] = []
-        lo, hi = cfg.actuator.travel_mm
-        aborting = state in ("abort", "aborted")
+        aborting = state == "abort" or state == "aborted"
 
         # Outliers: the filters rejected a reading. Ride through; say so at most every 10 s.
         if out_of_range and t_s - self._last_range_t >= 10.0:  # say so at most every 10 s
@@ -92,12 +98,12 @@ class Supervisor:
             self._rejected = rejected
 
         # A reading that stops changing, on a sensor whose noise says it always changes.
-        if out_of_range.startswith("depth"):
+        if out_of_range and out_of_range.startswith("depth"):
             self._depth_suspect = True
         if depth_m is not None:
             self._depth_same = self._depth_same + 1 if depth_m == self._last_depth else 0
             self._last_depth = depth_m
-            if cfg.sensors.depth_noise_m > 0 and self._depth_same == self._frozen_ticks:
+            if self._depth_noisy and self._depth_same == self._frozen_ticks:
                 out.append(Fault("depth_frozen", f"depth reading frozen at {depth_m:.3f} m for "
                                  f"{s.frozen_after_s:g} s", True))
                 self._depth_suspect = True
@@ -105,7 +111,7 @@ class Supervisor:
             self._piston_same = self._piston_same + 1 if piston_mm == self._last_piston else 0
             self._last_piston = piston_mm
             self._piston_invalid_s = 0.0
-            if cfg.sensors.piston_noise_mm > 0 and self._piston_same == self._frozen_ticks:
+            if self._piston_noisy and self._piston_same == self._frozen_ticks:
                 out.append(Fault("piston_frozen", f"piston reading frozen at {piston_mm:.2f} mm for "
                                  f"{s.frozen_after_s:g} s", True))
                 self.open_loop = True
@@ -120,15 +126,23 @@ class Supervisor:
         # A piston that does not follow its command: over the window, the actuator model
         # (eq. 9, driven by the voltages applied) moved it by a real amount and the readings
         # show almost none of it, away from the end stops.
-        act = cfg.actuator
-        self._v_model = self._lag * self._v_model + (1.0 - self._lag) * act.gain_mm_per_s_per_v * voltage_v
-        self._x_model += self._v_model * self._dt
+        self._v_model = self._lag * self._v_model + self._speed_per_v * voltage_v
+        step_mm = self._v_model * self._dt
+        self._x_model += step_mm
         self._pistons.append((piston_mm, self._x_model, rejected[1]))
+        steps = self._steps
+        if len(steps) == steps.maxlen:
+            self._path_mm -= steps[0]
+        steps.append(abs(step_mm))
+        self._path_mm += steps[-1]
         # A window with rejected piston readings is a noisy sensor, not a stalled piston; the
         # ends of the window are averaged over a fifth of it each, so that one noisy reading
-        # does not make a stall.
-        if (len(self._pistons) == self._window and not self.open_loop and not self._stalled
+        # does not make a stall. The model's path over the window bounds what it expects
+        # (the margin covers the running sum's rounding): most ticks need no more.
+        if (self._path_mm > s.stall_min_move_mm - 1e-6 and len(self._pistons) == self._window
+                and not self.open_loop and not self._stalled
                 and self._pistons[0][2] == rejected[1] and piston_mm is not None):
+            lo, hi = cfg.actuator.travel_mm
             n = max(1, self._window // 5)
             head = [self._pistons[i] for i in range(n)]
             tail = [self._pistons[-1 - i] for i in range(n)]
@@ -147,6 +161,7 @@ class Supervisor:
 
         # The neutral position: a leak, a drifting depth reading or a density change moves it.
         if neutral_mm is not None:
+            hi = cfg.actuator.travel_mm[1]
             if neutral_mm > hi - s.neutral_margin_mm and state in ("dive", "hold", "profile"):
                 out.append(Fault("neutral_out_of_reach", f"neutral piston position {neutral_mm:.2f} mm "
                                  f"is beyond what the piston can reach ({hi:g} mm)", True))
@@ -175,5 +190,6 @@ class Supervisor:
                 out.append(Fault("not_rising", f"not rising {s.not_rising_after_s:g} s after the abort "
                                  "at full buoyancy", False))
                 self.drop_weight = True
-        self.faults.extend(out)
+        if out:
+            self.faults.extend(out)
         return out

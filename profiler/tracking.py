@@ -18,7 +18,7 @@ holding float does not chase noise.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -27,8 +27,7 @@ from profiler.control import clamp
 from profiler.trajectory import Limits, Model, fastest
 
 
-@dataclass(frozen=True, slots=True)
-class TrackingTerms:
+class TrackingTerms(NamedTuple):
     p_mm: float                  # k_z (z - z_plan)
     i_mm: float                  # the neutral estimate the command is built on
     d_mm: float                  # k_w (w - w_plan)
@@ -68,6 +67,9 @@ class TrackingController:
         self.cache_hits = 0
         self.replans = 0
         self.plan_failures = 0
+        # Per-tick constants, looked up once.
+        self._travel_mm = config.actuator.travel_mm
+        self._max_voltage_v = config.actuator.max_voltage_v
 
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:
@@ -149,13 +151,12 @@ class TrackingController:
              neutral_mm: float, x: float, v: float) -> TrackingTerms:
         """One tick: estimates z (m), w (m/s), the neutral position at the surface (mm), the
         piston x (mm) and its speed v (mm/s)."""
-        cfg = self.config
+        tr = self.config.tracking
         # A new target is a new move; a profile's speed limit ending at its own target is not.
         if target_m != self._target or (speed_m_s is not None and speed_m_s != self._speed):
             self._target, self._speed = target_m, speed_m_s
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
         k = int(round((t_s - self._t0) / self._dt))
-        tr = cfg.tracking
         if self._predive and x < self._rows[0][1] + 0.5 and abs(v) < 0.5:
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
             k = 0
@@ -181,7 +182,7 @@ class TrackingController:
         neutral_here = neutral_mm + drift * z
         p = k_z * (z - z_p)
         d = k_w * (w - w_p)
-        lo, hi = cfg.actuator.travel_mm
+        lo, hi = self._travel_mm
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
         x_cmd = clamp(raw, lo, hi)
         holding = after >= self.BLEND_S
@@ -192,7 +193,7 @@ class TrackingController:
             self._smoothed = x_cmd
         x_cmd = self._smoothed
         error = x_cmd - x
-        u_max = cfg.actuator.max_voltage_v
+        u_max = self._max_voltage_v
         u_raw = u_p + tr.inner_kp_v_per_mm * error
         u = clamp(u_raw, -u_max, u_max)
         return TrackingTerms(p, neutral_here, d, x_cmd, u, z_p, x_cmd != raw or u != u_raw)

@@ -2,7 +2,6 @@
 (DESIGN.md §3): each `read()` after the first advances the plant by one sample period."""
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -74,7 +73,7 @@ class SimHal:
             self._voltage_v = min(max(voltage_v, -self._max_voltage_v), self._max_voltage_v)
 
     def _shift_neutral(self, step_mm: float) -> PlantState:
-        self._state = dataclasses.replace(self._state, leak_offset_mm=self._state.leak_offset_mm + step_mm)
+        self._state = self._state._replace(leak_offset_mm=self._state.leak_offset_mm + step_mm)
         return self._state
 
     def drop_weight(self) -> None:

@@ -2,8 +2,7 @@
 (the identified model of sim.plant, the physical one of sim.physical)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Literal, NamedTuple, Protocol
 
 PISTON_FREE = "free"
 PISTON_LOW = "low"          # at the low end stop: x = travel low, v = 0
@@ -18,8 +17,7 @@ PistonMode = Literal["free", "low", "high", "stalled", "held"]
 BodyMode = Literal["free", "surface", "bottom"]
 
 
-@dataclass(frozen=True, slots=True)
-class PlantState:
+class PlantState(NamedTuple):
     """The simulated float at time t_s (s). modes = (piston mode, body mode)."""
 
     t_s: float

@@ -14,7 +14,6 @@ Use as a context manager; it runs in a thread of its own.
 """
 from __future__ import annotations
 
-import dataclasses
 import errno
 import os
 import random
@@ -278,8 +277,8 @@ class VirtualArduino(Rig):
             if self._fw.released and not self._weight_dropped:
                 # The burn wire let the weight go: x_n moves in by its buoyancy (sim.simhal).
                 self._weight_dropped = True
-                self._state = dataclasses.replace(
-                    self._state, leak_offset_mm=self._state.leak_offset_mm - self.plant_config.drop_weight_mm)
+                self._state = self._state._replace(
+                    leak_offset_mm=self._state.leak_offset_mm - self.plant_config.drop_weight_mm)
 
     def _receive(self, t_s: float) -> None:
         try:

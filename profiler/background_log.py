@@ -1,0 +1,209 @@
+"""A run log written by a child process, so that the tick loop does not wait for it.
+
+Formatting JSON, compressing chunks and writing the file cost about as much per tick as the
+brain itself (issue 9). `BackgroundLog` opens a `profiler.log.RunLog` and forks: the child
+owns the file and makes exactly the calls the loop made, in the same order, so the file is
+byte for byte the one the RunLog would have written in the loop's own process. The loop only
+appends each call to a list and hands the list over once per flush period of log time (and
+at once for an event, an attachment or metadata), so:
+
+- a SIGKILL of the loop loses at most one flush period: the child sees the pipe close,
+  hands what it has to the OS and leaves the file without its summary (a truncated log,
+  `read_log` reads every complete chunk), as a killed in-process RunLog would;
+- SIGINT and SIGTERM are the loop's to handle (profiler.cli stops the mission and closes
+  the log): the child ignores them and writes until it is told to close;
+- an error in the child (a full disk, a value the log refuses) is raised in the loop as a
+  `LogError` at the next hand-over or at `close()`.
+
+Where fork does not exist (Windows), `open_log(..., background=True)` gives the RunLog
+itself: the same file, written in the loop's process.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+import pickle
+import signal
+from multiprocessing.connection import Connection
+from types import TracebackType
+from typing import Any
+
+from hal.errors import ProfilerError
+from profiler.log import RunLog
+
+__all__ = ["BackgroundLog", "LogError", "open_log"]
+
+
+class LogError(ProfilerError):
+    """The background log writer failed; `path` is the log, `cause` what went wrong there."""
+
+    def __init__(self, path: str, cause: str):
+        self.path = path
+        self.cause = cause
+        super().__init__(f"{path}: the log writer failed: {cause}")
+
+
+# Calls the child makes on its RunLog, by the short names the loop sends.
+_STATE, _TRUTH, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(7)
+_CLOSE = -1
+
+
+def open_log(path: str | os.PathLike[str], *, simulated: bool, background: bool = False,
+             **kwargs: Any) -> RunLog | BackgroundLog:
+    """A RunLog, or with `background` (and fork available) a BackgroundLog of the same file."""
+    if background and "fork" in multiprocessing.get_all_start_methods():
+        return BackgroundLog(path, simulated=simulated, **kwargs)
+    return RunLog(path, simulated=simulated, **kwargs)
+
+
+class BackgroundLog:
+    """RunLog's writing calls, carried out by a child process (see the module's text).
+
+    Same constructor arguments as RunLog; opening errors (a path that cannot be written)
+    are raised here, before the fork. Use as a context manager so that the child is told to
+    close, and waited for, on every path.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, simulated: bool, profile: str = "",
+                 flush_period_s: float = 0.5, float_digits: int | None = 12):
+        log = RunLog(path, simulated=simulated, profile=profile, flush_period_s=flush_period_s,
+                     float_digits=float_digits)
+        self.path = log.path
+        self.simulated = simulated
+        self._period_s = flush_period_s
+        self._send_at_s = flush_period_s
+        self._calls: list[tuple[int, tuple]] = []
+        self._closed = False
+        ctx = multiprocessing.get_context("fork")
+        self._conn, child_end = ctx.Pipe(duplex=True)
+        self._process = ctx.Process(target=_serve, args=(log, child_end, self._conn),
+                                    name="profiler-log", daemon=True)
+        try:
+            self._process.start()
+        except BaseException:
+            log.close()
+            raise
+        child_end.close()
+        log.hand_over()  # the child has the file now; this process must not write to it
+
+    def __enter__(self) -> BackgroundLog:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    # -- RunLog's calls ----------------------------------------------------------------------
+
+    def state(self, *args: Any) -> None:
+        """RunLog.state."""
+        self._calls.append((_STATE, args))
+        if args[0] >= self._send_at_s:
+            self._send(args[0])
+
+    def truth(self, *args: Any) -> None:
+        """RunLog.truth."""
+        self._calls.append((_TRUTH, args))
+
+    def timing(self, *args: Any) -> None:
+        """RunLog.timing."""
+        self._calls.append((_TIMING, args))
+
+    def link(self, *args: Any) -> None:
+        """RunLog.link."""
+        self._calls.append((_LINK, args))
+
+    def event(self, *args: Any) -> None:
+        """RunLog.event: handed over at once, as the RunLog hands it to the OS at once."""
+        self._calls.append((_EVENT, args))
+        self._send(args[0])
+
+    def attach(self, *args: Any) -> None:
+        """RunLog.attach."""
+        self._calls.append((_ATTACH, args))
+        self._send()
+
+    def metadata(self, name: str, values: dict[str, str]) -> None:
+        """RunLog.metadata."""
+        self._calls.append((_METADATA, (name, dict(values))))
+        self._send()
+
+    def close(self) -> None:
+        """Hand over what is left, let the child write the summary, wait for it (idempotent)."""
+        if self._closed:
+            return
+        try:
+            self._calls.append((_CLOSE, ()))
+            self._send()
+            try:
+                reply = self._conn.recv()
+            except EOFError:
+                reply = LogError(str(self.path), "the writer process ended before closing the log")
+            if reply is not None:
+                raise reply
+        finally:
+            self._closed = True
+            self._conn.close()
+            self._process.join()
+
+    # -- the hand-over -----------------------------------------------------------------------
+
+    def _send(self, t_s: float | None = None) -> None:
+        """Hand the calls so far to the child; `t_s`: the log time of a flush (the next
+        hand-over is a flush period later, as RunLog flushes)."""
+        if self._closed:
+            raise ValueError(f"{self.path}: the log is closed")
+        if t_s is not None:
+            self._send_at_s = t_s + self._period_s
+        calls, self._calls = self._calls, []
+        # The child only ever speaks to say that it failed (or, at the end, that it closed).
+        if self._conn.poll():
+            self._failed()
+        try:
+            self._conn.send(calls)
+        except (BrokenPipeError, ConnectionResetError):
+            self._failed()
+
+    def _failed(self) -> None:
+        self._closed = True
+        try:
+            reply = self._conn.recv() if self._conn.poll() else None
+        except EOFError:
+            reply = None
+        if isinstance(reply, BaseException):
+            raise reply
+        raise LogError(str(self.path), "the writer process ended")
+
+
+def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
+    """The child: make the loop's calls on `log` until told to close, or the loop is gone."""
+    parent_end.close()  # else the pipe never reads as closed when the loop dies
+    # Stopping is the loop's decision (it closes the log): a Ctrl-C at the terminal, or a
+    # SIGTERM to the process group, must not cut the writer short.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    calls = (log.state, log.truth, log.event, log.timing, log.link, log.attach, log.metadata)
+    try:
+        while True:
+            try:
+                batch = conn.recv()
+            except EOFError:
+                log.hand_to_os()  # the loop died: keep everything, no summary (truncated)
+                return
+            for op, args in batch:
+                if op == _CLOSE:
+                    log.close()
+                    conn.send(None)
+                    return
+                calls[op](*args)
+    except BaseException as e:  # noqa: BLE001 - every failure goes back to the loop
+        try:
+            log.close()
+        except BaseException:  # noqa: BLE001 - the first failure is the one to report
+            pass
+        error = LogError(str(log.path), f"{type(e).__name__}: {e}")
+        try:
+            pickle.dumps(error)
+            conn.send(error)
+        except Exception:  # noqa: BLE001 - the loop sees the pipe close instead
+            pass
