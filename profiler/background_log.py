@@ -4,12 +4,13 @@ Formatting JSON, compressing chunks and writing the file cost about as much per 
 brain itself (issue 9). `BackgroundLog` opens a `profiler.log.RunLog` and forks: the child
 owns the file and makes exactly the calls the loop made, in the same order, so the file is
 byte for byte the one the RunLog would have written in the loop's own process. The loop only
-appends each call to a list and hands the list over once per flush period of log time (and
-at once for an event, an attachment or metadata), so:
+appends each call to a list and hands the list over once every `handover_s` of log time (a
+second), and at once for an event, an attachment or metadata, so:
 
-- a SIGKILL of the loop loses at most one flush period: the child sees the pipe close,
-  hands what it has to the OS and leaves the file without its summary (a truncated log,
-  `read_log` reads every complete chunk), as a killed in-process RunLog would;
+- a SIGKILL of the loop loses at most the last second of log (DESIGN.md §5): the child sees
+  the pipe close, hands everything it has to the OS and leaves the file without its summary
+  (a truncated log, `read_log` reads every complete chunk), as a killed in-process RunLog
+  would; a hand-over costs a pipe write, tens of µs on this machine, so not every tick;
 - SIGINT and SIGTERM are the loop's to handle (profiler.cli stops the mission and closes
   the log): the child ignores them and writes until it is told to close;
 - an error in the child (a full disk, a value the log refuses) is raised in the loop as a
@@ -65,13 +66,16 @@ class BackgroundLog:
     """
 
     def __init__(self, path: str | os.PathLike[str], *, simulated: bool, profile: str = "",
-                 flush_period_s: float = 0.5, float_digits: int | None = 12):
+                 flush_period_s: float = 0.5, float_digits: int | None = 12,
+                 handover_s: float = 1.0):
+        if not handover_s > 0:
+            raise ValueError(f"handover_s must be > 0, got {handover_s!r}")
         log = RunLog(path, simulated=simulated, profile=profile, flush_period_s=flush_period_s,
                      float_digits=float_digits)
         self.path = log.path
         self.simulated = simulated
-        self._period_s = flush_period_s
-        self._send_at_s = flush_period_s
+        self._period_s = handover_s
+        self._send_at_s = handover_s
         self._calls: list[tuple[int, tuple]] = []
         self._closed = False
         ctx = multiprocessing.get_context("fork")
@@ -149,16 +153,15 @@ class BackgroundLog:
     # -- the hand-over -----------------------------------------------------------------------
 
     def _send(self, t_s: float | None = None) -> None:
-        """Hand the calls so far to the child; `t_s`: the log time of a flush (the next
-        hand-over is a flush period later, as RunLog flushes)."""
+        """Hand the calls so far to the child; `t_s`: the log time of this hand-over (the
+        next one is due `handover_s` later)."""
         if self._closed:
             raise ValueError(f"{self.path}: the log is closed")
         if t_s is not None:
             self._send_at_s = t_s + self._period_s
         calls, self._calls = self._calls, []
-        # The child only ever speaks to say that it failed (or, at the end, that it closed).
-        if self._conn.poll():
-            self._failed()
+        # No poll for a failure here (a syscall each time): a child that failed has said why
+        # and closed the pipe, so this write fails and _failed reads the reason.
         try:
             self._conn.send(calls)
         except (BrokenPipeError, ConnectionResetError):

@@ -6,8 +6,9 @@
   the filter finds x_n(z) = b + drift z by itself (what calibration reads, issue 4).
 
 The model and noise figures are constant, so each filter runs at its steady-state gain: the
-filter is designed once with filterpy (matrices, Riccati solution, gain) and each tick costs
-a few float operations (filterpy's own predict + update costs about 17 µs, DESIGN.md §7).
+filter is designed once (the discretised matrices, scipy's Riccati solution, the gain; the
+same filter as a filterpy KalmanFilter for checks: `FilterDesign.kalman_filter`) and each tick
+costs a few float operations (filterpy's own predict + update costs about 17 µs, DESIGN.md §7).
 A reading whose innovation is more than `gate_sigma` standard deviations off is rejected
 (predict only) and counted; after `reacquire_after` rejections in a row the filter takes
 the reading anyway (a real step, not a spike) and counts a re-acquisition.
@@ -16,13 +17,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 from scipy.linalg import expm, solve_discrete_are
 
 from hal.params import ActuatorParams, BodyParams, SensorParams
+
+if TYPE_CHECKING:
+    from filterpy.kalman import KalmanFilter
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,6 +44,9 @@ class FilterDesign:
 
     def kalman_filter(self) -> KalmanFilter:
         """A filterpy filter with the same matrices and gain (for checks and offline work)."""
+        # imported here: filterpy pulls in scipy.stats, half a second at every start-up
+        from filterpy.kalman import KalmanFilter
+
         n = self.F.shape[0]
         kf = KalmanFilter(dim_x=n, dim_z=1, dim_u=self.B.shape[1])
         kf.F, kf.B, kf.H, kf.Q = self.F.copy(), self.B.copy(), self.H.copy(), self.Q.copy()
