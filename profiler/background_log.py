@@ -31,6 +31,7 @@ from typing import Any
 
 from hal.errors import ProfilerError
 from profiler.log import RunLog
+from profiler.metrics import MetricsRecorder, SegmentReport
 
 __all__ = ["BackgroundLog", "LogError", "open_log"]
 
@@ -46,7 +47,7 @@ class LogError(ProfilerError):
 
 # Calls the child makes on its RunLog, by the short names the loop sends.
 _STATE, _TRUTH, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(7)
-_CLOSE = -1
+_CLOSE, _RECORD, _SEGMENTS = -1, -2, -3
 
 
 def open_log(path: str | os.PathLike[str], *, simulated: bool, background: bool = False,
@@ -132,6 +133,24 @@ class BackgroundLog:
         self._calls.append((_METADATA, (name, dict(values))))
         self._send()
 
+    def start_recording(self, recorder: MetricsRecorder) -> None:
+        """Feed (a copy of) `recorder` with every call from now on, in the child, beside the
+        writer: the tick loop does not spend time on metrics either (runner.fly)."""
+        self._calls.append((_RECORD, (recorder,)))
+
+    def segments(self) -> list[SegmentReport]:
+        """The recorder's segments after every call so far (start_recording first)."""
+        self._calls.append((_SEGMENTS, ()))
+        self._send()
+        try:
+            reply = self._conn.recv()
+        except EOFError:
+            self._failed()
+        if isinstance(reply, BaseException):
+            self._closed = True
+            raise reply
+        return reply
+
     def close(self) -> None:
         """Hand over what is left, let the child write the summary, wait for it (idempotent)."""
         if self._closed:
@@ -186,6 +205,8 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     calls = (log.state, log.truth, log.event, log.timing, log.link, log.attach, log.metadata)
+    recorder: MetricsRecorder | None = None
+    recorded = ()
     try:
         while True:
             try:
@@ -194,11 +215,19 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
                 log.hand_to_os()  # the loop died: keep everything, no summary (truncated)
                 return
             for op, args in batch:
-                if op == _CLOSE:
+                if op >= 0:
+                    calls[op](*args)
+                    if op < len(recorded):
+                        recorded[op](*args)
+                elif op == _RECORD:
+                    recorder = args[0]
+                    recorded = (recorder.state, recorder.truth, recorder.event)
+                elif op == _SEGMENTS:
+                    conn.send(recorder.segments() if recorder is not None else [])
+                else:  # _CLOSE
                     log.close()
                     conn.send(None)
                     return
-                calls[op](*args)
     except BaseException as e:  # noqa: BLE001 - every failure goes back to the loop
         try:
             log.close()

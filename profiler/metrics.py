@@ -199,3 +199,56 @@ class MissionMetrics:
             if s.index == segment:
                 s.outcome, s.reason = outcome, reason
                 return
+
+
+class MetricsRecorder:
+    """MissionMetrics fed by the calls a run log gets (runner.fly): /float/state, /sim/truth
+    and /mission/event, in the order the loop makes them, the way profiler.report feeds them
+    from the log's messages. A tick logs its state, its truth, then its events; the events
+    are recorded at once and the tick once the next one starts (or at `segments()`), so the
+    events come before their tick, as MissionMetrics wants.
+
+    It has the methods of a log (runner.StateLog), so it can ride beside the log's writer in
+    another process (profiler.background_log).
+    """
+
+    def __init__(self, metrics: MissionMetrics):
+        self.metrics = metrics
+        self._tick: tuple | None = None   # the last state's values until its truth and events
+        self._truth: tuple[float, float] | None = None
+
+    def state(self, t_s: float, depth_m: float | None, depth_est_m: float | None,
+              velocity_est_m_s: float | None, piston_mm: float | None, piston_est_mm: float | None,
+              piston_ref_mm: float, voltage_v: float, target_depth_m: float | None,
+              reference_depth_m: float | None, integrator_mm: float, state: str,
+              segment: int | None, *terms: object) -> None:
+        if self._tick is not None:
+            self._record()
+        self._tick = (t_s, state, segment, target_depth_m, reference_depth_m, integrator_mm,
+                      depth_est_m, piston_est_mm)
+
+    def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
+              neutral_piston_mm: float) -> None:
+        self._truth = (depth_m, piston_mm)
+
+    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
+              segment: int | None) -> None:
+        self.metrics.record_event(kind, segment, reason)
+
+    def timing(self, *args: object) -> None:
+        """Not a metric."""
+
+    def link(self, *args: object) -> None:
+        """Not a metric."""
+
+    def segments(self) -> list[SegmentReport]:
+        """Every segment so far, the last tick included."""
+        if self._tick is not None:
+            self._record()
+        return self.metrics.segments
+
+    def _record(self) -> None:
+        truth = self._truth
+        assert self._tick is not None
+        self.metrics.record_tick(*self._tick, *(truth if truth is not None else (None, None)))
+        self._tick = self._truth = None

@@ -7,14 +7,14 @@ commanded before the exception goes on.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Any, Callable, Protocol
 
 from hal.errors import ProfilerError
 from hal.types import Hal
 from profiler.brain import Brain, Tick
 from profiler.executive import State
 from profiler.link import LinkMonitor
-from profiler.metrics import MissionMetrics, SegmentReport
+from profiler.metrics import MetricsRecorder, MissionMetrics, SegmentReport
 from profiler.timing import TickTimer
 
 
@@ -24,6 +24,42 @@ class StateLog(Protocol):
               neutral_piston_mm: float) -> None: ...
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
               segment: int | None) -> None: ...
+
+
+class _Recorded:
+    """The log, and the metrics recorder beside it in this process."""
+
+    def __init__(self, log: StateLog, recorder: MetricsRecorder):
+        self._log, self._recorder = log, recorder
+        self.segments = recorder.segments
+
+    def state(self, *args: Any) -> None:
+        self._log.state(*args)
+        self._recorder.state(*args)
+
+    def truth(self, *args: Any) -> None:
+        self._log.truth(*args)
+        self._recorder.truth(*args)
+
+    def event(self, *args: Any) -> None:
+        self._log.event(*args)
+        self._recorder.event(*args)
+
+    def timing(self, *args: Any) -> None:
+        self._log.timing(*args)
+
+    def link(self, *args: Any) -> None:
+        self._log.link(*args)
+
+
+def _recording(log: StateLog, recorder: MetricsRecorder) -> Any:
+    """`log` with the metrics recorded from its calls: by the log's own writer process
+    (profiler.background_log, off the tick loop) if it offers, else here."""
+    start = getattr(log, "start_recording", None)
+    if start is not None:
+        start(recorder)
+        return log
+    return _Recorded(log, recorder)
 
 
 class EndOfSamples(ProfilerError):
@@ -56,8 +92,9 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
     (real-time runs) each tick's latency and jitter go to /float/timing.
     """
     link_monitor: LinkMonitor | None = None
-    metrics = MissionMetrics(brain.config.settle.band_fraction,
-                             [(s.kind, s.describe()) for s in brain.mission.segments])
+    # The metrics read the same calls the log gets, as a report reads the log.
+    log = _recording(log, MetricsRecorder(MissionMetrics(
+        brain.config.settle.band_fraction, [(s.kind, s.describe()) for s in brain.mission.segments])))
     t0: float | None = None
     ticks = 0
     last_event_reason = ""
@@ -105,15 +142,9 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
             for ev in tick.events:
                 log.event(ev.t_s, ev.kind, ev.from_state, ev.to_state, ev.reason, ev.segment)
                 last_event_reason = ev.reason
-                metrics.record_event(ev.kind, ev.segment, ev.reason)
-            # the same values a report reads back from the log (profiler.report)
-            metrics.record_tick(tick.t_s, tick.state, tick.segment, tick.target_depth_m,
-                                tick.reference_depth_m, tick.integrator_mm, tick.depth_est_m,
-                                tick.piston_est_mm, truth.depth_m if truth else None,
-                                truth.piston_mm if truth else None)
             if on_tick is not None:
                 on_tick(tick)
     except BaseException:
         hal.failsafe()
         raise
-    return Outcome(brain.state, last_event_reason, tick.t_s if tick else 0.0, ticks, metrics.segments)
+    return Outcome(brain.state, last_event_reason, tick.t_s if tick else 0.0, ticks, log.segments())
