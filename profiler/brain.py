@@ -179,13 +179,12 @@ class Brain:
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
         faults = self._supervise(t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
-        decision = self.executive.step(t_s, z_est, w_est, depth is not None,
-                                       piston_mm=x_est, piston_velocity_mm_s=v_est, neutral_mm=neutral,
-                                       piston_reading_mm=piston)
+        decision = self.executive.step(t_s, z_est, w_est, depth is not None, x_est, v_est, neutral, piston)
+        (decided, segment, target_depth, ref, reference_reset, speed_m_s, trial_voltage,
+         trial_piston_ref) = decision
         dt = t_s - self._last_t if self._last_t is not None else cfg.sensors.dt_s
         self._last_t = t_s
-        travel = cfg.actuator.travel_mm
-        ref = decision.reference_depth_m
+        travel = self._travel_mm
         p = d = 0.0
         saturated = False
         if self._tracking is not None:
@@ -196,19 +195,19 @@ class Brain:
             # reading that is missing.
             z = depth if depth is not None else z_est
             x = piston if piston is not None else x_est
-        if decision.voltage_v is not None or decision.piston_ref_mm is not None:
+        if trial_voltage is not None or trial_piston_ref is not None:
             # An experiment segment (profiler.experiment): no depth loop; an open-loop voltage,
             # or the inner loop alone on the piston estimate.
             xi = x_est if x_est is not None else piston
-            if decision.voltage_v is not None:
+            if trial_voltage is not None:
                 u_max = cfg.actuator.max_voltage_v
-                voltage = clamp(decision.voltage_v, -u_max, u_max)
+                voltage = clamp(trial_voltage, -u_max, u_max)
                 piston_ref = xi if xi is not None else 0.0   # no reference: where it is
             else:
-                piston_ref = decision.piston_ref_mm
+                piston_ref = trial_piston_ref
                 voltage = inner_voltage(piston_ref, xi, cfg.paper, cfg.actuator) if xi is not None else 0.0
             self._pid = PidState(self._pid.integral_mm, None)
-            if self._tracking is not None and decision.reference_reset:
+            if self._tracking is not None and reference_reset:
                 self._tracking = TrackingController(cfg)  # a plan from before the trial is stale
             integrator = self._pid.integral_mm if self._tracking is None else (
                 neutral if neutral is not None else self._neutral0)
@@ -223,37 +222,36 @@ class Brain:
                 else self._neutral0)
         elif self._tracking is not None:
             assert z_est is not None and w_est is not None and b_est is not None and v_est is not None
-            target = decision.target_depth_m if decision.target_depth_m is not None else ref
-            terms = self._tracking.step(t_s, target, decision.speed_m_s, z_est, w_est,
-                                        b_est, x, v_est)
-            p, d, saturated = terms.p_mm, terms.d_mm, terms.saturated
-            piston_ref, voltage, integrator = terms.piston_ref_mm, terms.voltage_v, terms.i_mm
-            ref = terms.reference_depth_m
+            target = target_depth if target_depth is not None else ref
+            p, integrator, d, piston_ref, voltage, ref, saturated = self._tracking.step(
+                t_s, target, speed_m_s, z_est, w_est, b_est, x, v_est)
         else:
-            if decision.reference_reset:
+            if reference_reset:
                 self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
             self._pid, terms = pid_step(self._pid, ref - z, cfg.paper, self.controller == "pid",
                                         travel, dt)
             p, d, piston_ref, saturated = terms.p_mm, terms.d_mm, terms.piston_ref_mm, terms.saturated
             voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator)
             integrator = self._pid.integral_mm
-        if decision.state == State.DONE:
+        if decided == State.DONE:
             voltage = 0.0
-        voltage, piston_ref = self._open_loop(t_s, decision.state, voltage, piston_ref)
+        supervisor = self.supervisor
+        if supervisor.open_loop:
+            voltage, piston_ref = self._open_loop(t_s, decided, voltage, piston_ref)
         self._last_u = voltage
-        state = decision.state.value
+        state = decided.value
         events: tuple[Event, ...] = ()
         if faults or self.executive.events:
             events = tuple(Event(t_s, "fault", state, state,
                                  f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
-                                 decision.segment) for f in faults) + tuple(self.executive.events)
-        drop = self.supervisor.drop_weight and not self._dropped and decision.state in (State.ABORT, State.ABORTED)
+                                 segment) for f in faults) + tuple(self.executive.events)
+        drop = supervisor.drop_weight and not self._dropped and decided in (State.ABORT, State.ABORTED)
         if drop:
             self._dropped = True
             events += (Event(t_s, "drop_weight", state, state,
-                             "drop weight released: the piston cannot bring the float up", decision.segment),)
+                             "drop weight released: the piston cannot bring the float up", segment),)
         return Tick(t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
-                    decision.target_depth_m, ref, integrator, state, decision.segment,
+                    target_depth, ref, integrator, state, segment,
                     p, integrator, d, saturated, events, drop)
 
     def _supervise(self, t_s: float, depth: float | None, piston: float | None, z_est: float | None,

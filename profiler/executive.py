@@ -201,7 +201,7 @@ class Executive:
         return t_s - self._since >= duration_s
 
     def step(self, t_s: float, depth_m: float | None, velocity_m_s: float | None,
-             depth_valid: bool, *, piston_mm: float | None = None,
+             depth_valid: bool, piston_mm: float | None = None,
              piston_velocity_mm_s: float | None = None, neutral_mm: float | None = None,
              piston_reading_mm: float | None = None) -> Decision:
         """Advance with this tick's estimates (depth_m None until a first reading). The
