@@ -118,33 +118,33 @@ class Brain:
         """(z, w, x_n at the surface, x, v) estimates; None until a first reading."""
         pf, df = self.piston_filter, self.depth_filter
         xs = pf.x
-        if xs is None:
-            x_before = None
-            if piston is not None:
-                pf.initialise([piston, 0.0])
-        else:
+        if xs is not None:
             x_before = xs[0]
-            pf.step(piston, self._last_u)
+            pf.update(piston, self._last_u)
+            x, v = pf.x
             # The end stops hold the piston whatever the model predicts.
             lo, hi = self._travel_mm
-            if pf.x[0] > hi or pf.x[0] < lo:
-                pf.x = [clamp(pf.x[0], lo, hi), 0.0]
-        xs = pf.x
-        if xs is None:
+            if x > hi or x < lo:
+                x, v = clamp(x, lo, hi), 0.0
+                pf.x = [x, v]
+            # The body moved with the piston as it was over the last period.
+            x_body = 0.5 * (x + x_before)
+        elif piston is not None:
+            pf.initialise([piston, 0.0])
+            x, v = pf.x
+            x_body = x
+        else:
             x = v = None
             x_body = self._neutral0
-        else:
-            x, v = xs
-            # The body moved with the piston as it was over the last period.
-            x_body = x if x_before is None else 0.5 * (x + x_before)
-        if df.x is None:
+        zs = df.x
+        if zs is None:
             if depth is None:
                 return None, None, None, x, v
             df.initialise([depth, 0.0, self._neutral0])
             z, w, b = df.x
             return z, w, b, x, v
-        b_before = df.x[2]
-        df.step(depth, x_body)
+        b_before = zs[2]
+        df.update(depth, x_body)
         z, w, b = df.x
         if z < 0.0:
             # The float cannot rise above the surface: there it is held, not rising.
@@ -239,7 +239,7 @@ class Brain:
         if supervisor.open_loop:
             voltage, piston_ref = self._open_loop(t_s, decided, voltage, piston_ref)
         self._last_u = voltage
-        state = decided.value
+        state = decided._value_  # not .value: a property, this runs every tick
         events: tuple[Event, ...] = ()
         if faults or self.executive.events:
             events = tuple(Event(t_s, "fault", state, state,
@@ -265,7 +265,7 @@ class Brain:
             self._hold_since = None
         holding = self._hold_since is not None and t_s - self._hold_since > 60.0
         faults = self.supervisor.check(
-            t_s, depth, piston, self._last_u, state.value, holding,
+            t_s, depth, piston, self._last_u, state._value_, holding,
             (self.depth_filter.rejected, self.piston_filter.rejected), z_est, w_est, neutral, x_est,
             out_of_range)
         for f in faults:

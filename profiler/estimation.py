@@ -157,13 +157,22 @@ class LinearFilter:
         return self._predict(self.x, u)
 
     def step(self, reading: float | None, u: float) -> Estimate:
+        """`update`, and what it did with the reading."""
+        rejected = self.rejected
+        innovation = self.update(reading, u)
+        assert self.x is not None
+        return Estimate(tuple(self.x), innovation, self.rejected != rejected)
+
+    def update(self, reading: float | None, u: float) -> float | None:
+        """Predict with input u over one period, then correct with the reading (None: no
+        reading); the innovation (reading minus prediction), or None without a reading."""
         x = self.x
         if x is None:
             raise RuntimeError("filter used before initialise()")  # a bug of ours
         prior = self._predict(x, u)
         if reading is None:
             self.x = prior
-            return Estimate(tuple(prior), None, False)
+            return None
         gain, gate = self._still if -self._still_below < u < self._still_below else self._gains
         r = reading - prior[0]
         if abs(r) > gate:
@@ -171,21 +180,21 @@ class LinearFilter:
             if self._in_a_row <= self.reacquire_after:
                 self.rejected += 1
                 self.x = prior
-                return Estimate(tuple(prior), r, True)
+                return r
             # Not a spike: the reading has moved. Follow it, from the reading itself.
             self.reacquired += 1
             self._in_a_row = 0
             prior[0] = reading
             self.x = prior
-            return Estimate(tuple(prior), r, False)
+            return r
         self._in_a_row = 0
         if self._n == 2:  # unrolled: this runs twice every tick
-            self.x = x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r]
+            self.x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r]
         elif self._n == 3:
-            self.x = x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r, prior[2] + gain[2] * r]
+            self.x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r, prior[2] + gain[2] * r]
         else:
-            self.x = x = [p + k * r for p, k in zip(prior, gain)]
-        return Estimate(tuple(x), r, False)
+            self.x = [p + k * r for p, k in zip(prior, gain)]
+        return r
 
 
 def _predictor(f: list[list[float]], b: list[float]):

@@ -66,6 +66,7 @@ class Supervisor:
         self._speed_per_v = (1.0 - self._lag) * config.actuator.gain_mm_per_s_per_v
         self._depth_noisy = config.sensors.depth_noise_m > 0
         self._piston_noisy = config.sensors.piston_noise_mm > 0
+        self._neutral_limit_mm = config.actuator.travel_mm[1] - s.neutral_margin_mm
         self._depth_suspect = False
         self.open_loop = False
         self.drop_weight = False
@@ -85,9 +86,12 @@ class Supervisor:
         aborting = state == "abort" or state == "aborted"
 
         # Outliers: the filters rejected a reading. Ride through; say so at most every 10 s.
-        if out_of_range and t_s - self._last_range_t >= 10.0:  # say so at most every 10 s
-            out.append(Fault("reading_out_of_range", out_of_range + " (taken as missing)", False))
-            self._last_range_t = t_s
+        if out_of_range:
+            if t_s - self._last_range_t >= 10.0:  # say so at most every 10 s
+                out.append(Fault("reading_out_of_range", out_of_range + " (taken as missing)", False))
+                self._last_range_t = t_s
+            if out_of_range.startswith("depth"):
+                self._depth_suspect = True  # see below
         if rejected != self._rejected:
             if t_s - self._last_outlier_t >= 10.0:
                 which = "depth" if rejected[0] != self._rejected[0] else "piston"
@@ -98,8 +102,6 @@ class Supervisor:
             self._rejected = rejected
 
         # A reading that stops changing, on a sensor whose noise says it always changes.
-        if out_of_range and out_of_range.startswith("depth"):
-            self._depth_suspect = True
         if depth_m is not None:
             self._depth_same = self._depth_same + 1 if depth_m == self._last_depth else 0
             self._last_depth = depth_m
@@ -126,15 +128,14 @@ class Supervisor:
         # A piston that does not follow its command: over the window, the actuator model
         # (eq. 9, driven by the voltages applied) moved it by a real amount and the readings
         # show almost none of it, away from the end stops.
-        self._v_model = self._lag * self._v_model + self._speed_per_v * voltage_v
-        step_mm = self._v_model * self._dt
+        self._v_model = v_model = self._lag * self._v_model + self._speed_per_v * voltage_v
+        step_mm = v_model * self._dt
         self._x_model += step_mm
         self._pistons.append((piston_mm, self._x_model, rejected[1]))
         steps = self._steps
-        if len(steps) == steps.maxlen:
-            self._path_mm -= steps[0]
-        steps.append(abs(step_mm))
-        self._path_mm += steps[-1]
+        step_mm = abs(step_mm)
+        self._path_mm += step_mm - steps[0] if len(steps) == self._window - 1 else step_mm
+        steps.append(step_mm)
         # A window with rejected piston readings is a noisy sensor, not a stalled piston; the
         # ends of the window are averaged over a fifth of it each, so that one noisy reading
         # does not make a stall. The model's path over the window bounds what it expects
@@ -161,8 +162,8 @@ class Supervisor:
 
         # The neutral position: a leak, a drifting depth reading or a density change moves it.
         if neutral_mm is not None:
-            hi = cfg.actuator.travel_mm[1]
-            if neutral_mm > hi - s.neutral_margin_mm and state in ("dive", "hold", "profile"):
+            if neutral_mm > self._neutral_limit_mm and state in ("dive", "hold", "profile"):
+                hi = cfg.actuator.travel_mm[1]
                 out.append(Fault("neutral_out_of_reach", f"neutral piston position {neutral_mm:.2f} mm "
                                  f"is beyond what the piston can reach ({hi:g} mm)", True))
                 self.drop_weight = True
