@@ -21,6 +21,7 @@ itself: the same file, written in the loop's process.
 """
 from __future__ import annotations
 
+import marshal
 import multiprocessing
 import os
 import pickle
@@ -182,7 +183,7 @@ class BackgroundLog:
         # No poll for a failure here (a syscall each time): a child that failed has said why
         # and closed the pipe, so this write fails and _failed reads the reason.
         try:
-            self._conn.send(calls)
+            self._conn.send_bytes(_encode(calls))
         except (BrokenPipeError, ConnectionResetError):
             self._failed()
 
@@ -195,6 +196,20 @@ class BackgroundLog:
         if isinstance(reply, BaseException):
             raise reply
         raise LogError(str(self.path), "the writer process ended")
+
+
+def _encode(calls: list[tuple[int, tuple]]) -> bytes:
+    """The calls as bytes: marshal (exact floats, and several times cheaper than
+    Connection.send's pickling) for the usual plain values, pickle for anything else (the
+    metrics recorder, a numpy number)."""
+    try:
+        return b"m" + marshal.dumps(calls)
+    except ValueError:
+        return b"p" + pickle.dumps(calls, pickle.HIGHEST_PROTOCOL)
+
+
+def _decode(data: bytes) -> list[tuple[int, tuple]]:
+    return marshal.loads(data[1:]) if data[:1] == b"m" else pickle.loads(data[1:])
 
 
 def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
@@ -210,7 +225,7 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     try:
         while True:
             try:
-                batch = conn.recv()
+                batch = _decode(conn.recv_bytes())
             except EOFError:
                 log.hand_to_os()  # the loop died: keep everything, no summary (truncated)
                 return

@@ -45,6 +45,10 @@ class Tick(NamedTuple):
     drop_weight: bool = False  # release the drop weight now (profiler.supervisor)
 
 
+#: A Tick's first fields are /float/state's, in profiler.log.RunLog.state's order.
+TICK_STATE_FIELDS = 17
+
+
 def planned_moves(mission: Mission) -> list[tuple[float, float, float | None]]:
     """The moves from rest a mission makes, as (start m, target m, speed m/s or None): a dive,
     a hold at a new depth, a profile; from the previous target, or the surface."""

@@ -11,7 +11,7 @@ from typing import Any, Callable, Protocol
 
 from hal.errors import ProfilerError
 from hal.types import Hal
-from profiler.brain import Brain, Tick
+from profiler.brain import TICK_STATE_FIELDS, Brain, Tick
 from profiler.executive import State
 from profiler.link import LinkMonitor
 from profiler.metrics import MetricsRecorder, MissionMetrics, SegmentReport
@@ -131,17 +131,16 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
                            tt.missed, sample.missing)
             if link is not None and link_monitor is not None and link_monitor.should_log(tick.t_s, link):
                 log.link(tick.t_s, link)
-            log.state(tick.t_s, tick.depth_m, tick.depth_est_m, tick.velocity_est_m_s,
-                      tick.piston_mm, tick.piston_est_mm, tick.piston_ref_mm, tick.voltage_v,
-                      tick.target_depth_m, tick.reference_depth_m, tick.integrator_mm,
-                      tick.state, tick.segment, tick.p_mm, tick.i_mm, tick.d_mm, tick.saturated)
+            # A Tick opens with /float/state's fields in its order (TICK_STATE_FIELDS), a
+            # Truth with /sim/truth's, an Event is /mission/event's: no field by field copy.
+            log.state(*tick[:TICK_STATE_FIELDS])
             truth = hal.truth()
             if truth is not None:
-                log.truth(tick.t_s, truth.depth_m, truth.velocity_m_s, truth.piston_mm,
-                          truth.neutral_piston_mm)
-            for ev in tick.events:
-                log.event(ev.t_s, ev.kind, ev.from_state, ev.to_state, ev.reason, ev.segment)
-                last_event_reason = ev.reason
+                log.truth(tick.t_s, *truth[1:])
+            if tick.events:
+                for ev in tick.events:
+                    log.event(*ev)
+                    last_event_reason = ev.reason
             if on_tick is not None:
                 on_tick(tick)
     except BaseException:
