@@ -243,12 +243,17 @@ class Executive:
             elif t_s - self._seg_t0 > cfg.surface_timeout_s:
                 self._fire(Trigger.SURFACED, t_s, f"surfacing not confirmed after "
                                                   f"{cfg.surface_timeout_s:g} s", depth_m)
-        speed = None
-        if self.state == State.PROFILE:
+        state = self.state
+        if state == State.PROFILE:
             speed = self.mission.segments[self.index].spec.speed_m_s  # type: ignore[index,union-attr]
-        cmd = self._trial_command if self.state in EXPERIMENT_STATES else _NO_TRIAL_COMMAND
-        return Decision(self.state, self.index, self._target, self._reference(t_s), self._reset, speed,
-                        cmd.voltage_v, cmd.piston_ref_mm)
+            return Decision(state, self.index, self._target, self._reference(t_s), self._reset, speed)
+        # _reference(t_s) but for a profile's
+        reference = self._target if state in SEGMENT_STATES else None
+        if state in EXPERIMENT_STATES:
+            cmd = self._trial_command
+            return Decision(state, self.index, self._target, reference, self._reset, None,
+                            cmd.voltage_v, cmd.piston_ref_mm)
+        return Decision(state, self.index, self._target, reference, self._reset, None)
 
     def _abort_cause(self, t_s: float, depth_m: float | None) -> str | None:
         if self._stop_reason:

@@ -202,18 +202,16 @@ class IdentifiedPlant:
         Raises ValueError for a NaN voltage or a dt_s that is not positive and finite.
         """
         u = voltage_v
-        if not -self._max_voltage_v <= u <= self._max_voltage_v:
-            if u > self._max_voltage_v:
-                u = self._max_voltage_v
-            elif u < -self._max_voltage_v:
-                u = -self._max_voltage_v
+        u_max = self._max_voltage_v
+        if not -u_max <= u <= u_max:
+            if u > u_max:
+                u = u_max
+            elif u < -u_max:
+                u = -u_max
             else:
                 raise ValueError(f"voltage_v must be a finite number, got {voltage_v!r}")
-        t0_s = state.t_s
+        t0_s, v, x, w, z, leak, modes = state
         t1_s = t0_s + dt_s if t_s is None else t_s
-        v, x, w, z, leak = (state.piston_velocity_mm_s, state.piston_mm, state.velocity_m_s,
-                            state.depth_m, state.leak_offset_mm)
-        modes = state.modes
         pm, bm = modes
         leak_rate_mm_s = 0.0
         split = False
@@ -248,11 +246,13 @@ class IdentifiedPlant:
             z1 = c0 * v + c1 * x + c2 * w + c3 * z + c4 * leak + c5 * u + c6
             # Guards; a violation within the tolerance is rounding: snap onto the contact.
             ok = True
-            if pm == PISTON_FREE and not self._lo_mm <= x1 <= self._hi_mm:
-                if self._lo_mm - _EPS_MM <= x1 <= self._hi_mm + _EPS_MM:
-                    x1 = min(max(x1, self._lo_mm), self._hi_mm)
-                else:
-                    ok = False
+            if pm == PISTON_FREE:
+                lo, hi = self._lo_mm, self._hi_mm
+                if not lo <= x1 <= hi:
+                    if lo - _EPS_MM <= x1 <= hi + _EPS_MM:
+                        x1 = min(max(x1, lo), hi)
+                    else:
+                        ok = False
             if bm == BODY_FREE:
                 if not 0.0 <= z1 <= self._bottom_m:
                     if -_EPS_M <= z1 <= self._bottom_m + _EPS_M:

@@ -26,6 +26,8 @@ class SimHal:
         self._plant = make_plant(config)   # identified or physical, as the plant file says
         self._sensors = Sensors(config.sensors, config.faults, np.random.default_rng(seed),
                                 np.random.default_rng([seed, 1]))
+        self._measure = self._sensors.measure
+        self._neutral_at = self._plant.neutral_piston_mm
         # Sudden changes of x_n, applied between periods: density layers and the drop weight.
         self._steps = sorted((f.at_s, f.neutral_step_mm) for f in config.faults
                              if isinstance(f, DensityLayer))
@@ -52,25 +54,28 @@ class SimHal:
         """The next sample: t_s = 0 first, then one period later each call."""
         if self._closed:
             raise HalError("read() on a closed SimHal")
-        tick = self._tick + 1
-        self._tick = tick
+        self._tick = tick = self._tick + 1
         state = self._state
         if tick:
             state = self._state = self._plant.step(state, self._voltage_v, self._period_s,
                                                    tick * self._period_s)
-            while self._steps and self._steps[0][0] <= state.t_s + TIME_TOLERANCE_S:
-                state = self._shift_neutral(self._steps.pop(0)[1])
-        return self._sensors.measure(state.t_s, state.depth_m, state.piston_mm)
+            if self._steps:
+                while self._steps and self._steps[0][0] <= state.t_s + TIME_TOLERANCE_S:
+                    state = self._shift_neutral(self._steps.pop(0)[1])
+        return self._measure(state.t_s, state.depth_m, state.piston_mm)
 
     def command(self, voltage_v: float) -> None:
         """Voltage (V, clamped to ±max_voltage_v) applied over the next period; ignored after
         failsafe(), which holds full buoyancy."""
         if self._closed:
             raise HalError("command() on a closed SimHal")
-        if not math.isfinite(voltage_v):
-            raise ValueError(f"voltage_v must be finite, got {voltage_v!r}")
+        u_max = self._max_voltage_v
+        if not -u_max <= voltage_v <= u_max:
+            if not math.isfinite(voltage_v):
+                raise ValueError(f"voltage_v must be finite, got {voltage_v!r}")
+            voltage_v = min(max(voltage_v, -u_max), u_max)
         if not self._failsafe:
-            self._voltage_v = min(max(voltage_v, -self._max_voltage_v), self._max_voltage_v)
+            self._voltage_v = voltage_v
 
     def _shift_neutral(self, step_mm: float) -> PlantState:
         self._state = self._state._replace(leak_offset_mm=self._state.leak_offset_mm + step_mm)
@@ -92,7 +97,7 @@ class SimHal:
     def truth(self) -> Truth:
         """The true float at the instant of the last sample (the initial state before any)."""
         s = self._state
-        return Truth(s.t_s, s.depth_m, s.velocity_m_s, s.piston_mm, self._plant.neutral_piston_mm(s))
+        return Truth(s.t_s, s.depth_m, s.velocity_m_s, s.piston_mm, self._neutral_at(s))
 
     def close(self) -> None:
         """Idempotent."""
