@@ -203,6 +203,10 @@ class _Topic:
 
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ").pack  # opcode, length, channel, sequence, 2 times
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI").pack  # opcode, length, channel, entries' bytes
+# A chunk record up to its data: opcode, length, start and end times, uncompressed size and
+# CRC, the compression as a prefixed string, the data's length (mcap.records.Chunk.write's
+# fields, packed at once; the tests compare the bytes with mcap's).
+_ZSTD_CHUNK_HEAD = struct.Struct("<BQQQQII4sQ").pack
 
 
 class _McapFile:
@@ -321,14 +325,13 @@ class _McapFile:
         if not self._parts:
             return
         raw = b"".join(self._parts)
-        times = [t for index in self._indexes for t, _ in index]
-        start_ns, end_ns = min(times), max(times)
+        # (time, offset) pairs: the smallest and largest pairs have the extreme times
+        indexes = [index for index in self._indexes if index]
+        start_ns = min(min(index) for index in indexes)[0]
+        end_ns = max(max(index) for index in indexes)[0]
         compressed = self._zstd.compress(raw)
-        b = self._builder
-        Chunk(compression="zstd", data=compressed, message_start_time=start_ns,
-              message_end_time=end_ns, uncompressed_crc=zlib.crc32(raw),
-              uncompressed_size=len(raw)).write(b)
-        chunk_record = b.end()
+        chunk_record = _ZSTD_CHUNK_HEAD(Opcode.CHUNK, 44 + len(compressed), start_ns, end_ns, len(raw),
+                                        zlib.crc32(raw), 4, b"zstd", len(compressed)) + compressed
         chunk_offset = self._offset
         index_offsets: dict[int, int] = {}
         index_parts: list[bytes] = []

@@ -70,6 +70,9 @@ class TrackingController:
         # Per-tick constants, looked up once.
         self._travel_mm = config.actuator.travel_mm
         self._max_voltage_v = config.actuator.max_voltage_v
+        self._inner_kp_v_per_mm = tr.inner_kp_v_per_mm
+        # the hold's low-pass on the command: its gain per tick, or None for none
+        self._smoothing = min(1.0, self._dt / tr.hold_smoothing_s) if tr.hold_smoothing_s > 0 else None
 
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:
@@ -156,18 +159,23 @@ class TrackingController:
         if target_m != self._target or (speed_m_s is not None and speed_m_s != self._speed):
             self._target, self._speed = target_m, speed_m_s
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-        k = int(round((t_s - self._t0) / self._dt))
-        if self._predive and x < self._rows[0][1] + 0.5 and abs(v) < 0.5:
-            self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-            k = 0
-        elif (not self._predive and k < len(self._rows) and abs(z - self._rows[k][3]) > tr.replan_error_m
+        k = round((t_s - self._t0) / self._dt)
+        rows = self._rows
+        if self._predive:
+            if x < rows[0][1] + 0.5 and abs(v) < 0.5:
+                self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+                k, rows = 0, self._rows
+        elif (k < len(rows) and abs(z - rows[k][3]) > tr.replan_error_m
                 and t_s - self._t0 >= tr.replan_interval_s):
             # The float is not where the plan expected: the model is off. Plan again from here.
             self.replans += 1
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-            k = 0
-        _, x_p, w_p, z_p, u_p = self._rows[k] if k < len(self._rows) else self._rows[-1]
-        if k >= len(self._rows) - 1:
+            k, rows = 0, self._rows
+        last = len(rows) - 1
+        if k < last:
+            _, x_p, w_p, z_p, u_p = rows[k]
+        else:
+            _, x_p, w_p, z_p, _ = rows[-1]  # the plan's end: hold there
             u_p = 0.0
         after = t_s - self._plan_end_s
         if after <= 0:
@@ -184,16 +192,16 @@ class TrackingController:
         d = k_w * (w - w_p)
         lo, hi = self._travel_mm
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
-        x_cmd = clamp(raw, lo, hi)
-        holding = after >= self.BLEND_S
-        if holding and tr.hold_smoothing_s > 0 and self._smoothed is not None:
+        x_cmd = lo if raw < lo else hi if raw > hi else raw  # clamp, inline: every tick
+        smoothing = self._smoothing
+        if smoothing is not None and after >= self.BLEND_S and self._smoothed is not None:
             # Holding: what is left in the command is mostly the estimates' noise.
-            self._smoothed += (x_cmd - self._smoothed) * min(1.0, self._dt / tr.hold_smoothing_s)
+            self._smoothed += (x_cmd - self._smoothed) * smoothing
         else:
             self._smoothed = x_cmd
         x_cmd = self._smoothed
         error = x_cmd - x
         u_max = self._max_voltage_v
-        u_raw = u_p + tr.inner_kp_v_per_mm * error
-        u = clamp(u_raw, -u_max, u_max)
+        u_raw = u_p + self._inner_kp_v_per_mm * error
+        u = -u_max if u_raw < -u_max else u_max if u_raw > u_max else u_raw
         return TrackingTerms(p, neutral_here, d, x_cmd, u, z_p, x_cmd != raw or u != u_raw)
