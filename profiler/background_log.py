@@ -229,10 +229,11 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
             except EOFError:
                 log.hand_to_os()  # the loop died: keep everything, no summary (truncated)
                 return
+            n_recorded = len(recorded)
             for op, args in batch:
                 if op >= 0:
                     calls[op](*args)
-                    if op < len(recorded):
+                    if op < n_recorded:
                         recorded[op](*args)
                 elif op == _RECORD:
                     recorder = args[0]

@@ -46,7 +46,6 @@ from mcap.records import (
     Attachment,
     AttachmentIndex,
     Channel,
-    Chunk,
     ChunkIndex,
     DataEnd,
     Footer,
@@ -179,7 +178,8 @@ class _Topic:
     The numbers open the object and are formatted in one `%` operation: exact fields with
     `%.17g` (always enough to round-trip a double), the others with `%.<digits>g`. `%g`
     takes anything float() takes, so no input can print as e.g. "True" or "np.float64(..)".
-    `tail` holds the strings, segment and flags.
+    `tail` holds the strings, segment and flags: `fast` is the whole object in one `%`
+    when every number is finite, `slow` + `tail` the same with numbers formatted one by one.
     """
 
     def __init__(self, topic: str, title: str, description: str, fields: tuple[_Field, ...],
@@ -194,10 +194,10 @@ class _Topic:
         self.number_names = tuple(f.name for f in numbers)
         self.specs = tuple("%.17g" if f.exact or float_digits is None else f"%.{float_digits}g"
                            for f in numbers)
-        self.fast = "{" + ",".join(f"{json.dumps(f.name)}:{spec}"
-                                   for f, spec in zip(numbers, self.specs))
         self.slow = "{" + ",".join(f"{json.dumps(f.name)}:%s" for f in numbers)
         self.tail = "".join(f",{json.dumps(f.name)}:%s" for f in others) + "}"
+        self.fast = "{" + ",".join(f"{json.dumps(f.name)}:{spec}"
+                                   for f, spec in zip(numbers, self.specs)) + self.tail
         self.channel_id = 0
 
 
@@ -472,13 +472,12 @@ class RunLog:
               saturated: bool) -> None:
         """Log one tick on /float/state (None or a non-finite float is written as null)."""
         topic = self._state_topic
-        text = self._numbers(topic, (t_s, depth_m, piston_mm, depth_est_m, velocity_est_m_s,
-                                     piston_est_mm, piston_ref_mm, voltage_v, target_depth_m,
-                                     reference_depth_m, integrator_mm, p_mm, i_mm, d_mm))
-        text += topic.tail % (self._string(state),
-                              "null" if segment is None else "%d" % segment,
-                              "true" if saturated else "false")
-        self._put(topic.channel_id, t_s, text.encode())
+        numbers = (t_s, depth_m, piston_mm, depth_est_m, velocity_est_m_s, piston_est_mm,
+                   piston_ref_mm, voltage_v, target_depth_m, reference_depth_m, integrator_mm,
+                   p_mm, i_mm, d_mm)
+        rest = (self._strings.get(state) or self._string(state),
+                "null" if segment is None else "%d" % segment, "true" if saturated else "false")
+        self._put(topic.channel_id, t_s, self._text(topic, numbers, rest).encode())
 
     def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
               neutral_piston_mm: float) -> None:
@@ -486,8 +485,8 @@ class RunLog:
         topic = self._truth_topic
         if not topic.channel_id:  # a float-time run on a simulated plant (run --hal sim)
             self._register(topic)
-        text = self._numbers(topic, (t_s, depth_m, velocity_m_s, piston_mm, neutral_piston_mm))
-        self._put(topic.channel_id, t_s, (text + topic.tail).encode())
+        numbers = (t_s, depth_m, velocity_m_s, piston_mm, neutral_piston_mm)
+        self._put(topic.channel_id, t_s, self._text(topic, numbers, ()).encode())
 
     def timing(self, t_s: float, period_s: float | None, jitter_s: float | None,
                compute_s: float, latency_s: float, missed: bool, missing: bool) -> None:
@@ -495,8 +494,8 @@ class RunLog:
         topic = self._timing_topic
         if not topic.channel_id:
             self._register(topic)
-        text = self._numbers(topic, (t_s, period_s, jitter_s, compute_s, latency_s))
-        text += topic.tail % ("true" if missed else "false", "true" if missing else "false")
+        text = self._text(topic, (t_s, period_s, jitter_s, compute_s, latency_s),
+                          ("true" if missed else "false", "true" if missing else "false"))
         self._put(topic.channel_id, t_s, text.encode())
 
     def link(self, t_s: float, status: Any) -> None:
@@ -505,22 +504,21 @@ class RunLog:
         if not topic.channel_id:
             self._register(topic)
         st = status
-        text = self._numbers(topic, (t_s, st.frames_ok, st.frames_bad, st.frames_lost, st.frames_late,
-                                     st.samples_missing, st.remote_bad, st.remote_ok, st.commands_sent,
-                                     st.write_errors, st.device_resets, st.reconnects,
-                                     st.watchdog_trips, st.device_status, st.loop_latency_s,
-                                     st.temperature_c))
-        text += topic.tail % ("true" if st.connected else "false", "true" if st.failsafe else "false")
+        text = self._text(topic, (t_s, st.frames_ok, st.frames_bad, st.frames_lost, st.frames_late,
+                                  st.samples_missing, st.remote_bad, st.remote_ok, st.commands_sent,
+                                  st.write_errors, st.device_resets, st.reconnects,
+                                  st.watchdog_trips, st.device_status, st.loop_latency_s,
+                                  st.temperature_c),
+                          ("true" if st.connected else "false", "true" if st.failsafe else "false"))
         self._put(topic.channel_id, t_s, text.encode())
 
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
               segment: int | None) -> None:
         """Log a transition or fault on /mission/event and hand it to the OS at once."""
         topic = self._event_topic
-        text = self._numbers(topic, (t_s,))
-        text += topic.tail % (self._string(kind), self._string(from_state),
-                              self._string(to_state), json.dumps(_as_text(reason)),
-                              "null" if segment is None else "%d" % segment)
+        text = self._text(topic, (t_s,), (self._string(kind), self._string(from_state),
+                                          self._string(to_state), json.dumps(_as_text(reason)),
+                                          "null" if segment is None else "%d" % segment))
         ns = self._put(topic.channel_id, t_s, text.encode())
         self._flush(ns)
 
@@ -541,18 +539,18 @@ class RunLog:
 
     # -- the per-message path --------------------------------------------------------------
 
-    def _numbers(self, topic: _Topic, values: tuple) -> str:
-        """The opening of the JSON object: every number field, formatted."""
+    def _text(self, topic: _Topic, numbers: tuple, rest: tuple) -> str:
+        """The whole JSON object: the numbers, then the rest (texts for the tail's %s)."""
         try:
             # One C-level sum screens the whole tuple: None or a string raises TypeError, and
             # a NaN or infinity anywhere makes the sum non-finite (an overflowing sum of
             # finite values also lands here, harmlessly: the slow path is only slower).
-            total = sum(values)
+            total = sum(numbers)
             if total - total == 0.0:
-                return topic.fast % values
+                return topic.fast % (numbers + rest)
         except (TypeError, OverflowError):
             pass
-        return topic.slow % self._number_texts(topic, values)
+        return topic.slow % self._number_texts(topic, numbers) + topic.tail % rest
 
     @staticmethod
     def _number_texts(topic: _Topic, values: tuple) -> tuple[str, ...]:

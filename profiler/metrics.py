@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -214,22 +215,18 @@ class MetricsRecorder:
 
     def __init__(self, metrics: MissionMetrics):
         self.metrics = metrics
-        self._tick: tuple | None = None   # the last state's values until its truth and events
-        self._truth: tuple[float, float] | None = None
+        self._tick: tuple[Any, ...] | None = None   # the last state's fields, until the next
+        self._truth: tuple[Any, ...] | None = None
 
-    def state(self, t_s: float, depth_m: float | None, depth_est_m: float | None,
-              velocity_est_m_s: float | None, piston_mm: float | None, piston_est_mm: float | None,
-              piston_ref_mm: float, voltage_v: float, target_depth_m: float | None,
-              reference_depth_m: float | None, integrator_mm: float, state: str,
-              segment: int | None, *terms: object) -> None:
+    def state(self, *fields: object) -> None:
+        """profiler.log.RunLog.state's fields, in its order."""
         if self._tick is not None:
             self._record()
-        self._tick = (t_s, state, segment, target_depth_m, reference_depth_m, integrator_mm,
-                      depth_est_m, piston_est_mm)
+        self._tick = fields
 
-    def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
-              neutral_piston_mm: float) -> None:
-        self._truth = (depth_m, piston_mm)
+    def truth(self, *fields: object) -> None:
+        """profiler.log.RunLog.truth's fields, in its order."""
+        self._truth = fields
 
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
               segment: int | None) -> None:
@@ -248,7 +245,12 @@ class MetricsRecorder:
         return self.metrics.segments
 
     def _record(self) -> None:
-        truth = self._truth
         assert self._tick is not None
-        self.metrics.record_tick(*self._tick, *(truth if truth is not None else (None, None)))
+        (t_s, _, depth_est_m, _, _, piston_est_mm, _, _, target_depth_m, reference_depth_m,
+         integrator_mm, state, segment) = self._tick[:13]
+        truth = self._truth
+        true_depth_m, true_piston_mm = (truth[1], truth[3]) if truth is not None else (None, None)
+        self.metrics.record_tick(t_s, state, segment, target_depth_m, reference_depth_m,
+                                 integrator_mm, depth_est_m, piston_est_mm, true_depth_m,
+                                 true_piston_mm)
         self._tick = self._truth = None
