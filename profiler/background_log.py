@@ -45,6 +45,9 @@ class LogError(ProfilerError):
         self.cause = cause
         super().__init__(f"{path}: the log writer failed: {cause}")
 
+    def __reduce__(self) -> tuple:  # it crosses from the writer's process to the loop's
+        return (LogError, (self.path, self.cause))
+
 
 # Calls the child makes on its RunLog, by the short names the loop sends.
 _STATE, _TRUTH, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(7)
@@ -103,9 +106,10 @@ class BackgroundLog:
 
     def state(self, *args: Any) -> None:
         """RunLog.state."""
-        self._calls.append((_STATE, args))
         if args[0] >= self._send_at_s:
+            # before this tick: its state and truth go over together, as a RunLog flushes
             self._send(args[0])
+        self._calls.append((_STATE, args))
 
     def truth(self, *args: Any) -> None:
         """RunLog.truth."""
@@ -238,6 +242,7 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
                 elif op == _RECORD:
                     recorder = args[0]
                     recorded = (recorder.state, recorder.truth, recorder.event)
+                    n_recorded = len(recorded)
                 elif op == _SEGMENTS:
                     conn.send(recorder.segments() if recorder is not None else [])
                 else:  # _CLOSE

@@ -1,0 +1,158 @@
+"""The log written by a child process (profiler.background_log): the same bytes as a RunLog,
+crash safety when the loop is killed, errors carried back, metrics recorded beside it."""
+from __future__ import annotations
+
+import inspect
+import math
+import os
+import signal
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
+import pytest
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.records import Chunk
+
+import profiler.log as log_module
+from hal.types import Truth
+from profiler.background_log import BackgroundLog, LogError, open_log
+from profiler.brain import TICK_STATE_FIELDS, Brain, Tick
+from profiler.config import FloatConfig
+from profiler.executive import Event
+from profiler.log import FLOAT_STATE, SIM_TRUTH, RunLog, read_log
+from profiler.mission import parse_mission
+from profiler.yamlfile import parse
+from profiler.runner import fly
+from sim import PlantConfig, SimHal
+
+REPO = Path(__file__).resolve().parents[1]
+HAS_FORK = "fork" in __import__("multiprocessing").get_all_start_methods()
+needs_fork = pytest.mark.skipif(not HAS_FORK, reason="needs fork")
+
+MISSION = ("name: bg\nlimits: {max_depth_m: 4.0}\nsegments:\n  - dive: {depth_m: 1.5}\n"
+           "  - hold: {duration_s: 20}\n  - surface: {}\n")
+
+
+def feed(log, ticks: int = 400) -> None:
+    """Everything a log is given in a run: metadata, attachments, states with nulls and
+    non-finite numbers, truths, events (each flushes), across several flush periods."""
+    log.metadata("run", {"seed": "5"})
+    log.attach("mission.yaml", "name: bg\n")
+    for k in range(ticks):
+        t = k * 0.02
+        depth = None if k % 97 == 5 else 1.0 + math.sin(0.01 * k)
+        est = math.nan if k == 123 else 1.0 + 0.9 * math.sin(0.01 * k)
+        log.state(t, depth, est, 0.01 * math.cos(k), 1.8 + k / 1e3, 1.8, 2.0, 3.0 * math.sin(k),
+                  None if k < 50 else 1.5, 1.4, 1.8, "dive" if k < 200 else "hold",
+                  None if k < 10 else 0, 0.1, 1.8, 0.01, k % 3 == 0)
+        log.truth(t, 1.0 + math.sin(0.01 * k), 0.01, 1.8 + k / 1e3, 1.83)
+        if k % 150 == 149:
+            log.event(t, "segment_done", "dive", "hold", f"settled \"{k}\"", 0)
+
+
+@needs_fork
+def test_the_same_bytes_as_a_run_log(tmp_path: Path):
+    with RunLog(tmp_path / "inline.mcap", simulated=True) as log:
+        feed(log)
+    with BackgroundLog(tmp_path / "background.mcap", simulated=True) as log:
+        feed(log)
+    assert (tmp_path / "background.mcap").read_bytes() == (tmp_path / "inline.mcap").read_bytes()
+
+
+@needs_fork
+def test_a_simulated_run_gives_the_same_log_and_metrics_either_way(tmp_path: Path):
+    outcomes = []
+    for name, background in (("inline", False), ("background", True)):
+        config = FloatConfig()
+        brain = Brain(parse_mission(parse(MISSION), config), config)
+        with SimHal(PlantConfig(), seed=3) as hal, \
+                open_log(tmp_path / f"{name}.mcap", simulated=True, background=background) as log:
+            assert isinstance(log, BackgroundLog) == background
+            outcomes.append(fly(hal, brain, log))
+    assert (tmp_path / "inline.mcap").read_bytes() == (tmp_path / "background.mcap").read_bytes()
+    inline, background = outcomes
+    assert inline.completed and background.completed
+    assert [s.as_dict() for s in inline.segments] == [s.as_dict() for s in background.segments]
+    assert len(inline.segments) == 3
+
+
+def test_ticks_truths_and_events_open_with_the_log_fields_in_order():
+    """fly hands a Tick, a Truth and an Event to the log as they are (runner.fly)."""
+    def params(method) -> list[str]:
+        return list(inspect.signature(method).parameters)[1:]
+    assert list(Tick._fields[:TICK_STATE_FIELDS]) == params(RunLog.state)
+    assert list(Truth._fields) == params(RunLog.truth)
+    assert list(Event._fields) == params(RunLog.event)
+
+
+def test_a_chunk_record_is_the_one_mcap_writes():
+    raw = b"some message records " * 50
+    compressed = zstandard.ZstdCompressor(level=3).compress(raw)
+    b = RecordBuilder()
+    Chunk(compression="zstd", data=compressed, message_start_time=7, message_end_time=2 ** 40,
+          uncompressed_crc=zlib.crc32(raw), uncompressed_size=len(raw)).write(b)
+    ours = log_module._ZSTD_CHUNK_HEAD(log_module.Opcode.CHUNK, 44 + len(compressed), 7, 2 ** 40,
+                                       len(raw), zlib.crc32(raw), 4, b"zstd", len(compressed))
+    assert ours + compressed == b.end()
+
+
+@needs_fork
+def test_an_error_in_the_writer_is_raised_in_the_loop(tmp_path: Path):
+    log = BackgroundLog(tmp_path / "bad.mcap", simulated=True)
+    log.state(-1.0, 1.0, 1.0, 0.0, 1.8, 1.8, 2.0, 3.0, 1.5, 1.4, 1.8, "hold", 0, 0.1, 1.8, 0.0, False)
+    with pytest.raises(LogError, match="t_s must be >= 0"):
+        log.close()
+    log.close()  # idempotent, even after a failure
+    assert read_log(tmp_path / "bad.mcap").message_count == 0
+
+
+@needs_fork
+def test_writing_after_close_is_refused(tmp_path: Path):
+    log = BackgroundLog(tmp_path / "closed.mcap", simulated=True)
+    log.close()
+    with pytest.raises(ValueError, match="closed"):
+        log.event(0.0, "start", "idle", "dive", "", None)
+
+
+def test_an_unwritable_path_is_an_input_error_before_any_fork(tmp_path: Path):
+    from hal.errors import InputError
+    with pytest.raises(InputError, match="cannot write the log"):
+        BackgroundLog(tmp_path / "no" / "such" / "dir" / "x.mcap", simulated=True)
+
+
+KILLED = """
+import math, os, signal, sys
+from profiler.background_log import BackgroundLog
+log = BackgroundLog(sys.argv[1], simulated=True)
+log.metadata("run", {"seed": "3"})
+for k in range(int(sys.argv[2])):
+    t = k * 0.02
+    log.state(t, 1.0 + math.sin(k), 1.0, 0.0, 1.8, 1.8, 2.0, 3.0, 1.5, 1.2, 1.8, "hold", 0,
+              0.1, 0.2, 0.3, False)
+    log.truth(t, 1.0, 0.0, 1.8, 1.83)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+@needs_fork
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX SIGKILL")
+def test_a_killed_loop_loses_at_most_the_last_second(tmp_path: Path):
+    """DESIGN.md §5. The writer inherits the script's stdout, so run() returns once the
+    writer too has finished (it sees the pipe close, keeps what it has, and exits)."""
+    path = tmp_path / "killed.mcap"
+    ticks = 7 * 50 + 33  # to 7.64 s
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+    result = subprocess.run([sys.executable, "-c", KILLED, str(path), str(ticks)], env=env,
+                            capture_output=True, text=True, timeout=120, check=False)
+    assert result.returncode == -signal.SIGKILL, result.stderr
+    contents = read_log(path)
+    assert contents.truncated  # no summary: the loop was killed
+    times = [s["t_s"] for s in contents.topic(FLOAT_STATE)]
+    last_s = (ticks - 1) * 0.02
+    assert last_s - 1.0 <= times[-1] <= last_s
+    assert times == [k * 0.02 for k in range(len(times))]
+    assert len(contents.topic(SIM_TRUTH)) == len(times)
+    assert contents.metadata["run"] == {"seed": "3"}
