@@ -202,6 +202,7 @@ class _Topic:
 
 
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ").pack  # opcode, length, channel, sequence, 2 times
+_MESSAGE = int(Opcode.MESSAGE)  # a plain int: an IntEnum member costs a lookup per message
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI").pack  # opcode, length, channel, entries' bytes
 # A chunk record up to its data: opcode, length, start and end times, uncompressed size and
 # CRC, the compression as a prefixed string, the data's length (mcap.records.Chunk.write's
@@ -255,12 +256,14 @@ class _McapFile:
 
     def add_message(self, channel_id: int, log_ns: int, data: bytes) -> None:
         """Add a message to the open chunk, publish time = log time."""
-        self._indexes[channel_id].append((log_ns, self._chunk_size))
-        head = _MESSAGE_HEAD(Opcode.MESSAGE, 22 + len(data), channel_id, 0, log_ns, log_ns)
-        self._parts.append(head)
-        self._parts.append(data)
-        self._chunk_size += 31 + len(data)
-        if self._chunk_size > _CHUNK_SIZE_BYTES:
+        size = self._chunk_size
+        self._indexes[channel_id].append((log_ns, size))
+        n = len(data)
+        parts = self._parts
+        parts.append(_MESSAGE_HEAD(_MESSAGE, 22 + n, channel_id, 0, log_ns, log_ns))
+        parts.append(data)
+        self._chunk_size = size = size + 31 + n
+        if size > _CHUNK_SIZE_BYTES:
             self._finish_chunk()
 
     def add_attachment(self, name: str, media_type: str, data: bytes, time_ns: int) -> None:
