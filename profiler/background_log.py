@@ -51,6 +51,7 @@ class LogError(ProfilerError):
 
 # Calls the child makes on its RunLog, by the short names the loop sends.
 _STATE, _TRUTH, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(7)
+_TICK = 7  # a state and its truth: (state's fields, truth's fields), one call for the pair
 _CLOSE, _RECORD, _SEGMENTS = -1, -2, -3
 
 
@@ -113,7 +114,11 @@ class BackgroundLog:
 
     def truth(self, *args: Any) -> None:
         """RunLog.truth."""
-        self._calls.append((_TRUTH, args))
+        calls = self._calls
+        if calls and calls[-1][0] == _STATE:
+            calls[-1] = (_TICK, (calls[-1][1], args))
+        else:
+            calls.append((_TRUTH, args))
 
     def timing(self, *args: Any) -> None:
         """RunLog.timing."""
@@ -223,9 +228,11 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     # SIGTERM to the process group, must not cut the writer short.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    calls = (log.state, log.truth, log.event, log.timing, log.link, log.attach, log.metadata)
+    log_state, log_truth = log.state, log.truth
+    calls = (log_state, log_truth, log.event, log.timing, log.link, log.attach, log.metadata)
     recorder: MetricsRecorder | None = None
-    recorded = ()
+    recorded: tuple = ()
+    record_tick = None
     try:
         while True:
             try:
@@ -235,7 +242,13 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
                 return
             n_recorded = len(recorded)
             for op, args in batch:
-                if op >= 0:
+                if op == _TICK:
+                    state, truth = args
+                    log_state(*state)
+                    log_truth(*truth)
+                    if record_tick is not None:
+                        record_tick(state, truth)
+                elif op >= 0:
                     calls[op](*args)
                     if op < n_recorded:
                         recorded[op](*args)
@@ -243,6 +256,7 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
                     recorder = args[0]
                     recorded = (recorder.state, recorder.truth, recorder.event)
                     n_recorded = len(recorded)
+                    record_tick = recorder.tick
                 elif op == _SEGMENTS:
                     conn.send(recorder.segments() if recorder is not None else [])
                 else:  # _CLOSE

@@ -228,6 +228,12 @@ class MetricsRecorder:
         """profiler.log.RunLog.truth's fields, in its order."""
         self._truth = fields
 
+    def tick(self, state: tuple, truth: tuple) -> None:
+        """`state(*state)` then `truth(*truth)`, in one call."""
+        if self._tick is not None:
+            self._record()
+        self._tick, self._truth = state, truth
+
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
               segment: int | None) -> None:
         self.metrics.record_event(kind, segment, reason)
