@@ -57,6 +57,12 @@ class Truth(NamedTuple):
     neutral_piston_mm: float
 
 
+#: `make_record(Cls, (all fields in order))` builds a NamedTuple without its own constructor,
+#: a Python function: the records made every tick (samples, states, decisions, ticks) cost
+#: about 0.25 µs less each this way.
+make_record = tuple.__new__
+
+
 @runtime_checkable
 class Hal(Protocol):
     """The boundary to the hardware. The HAL is the clock: `read()` returns once per sample

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from hal.types import Sample
+from hal.types import Sample, make_record
 from profiler.config import FloatConfig
 from profiler.control import PidState, clamp, inner_voltage, pid_step
 from profiler.estimation import LinearFilter, depth_design, piston_design
@@ -254,9 +254,9 @@ class Brain:
             self._dropped = True
             events += (Event(t_s, "drop_weight", state, state,
                              "drop weight released: the piston cannot bring the float up", segment),)
-        return Tick(t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
-                    target_depth, ref, integrator, state, segment,
-                    p, integrator, d, saturated, events, drop)
+        return make_record(Tick, (t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
+                           target_depth, ref, integrator, state, segment,
+                           p, integrator, d, saturated, events, drop))
 
     def _supervise(self, t_s: float, depth: float | None, piston: float | None, z_est: float | None,
                    w_est: float | None, neutral: float | None, x_est: float | None,

@@ -15,6 +15,7 @@ from __future__ import annotations
 from enum import StrEnum
 from typing import NamedTuple
 
+from hal.types import make_record
 from profiler.config import FloatConfig
 from profiler.experiment import TRIAL_END, ActuatorTrial, BodyTrial, TrialCommand, aborted_reason
 from profiler.mission import ActuatorStep, Dive, Hold, Mission, PistonStep, Profile, Segment, Surface
@@ -246,14 +247,15 @@ class Executive:
         state = self.state
         if state == State.PROFILE:
             speed = self.mission.segments[self.index].spec.speed_m_s  # type: ignore[index,union-attr]
-            return Decision(state, self.index, self._target, self._reference(t_s), self._reset, speed)
+            return make_record(Decision, (state, self.index, self._target, self._reference(t_s),
+                                          self._reset, speed, None, None))
         # _reference(t_s) but for a profile's
         reference = self._target if state in SEGMENT_STATES else None
         if state in EXPERIMENT_STATES:
             cmd = self._trial_command
-            return Decision(state, self.index, self._target, reference, self._reset, None,
-                            cmd.voltage_v, cmd.piston_ref_mm)
-        return Decision(state, self.index, self._target, reference, self._reset, None)
+            return make_record(Decision, (state, self.index, self._target, reference, self._reset,
+                                          None, cmd.voltage_v, cmd.piston_ref_mm))
+        return make_record(Decision, (state, self.index, self._target, reference, self._reset, None, None, None))
 
     def _abort_cause(self, t_s: float, depth_m: float | None) -> str | None:
         if self._stop_reason:

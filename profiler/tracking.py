@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from hal.types import make_record
 from profiler.config import FloatConfig
 from profiler.control import clamp
 from profiler.trajectory import Limits, Model, fastest
@@ -204,4 +205,4 @@ class TrackingController:
         u_max = self._max_voltage_v
         u_raw = u_p + self._inner_kp_v_per_mm * error
         u = -u_max if u_raw < -u_max else u_max if u_raw > u_max else u_raw
-        return TrackingTerms(p, neutral_here, d, x_cmd, u, z_p, x_cmd != raw or u != u_raw)
+        return make_record(TrackingTerms, (p, neutral_here, d, x_cmd, u, z_p, x_cmd != raw or u != u_raw))

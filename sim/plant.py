@@ -25,6 +25,7 @@ from pydantic import Field, ValidationInfo, field_validator
 from scipy.linalg import expm
 
 from hal.params import ActuatorParams, BodyParams, Params, SensorParams
+from hal.types import make_record
 from sim.faults import TIME_TOLERANCE_S, AnyFault, PlantFaultSchedule
 from sim.physical import PhysicalParams, PhysicalPlant
 from sim.state import (BODY_BOTTOM, BODY_FREE, BODY_SURFACE, PISTON_FREE, PISTON_HELD,
@@ -265,7 +266,7 @@ class IdentifiedPlant:
             elif x1 - self._neutral_bottom_mm - leak1 > _EPS_MM:
                 ok = False
             if ok:
-                return PlantState(t1_s, a00 * v + a05 * u, x1, w1, z1, leak1, modes)
+                return make_record(PlantState, (t1_s, a00 * v + a05 * u, x1, w1, z1, leak1, modes))
 
         s = np.array([v, x, w, z, leak, u, 1.0])
         s, pm, bm = self._evolve(s, pm, bm, u, t0_s, dt_s)

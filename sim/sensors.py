@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from hal.params import SensorParams
-from hal.types import Sample
+from hal.types import Sample, make_record
 from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, Fault, LinkSilence, PistonFrozen, PistonNoiseBurst, SampleCorrupt)
 
 _BATCH = 4096  # normals per draw; even, so that each sample's pair comes from one batch
@@ -65,7 +65,7 @@ class Sensors:
         if not self._faulty:
             if self._resolution_m > 0.0:
                 d_m = round(d_m / self._resolution_m) * self._resolution_m
-            return Sample(t_s, d_m, p_mm)
+            return make_record(Sample, (t_s, d_m, p_mm, False, None))
         return self._faulty_sample(t_s, d_m, p_mm)
 
     def _faulty_sample(self, t_s: float, d_m: float, p_mm: float) -> Sample:

@@ -156,3 +156,36 @@ def test_a_killed_loop_loses_at_most_the_last_second(tmp_path: Path):
     assert times == [k * 0.02 for k in range(len(times))]
     assert len(contents.topic(SIM_TRUTH)) == len(times)
     assert contents.metadata["run"] == {"seed": "3"}
+
+
+def test_records_built_every_tick_have_all_their_fields():
+    """hal.types.make_record skips the NamedTuple constructor's count of fields: check it
+    here on every record a simulated tick makes, through every branch of a mission."""
+    from hal.types import Sample
+    from profiler.executive import Decision
+    from profiler.tracking import TrackingTerms
+    from sim.state import PlantState
+
+    config = FloatConfig()
+    brain = Brain(parse_mission(parse(MISSION), config), config)
+    seen: dict[type, int] = {}
+    decide, track = brain.executive.step, brain._tracking.step
+
+    def spy(f):
+        def wrapped(*args):
+            record = f(*args)
+            seen[type(record)] = len(record)
+            return record
+        return wrapped
+    brain.executive.step = spy(decide)
+    brain._tracking.step = spy(track)
+    with SimHal(PlantConfig(), seed=1) as hal:
+        hal._plant.step = spy(hal._plant.step)
+        while not brain.finished:
+            sample = hal.read()
+            tick = brain.tick(sample)
+            hal.command(tick.voltage_v)
+            for record in (sample, tick, hal.truth()):
+                seen[type(record)] = len(record)
+    for cls in (Sample, Tick, Truth, Decision, TrackingTerms, PlantState):
+        assert seen[cls] == len(cls._fields), cls
