@@ -51,7 +51,7 @@ class LogError(ProfilerError):
 
 # Calls the child makes on its RunLog, by the short names the loop sends.
 _STATE, _TRUTH, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(7)
-_TICK = 7  # a state and its truth: (state's fields, truth's fields), one call for the pair
+_TICKS = 7  # RunLog.ticks: [state's fields, truth's fields] pairs, one call for a run of ticks
 _CLOSE, _RECORD, _SEGMENTS = -1, -2, -3
 
 
@@ -82,7 +82,8 @@ class BackgroundLog:
         self.simulated = simulated
         self._period_s = handover_s
         self._send_at_s = handover_s
-        self._calls: list[tuple[int, tuple]] = []
+        self._calls: list[tuple[int, Any]] = []
+        self._pair: list | None = None  # the last tick's [state, truth], its truth to come
         self._closed = False
         ctx = multiprocessing.get_context("fork")
         self._conn, child_end = ctx.Pipe(duplex=True)
@@ -110,13 +111,19 @@ class BackgroundLog:
         if args[0] >= self._send_at_s:
             # before this tick: its state and truth go over together, as a RunLog flushes
             self._send(args[0])
-        self._calls.append((_STATE, args))
+        calls = self._calls
+        # Consecutive ticks go over as one RunLog.ticks call, a [state, truth] pair each.
+        self._pair = pair = [args, None]
+        if calls and calls[-1][0] == _TICKS:
+            calls[-1][1].append(pair)
+        else:
+            calls.append((_TICKS, [pair]))
 
     def truth(self, *args: Any) -> None:
         """RunLog.truth."""
-        calls = self._calls
-        if calls and calls[-1][0] == _STATE:
-            calls[-1] = (_TICK, (calls[-1][1], args))
+        pair, calls = self._pair, self._calls
+        if calls and calls[-1][0] == _TICKS and calls[-1][1][-1] is pair and pair[1] is None:
+            pair[1] = args  # this tick's truth: the state just before it
         else:
             calls.append((_TRUTH, args))
 
@@ -228,11 +235,11 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     # SIGTERM to the process group, must not cut the writer short.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    log_state, log_truth = log.state, log.truth
-    calls = (log_state, log_truth, log.event, log.timing, log.link, log.attach, log.metadata)
+    log_ticks = log.ticks
+    calls = (log.state, log.truth, log.event, log.timing, log.link, log.attach, log.metadata)
     recorder: MetricsRecorder | None = None
     recorded: tuple = ()
-    record_tick = None
+    record_ticks = None
     try:
         while True:
             try:
@@ -242,12 +249,10 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
                 return
             n_recorded = len(recorded)
             for op, args in batch:
-                if op == _TICK:
-                    state, truth = args
-                    log_state(*state)
-                    log_truth(*truth)
-                    if record_tick is not None:
-                        record_tick(state, truth)
+                if op == _TICKS:
+                    log_ticks(*args)
+                    if record_ticks is not None:
+                        record_ticks(*args)
                 elif op >= 0:
                     calls[op](*args)
                     if op < n_recorded:
@@ -256,7 +261,7 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
                     recorder = args[0]
                     recorded = (recorder.state, recorder.truth, recorder.event)
                     n_recorded = len(recorded)
-                    record_tick = recorder.tick
+                    record_ticks = recorder.ticks
                 elif op == _SEGMENTS:
                     conn.send(recorder.segments() if recorder is not None else [])
                 else:  # _CLOSE

@@ -474,22 +474,36 @@ class RunLog:
               segment: int | None, p_mm: float, i_mm: float, d_mm: float,
               saturated: bool) -> None:
         """Log one tick on /float/state (None or a non-finite float is written as null)."""
-        topic = self._state_topic
-        numbers = (t_s, depth_m, piston_mm, depth_est_m, velocity_est_m_s, piston_est_mm,
-                   piston_ref_mm, voltage_v, target_depth_m, reference_depth_m, integrator_mm,
-                   p_mm, i_mm, d_mm)
-        rest = (self._strings.get(state) or self._string(state),
-                "null" if segment is None else "%d" % segment, "true" if saturated else "false")
-        self._put(topic.channel_id, t_s, self._text(topic, numbers, rest).encode())
+        self.ticks(((t_s, depth_m, depth_est_m, velocity_est_m_s, piston_mm, piston_est_mm,
+                     piston_ref_mm, voltage_v, target_depth_m, reference_depth_m, integrator_mm,
+                     state, segment, p_mm, i_mm, d_mm, saturated), None),)
 
     def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
               neutral_piston_mm: float) -> None:
         """Log the simulated plant's true state on /sim/truth."""
-        topic = self._truth_topic
-        if not topic.channel_id:  # a float-time run on a simulated plant (run --hal sim)
-            self._register(topic)
-        numbers = (t_s, depth_m, velocity_m_s, piston_mm, neutral_piston_mm)
-        self._put(topic.channel_id, t_s, self._text(topic, numbers, ()).encode())
+        self.ticks((None, (t_s, depth_m, velocity_m_s, piston_mm, neutral_piston_mm)),)
+
+    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
+        """For each (state, truth): `state(*state)`, then `truth(*truth)`; either may be None.
+        The per-tick path of a simulation in one call (profiler.background_log)."""
+        st, tt = self._state_topic, self._truth_topic
+        strings, text, put = self._strings, self._text, self._put
+        for fields, truth in ticks:
+            if fields is not None:
+                (t_s, depth_m, depth_est_m, velocity_est_m_s, piston_mm, piston_est_mm,
+                 piston_ref_mm, voltage_v, target_depth_m, reference_depth_m, integrator_mm, state,
+                 segment, p_mm, i_mm, d_mm, saturated) = fields
+                put(st.channel_id, t_s, text(
+                    st, (t_s, depth_m, piston_mm, depth_est_m, velocity_est_m_s, piston_est_mm,
+                         piston_ref_mm, voltage_v, target_depth_m, reference_depth_m,
+                         integrator_mm, p_mm, i_mm, d_mm),
+                    (strings.get(state) or self._string(state),
+                     "null" if segment is None else "%d" % segment,
+                     "true" if saturated else "false")).encode())
+            if truth is not None:
+                if not tt.channel_id:  # a float-time run on a simulated plant (run --hal sim)
+                    self._register(tt)
+                put(tt.channel_id, truth[0], text(tt, tuple(truth), ()).encode())
 
     def timing(self, t_s: float, period_s: float | None, jitter_s: float | None,
                compute_s: float, latency_s: float, missed: bool, missing: bool) -> None:

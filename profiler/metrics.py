@@ -228,11 +228,16 @@ class MetricsRecorder:
         """profiler.log.RunLog.truth's fields, in its order."""
         self._truth = fields
 
-    def tick(self, state: tuple, truth: tuple) -> None:
-        """`state(*state)` then `truth(*truth)`, in one call."""
-        if self._tick is not None:
-            self._record()
-        self._tick, self._truth = state, truth
+    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
+        """For each (state, truth): `state(*state)`, then `truth(*truth)`; either may be None
+        (profiler.log.RunLog.ticks)."""
+        for state, truth in ticks:
+            if state is not None:
+                if self._tick is not None:
+                    self._record()
+                self._tick = state
+            if truth is not None:
+                self._truth = truth
 
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
               segment: int | None) -> None:
