@@ -83,7 +83,6 @@ class BackgroundLog:
         self._period_s = handover_s
         self._send_at_s = handover_s
         self._calls: list[tuple[int, Any]] = []
-        self._pair: list | None = None  # the last tick's [state, truth], its truth to come
         self._closed = False
         ctx = multiprocessing.get_context("fork")
         self._conn, child_end = ctx.Pipe(duplex=True)
@@ -106,26 +105,25 @@ class BackgroundLog:
 
     # -- RunLog's calls ----------------------------------------------------------------------
 
+    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
+        """RunLog.ticks: consecutive ticks go over as one call."""
+        first = ticks[0][0]
+        if first is not None and first[0] >= self._send_at_s:
+            # before this tick: its state and truth go over together, as a RunLog flushes
+            self._send(first[0])
+        calls = self._calls
+        if calls and calls[-1][0] == _TICKS:
+            calls[-1][1].extend(ticks)
+        else:
+            calls.append((_TICKS, list(ticks)))
+
     def state(self, *args: Any) -> None:
         """RunLog.state."""
-        if args[0] >= self._send_at_s:
-            # before this tick: its state and truth go over together, as a RunLog flushes
-            self._send(args[0])
-        calls = self._calls
-        # Consecutive ticks go over as one RunLog.ticks call, a [state, truth] pair each.
-        self._pair = pair = [args, None]
-        if calls and calls[-1][0] == _TICKS:
-            calls[-1][1].append(pair)
-        else:
-            calls.append((_TICKS, [pair]))
+        self.ticks((args, None))
 
     def truth(self, *args: Any) -> None:
         """RunLog.truth."""
-        pair, calls = self._pair, self._calls
-        if calls and calls[-1][0] == _TICKS and calls[-1][1][-1] is pair and pair[1] is None:
-            pair[1] = args  # this tick's truth: the state just before it
-        else:
-            calls.append((_TRUTH, args))
+        self.ticks((None, args))
 
     def timing(self, *args: Any) -> None:
         """RunLog.timing."""

@@ -19,6 +19,9 @@ from profiler.timing import TickTimer
 
 
 class StateLog(Protocol):
+    """What fly writes to (profiler.log.RunLog's calls). fly wraps it with the metrics
+    recorder (_recording), which gives `ticks`: a tick's state and truth in one call."""
+
     def state(self, *fields: object) -> None: ...
     def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
               neutral_piston_mm: float) -> None: ...
@@ -40,6 +43,15 @@ class _Recorded:
     def truth(self, *args: Any) -> None:
         self._log.truth(*args)
         self._recorder.truth(*args)
+
+    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
+        log = self._log
+        for state, truth in ticks:
+            if state is not None:
+                log.state(*state)
+            if truth is not None:
+                log.truth(*truth)
+        self._recorder.ticks(*ticks)
 
     def event(self, *args: Any) -> None:
         self._log.event(*args)
@@ -133,10 +145,8 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
                 log.link(tick.t_s, link)
             # A Tick opens with /float/state's fields in its order (TICK_STATE_FIELDS), a
             # Truth with /sim/truth's, an Event is /mission/event's: no field by field copy.
-            log.state(*tick[:TICK_STATE_FIELDS])
             truth = hal.truth()
-            if truth is not None:
-                log.truth(tick.t_s, *truth[1:])
+            log.ticks((tick[:TICK_STATE_FIELDS], None if truth is None else (tick.t_s,) + truth[1:]))
             if tick.events:
                 for ev in tick.events:
                     log.event(*ev)
