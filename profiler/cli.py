@@ -20,9 +20,17 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator, TextIO
 
-from hal.errors import InputError, Problem, ProfilerError
-from profiler.config import FloatConfig, load_config
-from profiler.mission import Mission, load_mission
+# The float's matrices are a few states wide: a BLAS thread pool buys nothing and its idle
+# threads spin against the tick loop and the log writer for this machine's cores (issue 9:
+# one OpenBLAS thread made `profiler simulate` about 15 % slower on 2 cores). Before numpy
+# loads; a value already in the environment is kept.
+for _threads in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_threads, "1")
+
+# (E402: these come after the thread limits on purpose)
+from hal.errors import InputError, Problem, ProfilerError  # noqa: E402
+from profiler.config import FloatConfig, load_config  # noqa: E402
+from profiler.mission import Mission, load_mission  # noqa: E402
 
 if TYPE_CHECKING:
     from profiler.brain import Brain, Tick
