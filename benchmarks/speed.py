@@ -4,13 +4,18 @@ simulated mission with full logging.
 - tick: `Brain.tick` (estimate, decide, control) timed alone, every tick of the one-hour
   mission missions/hour.yaml on the simulator, median and 99th percentile;
 - whole process: `profiler simulate missions/hour.yaml` as a subprocess (start-up, planning,
-  plant, brain, log), simulated time divided by wall time.
+  plant, brain, log), simulated time divided by wall time; RUNS runs, as this shared 2-core
+  machine's speed varies from run to run by about 10 %: median, fastest and slowest;
+- the log of every run is checked against LOG_SHA256, the same mission's log written before
+  the speed work (commit 524c904, the same seed): optimising must not change a byte.
 
     python benchmarks/speed.py       # writes benchmarks/results/speed.json
 """
 from __future__ import annotations
 
+import hashlib
 import json
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -26,6 +31,9 @@ from sim import PlantConfig, SimHal
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "hour.yaml"
+RUNS = 7
+#: sha256 of `profiler simulate missions/hour.yaml --seed 0`'s log at commit 524c904
+LOG_SHA256 = "24f7058570a60179131ec6275ad6633a399779d2e6b216d2109e7b2a6d591c0a"
 
 
 def tick_costs(controller: str | None) -> dict:
@@ -52,19 +60,31 @@ def tick_costs(controller: str | None) -> dict:
             "max_us": round(float(c.max()), 1), "setup_s": round(setup_s, 3)}
 
 
+def one_run(log: Path) -> tuple[float, float, str, int]:
+    """(simulated s, wall s, log sha256, log bytes) of one `profiler simulate` process."""
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "profiler.cli", "simulate", str(MISSION), "--log", str(log)],
+                       capture_output=True, text=True, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise SystemExit(r.stdout + r.stderr)
+    simulated = float(r.stdout.strip().splitlines()[-1].split(": ")[1].split(" s simulated")[0])
+    data = log.read_bytes()
+    return simulated, wall, hashlib.sha256(data).hexdigest(), len(data)
+
+
 def whole_process() -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        log = Path(tmp) / "hour.mcap"
-        t0 = time.perf_counter()
-        r = subprocess.run([sys.executable, "-m", "profiler.cli", "simulate", str(MISSION), "--log", str(log)],
-                           capture_output=True, text=True, cwd=ROOT)
-        wall = time.perf_counter() - t0
-        if r.returncode != 0:
-            raise SystemExit(r.stdout + r.stderr)
-        simulated = float(r.stdout.strip().splitlines()[-1].split(": ")[1].split(" s simulated")[0])
-        size = log.stat().st_size
-    return {"simulated_s": simulated, "wall_s": round(wall, 2), "times_real_time": round(simulated / wall, 1),
-            "log_bytes": size}
+        runs = [one_run(Path(tmp) / f"hour-{k}.mcap") for k in range(RUNS)]
+    simulated = runs[0][0]
+    walls = sorted(r[1] for r in runs)
+    hashes = {r[2] for r in runs}
+    return {"runs": RUNS, "simulated_s": simulated, "wall_s_median": round(statistics.median(walls), 2),
+            "wall_s_fastest": round(walls[0], 2), "wall_s_slowest": round(walls[-1], 2),
+            "times_real_time_median": round(simulated / statistics.median(walls), 1),
+            "times_real_time_range": [round(simulated / walls[-1], 1), round(simulated / walls[0], 1)],
+            "log_bytes": runs[0][3], "log_sha256": sorted(hashes),
+            "log_unchanged": hashes == {LOG_SHA256}}
 
 
 def main() -> int:
@@ -79,8 +99,11 @@ def main() -> int:
         print(f"| {t['controller']} | {t['ticks']} | {t['median_us']} µs | {t['p99_us']} µs | "
               f"{t['max_us']} µs | {t['setup_s']} s |")
     s = results["simulate"]
-    print(f"\n`profiler simulate missions/hour.yaml`: {s['simulated_s']:.0f} s simulated in {s['wall_s']} s "
-          f"of wall time, {s['times_real_time']}x real time, log {s['log_bytes'] / 1e6:.1f} MB")
+    lo, hi = s["times_real_time_range"]
+    print(f"\n`profiler simulate missions/hour.yaml`, {s['runs']} runs: {s['simulated_s']:.0f} s simulated "
+          f"in {s['wall_s_median']} s of wall time (median; {s['wall_s_fastest']}-{s['wall_s_slowest']} s), "
+          f"{s['times_real_time_median']}x real time (median; {lo}-{hi}x), log {s['log_bytes'] / 1e6:.1f} MB, "
+          f"{'the same bytes as before the speed work' if s['log_unchanged'] else 'LOG CHANGED'}")
     return 0
 
 
