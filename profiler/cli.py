@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Callable, Iterator, TextIO
 
 # The float's matrices are a few states wide: a BLAS thread pool buys nothing and its idle
 # threads spin against the tick loop and the log writer for this machine's cores (issue 9:
-# one OpenBLAS thread made `profiler simulate` about 15 % slower on 2 cores). Before numpy
+# one OpenBLAS thread made `profiler simulate` about 10 % slower on 2 cores). Before numpy
 # loads; a value already in the environment is kept.
 for _threads in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_threads, "1")
