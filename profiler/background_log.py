@@ -162,7 +162,7 @@ class BackgroundLog:
         except EOFError:
             self._failed()
         if isinstance(reply, BaseException):
-            self._closed = True
+            self._release()
             raise reply
         return reply
 
@@ -180,9 +180,7 @@ class BackgroundLog:
             if reply is not None:
                 raise reply
         finally:
-            self._closed = True
-            self._conn.close()
-            self._process.join()
+            self._release()
 
     # -- the hand-over -----------------------------------------------------------------------
 
@@ -202,14 +200,22 @@ class BackgroundLog:
             self._failed()
 
     def _failed(self) -> None:
-        self._closed = True
+        """The child is gone: raise what it said, or that it ended."""
         try:
             reply = self._conn.recv() if self._conn.poll() else None
-        except EOFError:
+        except (EOFError, OSError):  # gone without a word (killed): its end was reset
             reply = None
+        self._release()
         if isinstance(reply, BaseException):
             raise reply
-        raise LogError(str(self.path), "the writer process ended")
+        code = self._process.exitcode
+        raise LogError(str(self.path), "the writer process ended" +
+                       (f" (killed by signal {-code})" if code is not None and code < 0 else ""))
+
+    def _release(self) -> None:
+        self._closed = True
+        self._conn.close()
+        self._process.join()
 
 
 def _encode(calls: list[tuple[int, tuple]]) -> bytes:

@@ -189,3 +189,19 @@ def test_records_built_every_tick_have_all_their_fields():
                 seen[type(record)] = len(record)
     for cls in (Sample, Tick, Truth, Decision, TrackingTerms, PlantState):
         assert seen[cls] == len(cls._fields), cls
+
+
+@needs_fork
+def test_a_writer_that_dies_is_a_log_error_and_what_it_wrote_stays(tmp_path: Path):
+    path = tmp_path / "writer-killed.mcap"
+    log = BackgroundLog(path, simulated=True)
+    feed(log, ticks=200)  # 4 s
+    assert log.segments() == []  # a round trip: the writer has made every call so far
+    os.kill(log._process.pid, signal.SIGKILL)
+    log._process.join()
+    with pytest.raises(LogError, match="killed by signal 9"):
+        feed(log, ticks=200)
+    log.close()  # nothing more to do, and no error twice
+    contents = read_log(path)
+    # flushed every 0.5 s of log time: all but the last half second of the 4 s
+    assert contents.truncated and 175 <= len(contents.topic(FLOAT_STATE)) <= 200
