@@ -203,3 +203,47 @@ class Rig:
                     return False
                 self._cond.wait(min(left, 0.05))
         return True
+
+
+def rig_main(argv: list[str] | None, prog: str, description: str, open_rig: Callable[..., Rig],
+             status: Callable[[Any], str], speed_help: str = "x real time (default 1)",
+             options: Callable[[Any], None] | None = None) -> int:
+    """The command line of a stand-in board (`python -m sim.virtual_arduino`, `python -m
+    sim.hil`): --plant, --link, --speed, --seed (and `options`' own), then the board on a
+    pty until SIGINT or SIGTERM, with `status(rig)` printed every second. `open_rig(plant,
+    args, default_link)` makes the rig; a bad plant file is exit 2 with its place."""
+    import argparse
+    import signal
+    import sys
+    import tempfile
+    import threading
+    from pathlib import Path
+
+    from hal.errors import InputError
+    from sim.virtual_arduino import load_plant
+
+    ap = argparse.ArgumentParser(prog=prog, description=description)
+    ap.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
+    ap.add_argument("--link", metavar="PATH", help="a stable symlink to the pty (default: a temporary one)")
+    ap.add_argument("--speed", type=float, default=1.0, help=speed_help)
+    if options is not None:
+        options(ap)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    try:
+        plant = load_plant(args.plant)
+    except InputError as e:
+        print(e, file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    with tempfile.TemporaryDirectory() as tmp, open_rig(plant, args, Path(tmp)) as rig:
+        print(f"the board is on {rig.port}; Ctrl-C to stop", flush=True)
+        while not stop.wait(1.0):
+            if rig.error is not None:
+                raise rig.error
+            s = rig.state
+            print(f"t {rig.t_s:8.1f} s  depth {s.depth_m:6.3f} m  piston {s.piston_mm:+6.2f} mm  "
+                  f"{status(rig)}", flush=True)
+    return 0

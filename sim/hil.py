@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from hal.wire import DUTY_FULL_SCALE
-from sim.board import Rig
+from sim.board import Rig, rig_main
 from sim.plant import PlantConfig, PlantState
 from sim.sensors import Sensors
 from sim.virtual_arduino import STANDARD_GRAVITY_M_S2, BoardParams, DeviceStep, _warm_plant
@@ -248,40 +248,14 @@ def _direction(direction: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """`python -m sim.hil`: the emulated board on a pty until Ctrl-C, for `profiler run --port`."""
-    import argparse
-    import signal
-    import sys
-    import tempfile
+    def open_rig(plant: PlantConfig, args, tmp: Path) -> HilRig:
+        build()  # after the plant file is read: a bad one says so at once
+        return HilRig(plant, seed=args.seed, speed=args.speed, link=args.link or tmp / "ttyUNO")
 
-    from hal.errors import InputError
-    from sim.virtual_arduino import load_plant
-
-    ap = argparse.ArgumentParser(prog="python -m sim.hil", description="The firmware in simavr on a "
-                                 "pseudo-terminal, against the simulated plant, until Ctrl-C.")
-    ap.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
-    ap.add_argument("--link", metavar="PATH", help="a stable symlink to the pty (default: a temporary one)")
-    ap.add_argument("--speed", type=float, default=1.0, help="x real time (default 1; 0: as fast as it goes)")
-    ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args(argv)
-    try:
-        plant = load_plant(args.plant)
-    except InputError as e:
-        print(e, file=sys.stderr)
-        return 2
-    build()
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    with tempfile.TemporaryDirectory() as tmp, \
-            HilRig(plant, seed=args.seed, speed=args.speed, link=args.link or Path(tmp) / "ttyUNO") as rig:
-        print(f"the emulated board is on {rig.port} (pty {rig.pty}); Ctrl-C to stop", flush=True)
-        while not stop.wait(1.0):
-            if rig.error is not None:
-                raise rig.error
-            s = rig.state
-            print(f"t {rig.t_s:8.1f} s  depth {s.depth_m:6.3f} m  piston {s.piston_mm:+6.2f} mm  "
-                  f"duty {rig.duty_bp / 100:+7.2f} %", flush=True)
-    return 0
+    return rig_main(argv, "python -m sim.hil", "The firmware in simavr on a pseudo-terminal, "
+                    "against the simulated plant, until Ctrl-C.", open_rig,
+                    lambda rig: f"duty {rig.duty_bp / 100:+7.2f} %  (pty {rig.pty})",
+                    speed_help="x real time (default 1; 0: as fast as it goes)")
 
 
 if __name__ == "__main__":

@@ -31,7 +31,7 @@ from pydantic import Field
 
 from hal.params import Params
 from hal.wire import DUTY_FULL_SCALE
-from sim.board import FirmwareModel, Rig
+from sim.board import FirmwareModel, Rig, rig_main
 from sim.plant import PlantConfig, PlantState, make_plant
 from sim.sensors import Sensors
 
@@ -349,41 +349,15 @@ def load_plant(path: str | None) -> PlantConfig:
 
 def main(argv: list[str] | None = None) -> int:
     """`python -m sim.virtual_arduino`: the virtual board on a pty until Ctrl-C."""
-    import argparse
-    import signal
-    import sys
-    import tempfile
-
-    from hal.errors import InputError
-
-    ap = argparse.ArgumentParser(prog="python -m sim.virtual_arduino", description="A virtual I/O "
-                                 "board on a pseudo-terminal, against the simulated plant, until Ctrl-C.")
-    ap.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
-    ap.add_argument("--link", metavar="PATH", help="a stable symlink to the pty (default: a temporary one)")
-    ap.add_argument("--speed", type=float, default=1.0, help="x real time (default 1)")
-    ap.add_argument("--lockstep", action="store_true", help="run as fast as the host answers")
-    ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args(argv)
-    try:
-        plant = load_plant(args.plant)
-    except InputError as e:
-        print(e, file=sys.stderr)
-        return 2
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    with tempfile.TemporaryDirectory() as tmp, \
-            VirtualArduino(plant, seed=args.seed, speed=args.speed, lockstep=args.lockstep,
-                           link=args.link or Path(tmp) / "ttyVIRTUAL") as dev:
-        print(f"the virtual board is on {dev.port}; Ctrl-C to stop", flush=True)
-        while not stop.wait(1.0):
-            if dev.error is not None:
-                raise dev.error
-            s = dev.state
-            print(f"t {dev.t_s:8.1f} s  depth {s.depth_m:6.3f} m  piston {s.piston_mm:+6.2f} mm  "
-                  f"duty {dev.firmware.duty_bp / 100:+7.2f} %{'  FAILSAFE' if dev.firmware.failsafe else ''}",
-                  flush=True)
-    return 0
+    return rig_main(argv, "python -m sim.virtual_arduino", "A virtual I/O board on a "
+                    "pseudo-terminal, against the simulated plant, until Ctrl-C.",
+                    lambda plant, args, tmp: VirtualArduino(plant, seed=args.seed, speed=args.speed,
+                                                            lockstep=args.lockstep,
+                                                            link=args.link or tmp / "ttyVIRTUAL"),
+                    lambda dev: f"duty {dev.firmware.duty_bp / 100:+7.2f} %"
+                                f"{'  FAILSAFE' if dev.firmware.failsafe else ''}",
+                    options=lambda ap: ap.add_argument("--lockstep", action="store_true",
+                                                       help="run as fast as the host answers"))
 
 
 if __name__ == "__main__":
