@@ -336,13 +336,21 @@ def load_plant(path: str | None) -> PlantConfig:
     """A plant file (InputError with the place when it is wrong), or the default plant."""
     if path is None:
         return PlantConfig()
-    from hal.errors import InputError, Problem
-
     import yaml
+    from pydantic import ValidationError
+
+    from hal.errors import InputError, Problem
     try:
         text = Path(path).read_text()
         data = yaml.safe_load(text) or {}
         return PlantConfig.model_validate(data)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark
+        raise InputError(Problem(f"{e.problem or e.context}", path, mark.line + 1 if mark else None,
+                                 mark.column + 1 if mark else None)) from None
+    except ValidationError as e:
+        raise InputError([Problem(f"{'.'.join(str(k) for k in err['loc'])}: {err['msg'].lower()} "
+                                  f"(got {err.get('input')!r})", path) for err in e.errors()]) from None
     except (OSError, yaml.YAMLError, ValueError) as e:
         raise InputError(Problem(str(e).splitlines()[0], path)) from None
 

@@ -461,3 +461,16 @@ def test_run_shows_a_live_status_line_on_a_terminal(tmp_path, monkeypatch, capsy
     assert "\rt " in shown and "hold 1/2" in shown and "late " in shown
     assert shown.endswith("\r")  # the line is cleared before the summary
     assert "mission short completed" in capsys.readouterr().out
+
+
+def test_the_stand_in_boards_name_the_place_of_a_bad_plant_file(tmp_path):
+    from hal.errors import InputError
+    from sim.virtual_arduino import load_plant
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("actuator: {gain_mm_per_s_per_v: 0.4\n")
+    with pytest.raises(InputError) as e:
+        load_plant(str(bad))
+    assert e.value.problems[0].line == 2 and e.value.problems[0].file == str(bad)
+    bad.write_text("actuator: {gain_mm_per_s_per_v: -1}\n")
+    with pytest.raises(InputError, match=r"actuator\.gain_mm_per_s_per_v: input should be greater than 0 \(got -1\)"):
+        load_plant(str(bad))
