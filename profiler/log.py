@@ -23,7 +23,8 @@ and metadata record, so a SIGKILL loses at most about `flush_period_s` of log.
 
 Speed: the file is written by `_McapFile`, a small MCAP writer whose per-message cost is one
 struct.pack (mcap's Writer costs ~3 µs of Python per message), and the JSON text comes from
-precompiled format strings, not dicts and json.dumps.
+precompiled format strings, not dicts and json.dumps; `ticks()` is the per-tick path in one call.
+`profiler simulate` runs all of it in a second process (profiler.background_log), same bytes.
 """
 from __future__ import annotations
 
