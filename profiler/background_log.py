@@ -49,9 +49,9 @@ class LogError(ProfilerError):
         return (LogError, (self.path, self.cause))
 
 
-# Calls the child makes on its RunLog, by the short names the loop sends.
-_STATE, _TRUTH, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(7)
-_TICKS = 7  # RunLog.ticks: [state's fields, truth's fields] pairs, one call for a run of ticks
+# Calls the child makes on its RunLog, by the numbers the loop sends. _TICKS carries
+# (state's fields, truth's fields) pairs: a run of ticks in one call (RunLog.ticks).
+_TICKS, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(6)
 _CLOSE, _RECORD, _SEGMENTS = -1, -2, -3
 
 
@@ -239,11 +239,9 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     # SIGTERM to the process group, must not cut the writer short.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    log_ticks = log.ticks
-    calls = (log.state, log.truth, log.event, log.timing, log.link, log.attach, log.metadata)
+    calls = (log.ticks, log.event, log.timing, log.link, log.attach, log.metadata)
     recorder: MetricsRecorder | None = None
-    recorded: tuple = ()
-    record_ticks = None
+    recorded: tuple = ()  # the recorder's calls for the ops it reads (ticks, events)
     try:
         while True:
             try:
@@ -251,21 +249,14 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
             except EOFError:
                 log.hand_to_os()  # the loop died: keep everything, no summary (truncated)
                 return
-            n_recorded = len(recorded)
             for op, args in batch:
-                if op == _TICKS:
-                    log_ticks(*args)
-                    if record_ticks is not None:
-                        record_ticks(*args)
-                elif op >= 0:
+                if op >= 0:
                     calls[op](*args)
-                    if op < n_recorded:
+                    if op < len(recorded):
                         recorded[op](*args)
                 elif op == _RECORD:
                     recorder = args[0]
-                    recorded = (recorder.state, recorder.truth, recorder.event)
-                    n_recorded = len(recorded)
-                    record_ticks = recorder.ticks
+                    recorded = (recorder.ticks, recorder.event)
                 elif op == _SEGMENTS:
                     conn.send(recorder.segments() if recorder is not None else [])
                 else:  # _CLOSE
