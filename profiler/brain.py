@@ -76,9 +76,11 @@ class Brain:
         self.controller = mission.controller or DEFAULT_CONTROLLER
         est = config.estimation
         self.piston_filter = LinearFilter(
-            piston_design(config.actuator, config.sensors, est.piston_accel_psd_mm2_s3),
+            piston_design(config.actuator, config.sensors, est.piston_accel_psd_mm2_s3,
+                          est.piston_load_psd_v2_s),
             est.gate_sigma, est.reacquire_after,
-            still=piston_design(config.actuator, config.sensors, est.piston_still_psd_mm2_s3),
+            still=piston_design(config.actuator, config.sensors, est.piston_still_psd_mm2_s3,
+                                est.piston_load_psd_v2_s),
             still_below=est.still_below_v)
         self.depth_filter = LinearFilter(
             depth_design(config.body, config.sensors, config.neutral_drift_mm_per_m,
@@ -104,6 +106,10 @@ class Brain:
         self._depth_range_m = (-safety.depth_range_margin_m, 2 * config.limits.max_depth_m + 10)
         self._piston_range_mm = (lo - safety.piston_range_margin_mm, hi + safety.piston_range_margin_mm)
         self._neutral_min_depth_m = est.neutral_min_depth_m
+        # With a load state (estimation.piston_load_psd_v2_s) the piston filter has a third
+        # state: the voltage the load on the piston takes; our controller pays it back.
+        self._piston_states = [0.0, 0.0, 0.0] if est.piston_load_psd_v2_s > 0 else [0.0, 0.0]
+        self.load_v = 0.0
         self._drift_mm_per_m = config.neutral_drift_mm_per_m
 
     @property
@@ -125,17 +131,18 @@ class Brain:
         if xs is not None:
             x_before = xs[0]
             pf.update(piston, self._last_u)
-            x, v = pf.x
+            xs = pf.x
+            x, v = xs[0], xs[1]
             # The end stops hold the piston whatever the model predicts.
             lo, hi = self._travel_mm
             if x > hi or x < lo:
                 x, v = clamp(x, lo, hi), 0.0
-                pf.x = [x, v]
+                pf.x = [x, v, *xs[2:]]
             # The body moved with the piston as it was over the last period.
             x_body = 0.5 * (x + x_before)
         elif piston is not None:
-            pf.initialise([piston, 0.0])
-            x, v = pf.x
+            pf.initialise([piston, *self._piston_states[1:]])
+            x, v = piston, 0.0
             x_body = x
         else:
             x = v = None
@@ -227,8 +234,10 @@ class Brain:
         elif self._tracking is not None:
             assert z_est is not None and w_est is not None and b_est is not None and v_est is not None
             target = target_depth if target_depth is not None else ref
+            load = self.piston_filter.x
+            self.load_v = load = load[2] if load is not None and len(load) > 2 else 0.0
             p, integrator, d, piston_ref, voltage, ref, saturated = self._tracking.step(
-                t_s, target, speed_m_s, z_est, w_est, b_est, x, v_est)
+                t_s, target, speed_m_s, z_est, w_est, b_est, x, v_est, load)
         else:
             if reference_reset:
                 self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick

@@ -81,15 +81,26 @@ def _design(f: np.ndarray, bd: np.ndarray, cd: np.ndarray, h: np.ndarray, qd: np
     return FilterDesign(f, bd, cd, h, qd, r, k, p_post, math.sqrt(s))
 
 
-def piston_design(actuator: ActuatorParams, sensors: SensorParams, accel_psd_mm2_s3: float) -> FilterDesign:
+def piston_design(actuator: ActuatorParams, sensors: SensorParams, accel_psd_mm2_s3: float,
+                  load_psd_v2_s: float = 0.0) -> FilterDesign:
     """States (x, v): x' = v, tau_x v' + v = K_x u (eq. 9); white acceleration of PSD
-    accel_psd (mm²/s³) stands for the model's error; measured x with piston_noise_mm."""
+    accel_psd (mm²/s³) stands for the model's error; measured x with piston_noise_mm.
+
+    With load_psd > 0 a third state d (V): tau_x v' + v = K_x (u + d), the voltage the load
+    on the piston takes (the water pressure, eq. 7), a random walk of PSD load_psd (V²/s)."""
     tau, k = actuator.time_constant_s, actuator.gain_mm_per_s_per_v
+    r = max(sensors.piston_noise_mm, 1e-3) ** 2
+    if load_psd_v2_s > 0:
+        a = np.array([[0.0, 1.0, 0.0], [0.0, -1.0 / tau, k / tau], [0.0, 0.0, 0.0]])
+        b = np.array([[0.0], [k / tau], [0.0]])
+        g = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+        q = np.diag([accel_psd_mm2_s3, load_psd_v2_s])
+        f, bd, cd, qd = _discretise(a, b, np.zeros(3), g, q, sensors.dt_s)
+        return _design(f, bd, cd, np.array([[1.0, 0.0, 0.0]]), qd, r)
     a = np.array([[0.0, 1.0], [0.0, -1.0 / tau]])
     b = np.array([[0.0], [k / tau]])
     g = np.array([[0.0], [1.0]])
     f, bd, cd, qd = _discretise(a, b, np.zeros(2), g, np.array([[accel_psd_mm2_s3]]), sensors.dt_s)
-    r = max(sensors.piston_noise_mm, 1e-3) ** 2
     return _design(f, bd, cd, np.array([[1.0, 0.0]]), qd, r)
 
 

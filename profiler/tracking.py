@@ -152,9 +152,10 @@ class TrackingController:
         return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s
 
     def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
-             neutral_mm: float, x: float, v: float) -> TrackingTerms:
+             neutral_mm: float, x: float, v: float, load_v: float = 0.0) -> TrackingTerms:
         """One tick: estimates z (m), w (m/s), the neutral position at the surface (mm), the
-        piston x (mm) and its speed v (mm/s)."""
+        piston x (mm) and its speed v (mm/s), and the voltage the load on the piston takes
+        (V, profiler.estimation.piston_design), which the command pays back."""
         tr = self.config.tracking
         # A new target is a new move; a profile's speed limit ending at its own target is not.
         if target_m != self._target or (speed_m_s is not None and speed_m_s != self._speed):
@@ -203,6 +204,6 @@ class TrackingController:
         x_cmd = self._smoothed
         error = x_cmd - x
         u_max = self._max_voltage_v
-        u_raw = u_p + self._inner_kp_v_per_mm * error
+        u_raw = u_p + self._inner_kp_v_per_mm * error - load_v
         u = -u_max if u_raw < -u_max else u_max if u_raw > u_max else u_raw
         return make_record(TrackingTerms, (p, neutral_here, d, x_cmd, u, z_p, x_cmd != raw or u != u_raw))
