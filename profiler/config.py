@@ -57,7 +57,7 @@ class Estimation(Params):
         0.01, gt=0, description="... while the voltage is under still_below_v: an undriven piston does not move, mm²/s³")
     still_below_v: float = Field(0.5, ge=0, description="the piston counts as undriven under this voltage, V")
     piston_load_psd_v2_s: float = Field(
-        0.0, ge=0, description="the load on the piston (the water pressure of eq. 7), as the voltage the motor spends on it: a random walk of this PSD, V²/s; 0: no load state (eq. 9 as identified)")
+        1e-7, ge=0, description="the load on the piston (the water pressure of eq. 7), as the voltage the motor spends on it: a random walk of this PSD, V²/s (README, the controller: holding on the physical plant 2.4 -> 1.0 mm RMS at 2 m, 4.4 -> 1.7 mm after a dive to 3 m); 0: no load state, eq. 9 as identified")
     neutral_min_depth_m: float = Field(
         0.05, ge=0, description="the neutral position is learnt only deeper than this, m: at the surface the float is held up, not neutral")
     gate_sigma: float = Field(6.0, gt=2, description="a reading this many innovation sigmas off is an outlier")
