@@ -6,8 +6,10 @@ simulated mission with full logging.
 - whole process: `profiler simulate missions/hour.yaml` as a subprocess (start-up, planning,
   plant, brain, log), simulated time divided by wall time; RUNS runs, as this shared 2-core
   machine's speed varies from run to run by about 10 %: median, fastest and slowest;
-- the log of every run is checked against LOG_SHA256, the same mission's log written before
-  the speed work (commit 524c904, the same seed): optimising must not change a byte.
+- the log of every run is checked against LOG_SHA256, the log this mission gives with seed 0:
+  an optimisation must not change a byte; a change of behaviour updates it on purpose (the
+  speed work of issue 9 kept the log of commit 524c904, 24f70585...; the load state of the
+  piston filter changed it after, at commit c5e3431).
 
     python benchmarks/speed.py       # writes benchmarks/results/speed.json
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import statistics
 import subprocess
 import sys
@@ -32,8 +35,8 @@ from sim import PlantConfig, SimHal
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "hour.yaml"
 RUNS = 7
-#: sha256 of `profiler simulate missions/hour.yaml --seed 0`'s log at commit 524c904
-LOG_SHA256 = "24f7058570a60179131ec6275ad6633a399779d2e6b216d2109e7b2a6d591c0a"
+#: sha256 of `profiler simulate missions/hour.yaml --seed 0`'s log (commit c5e3431 on)
+LOG_SHA256 = "bdae2f7cd23a736235a0ad2eac04c200882950d5bc6438753a9692e4fb6237b3"
 
 
 def tick_costs(controller: str | None) -> dict:
@@ -58,6 +61,19 @@ def tick_costs(controller: str | None) -> dict:
     return {"controller": controller or "tracking (default)", "ticks": len(c),
             "median_us": round(float(np.median(c)), 1), "p99_us": round(float(np.percentile(c, 99)), 1),
             "max_us": round(float(c.max()), 1), "setup_s": round(setup_s, 3)}
+
+
+def reference_loop_s() -> float:
+    """The machine's speed at the time: 10 million additions in a Python loop, fastest of 3, s
+    (about 0.5 s on a quiet core of this machine; twice that when its host is busy)."""
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        total = 0
+        for i in range(10_000_000):
+            total += i
+        best = min(best, time.perf_counter() - t0)
+    return round(best, 3)
 
 
 def one_run(log: Path) -> tuple[float, float, str, int]:
@@ -88,9 +104,11 @@ def whole_process() -> dict:
 
 
 def main() -> int:
+    before = reference_loop_s()
     results = {"command": "python benchmarks/speed.py",
                "ticks": [tick_costs(None), tick_costs("pi"), tick_costs("pid")],
                "simulate": whole_process()}
+    results["reference_loop_s"] = [before, reference_loop_s()]  # before and after the runs
     out = Path(__file__).parent / "results" / "speed.json"
     out.write_text(json.dumps(results, indent=2) + "\n")
     print("| controller | ticks | median | p99 | max | planning before the first tick |")
@@ -100,10 +118,12 @@ def main() -> int:
               f"{t['max_us']} µs | {t['setup_s']} s |")
     s = results["simulate"]
     lo, hi = s["times_real_time_range"]
+    print(f"\nthe machine: 10 million Python additions in {results['reference_loop_s'][0]} s before, "
+          f"{results['reference_loop_s'][1]} s after")
     print(f"\n`profiler simulate missions/hour.yaml`, {s['runs']} runs: {s['simulated_s']:.0f} s simulated "
           f"in {s['wall_s_median']} s of wall time (median; {s['wall_s_fastest']}-{s['wall_s_slowest']} s), "
           f"{s['times_real_time_median']}x real time (median; {lo}-{hi}x), log {s['log_bytes'] / 1e6:.1f} MB, "
-          f"{'the same bytes as before the speed work' if s['log_unchanged'] else 'LOG CHANGED'}")
+          f"{'the expected bytes' if s['log_unchanged'] else 'LOG CHANGED'}")
     return 0
 
 
