@@ -108,8 +108,9 @@ class Brain:
         self._neutral_min_depth_m = est.neutral_min_depth_m
         # With a load state (estimation.piston_load_psd_v2_s) the piston filter has a third
         # state: the voltage the load on the piston takes; our controller pays it back.
-        self._piston_states = [0.0, 0.0, 0.0] if est.piston_load_psd_v2_s > 0 else [0.0, 0.0]
-        self.load_v = 0.0
+        self._piston_load = est.piston_load_psd_v2_s > 0
+        self._piston_states = [0.0, 0.0, 0.0] if self._piston_load else [0.0, 0.0]
+        self.load_v = 0.0   # V, the piston filter's load estimate (0 without the load state)
         self._drift_mm_per_m = config.neutral_drift_mm_per_m
 
     @property
@@ -133,6 +134,8 @@ class Brain:
             pf.update(piston, self._last_u)
             xs = pf.x
             x, v = xs[0], xs[1]
+            if self._piston_load:
+                self.load_v = xs[2]
             # The end stops hold the piston whatever the model predicts.
             lo, hi = self._travel_mm
             if x > hi or x < lo:
@@ -234,10 +237,8 @@ class Brain:
         elif self._tracking is not None:
             assert z_est is not None and w_est is not None and b_est is not None and v_est is not None
             target = target_depth if target_depth is not None else ref
-            load = self.piston_filter.x
-            self.load_v = load = load[2] if load is not None and len(load) > 2 else 0.0
             p, integrator, d, piston_ref, voltage, ref, saturated = self._tracking.step(
-                t_s, target, speed_m_s, z_est, w_est, b_est, x, v_est, load)
+                t_s, target, speed_m_s, z_est, w_est, b_est, x, v_est, self.load_v)
         else:
             if reference_reset:
                 self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
