@@ -106,3 +106,32 @@ def test_the_float_cannot_rise_above_the_surface_in_the_estimate():
             hal.command(tick.voltage_v)
             assert tick.depth_est_m >= 0.0 and (tick.depth_est_m > 0 or tick.velocity_est_m_s >= 0)
     assert abs(tick.integrator_mm) < 1e-9  # nothing learnt about x_n at the surface
+
+
+def _hold(plant_keys: dict, config: FloatConfig, seconds: float = 420.0) -> tuple[np.ndarray, float]:
+    """Our controller holding 2 m from rest there: the true depths after 120 s, and the brain's
+    load estimate at the end."""
+    plant = PlantConfig.model_validate({**plant_keys, "initial": {"depth_m": 2.0}})
+    brain = Brain(parse_mission(parse(f"name: h\nsegments:\n  - hold: {{depth_m: 2.0, duration_s: {seconds}}}\n"),
+                                config), config)
+    depths = []
+    with SimHal(plant, seed=0) as hal:
+        while not brain.finished:
+            tick = brain.tick(hal.read())
+            hal.command(tick.voltage_v)
+            if tick.t_s >= 120.0:
+                depths.append(hal.truth().depth_m)
+    return np.array(depths), brain.load_v
+
+
+def test_the_piston_filter_learns_the_load_the_water_pressure_puts_on_the_piston():
+    """Eq. 7: at 2 m the physical plant's pressure slows the piston by K_z z = 0.0311 mm/s per m
+    x 2 m, what -0.14 V of K_x = 0.444 mm/s/V would do; the identified plant has no load."""
+    physical, load_physical = _hold({"model": "physical"}, FloatConfig())
+    _, load_identified = _hold({}, FloatConfig())
+    assert -0.2 < load_physical < -0.09
+    assert abs(load_identified) < 0.02
+    # ... and paying it back holds the physical float about twice as well as eq. 9 alone
+    without, _ = _hold({"model": "physical"}, FloatConfig.model_validate({"estimation": {"piston_load_psd_v2_s": 0.0}}))
+    rms = lambda z: float(np.sqrt(np.mean((z - 2.0) ** 2)))  # noqa: E731
+    assert rms(physical) < 0.6 * rms(without)
