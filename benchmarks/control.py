@@ -40,11 +40,13 @@ NOMINAL = {"actuator": {"gain_mm_per_s_per_v": 0.444, "time_constant_s": 0.09},
            "body": {"gain_m_per_s_per_mm": 0.0156, "time_constant_s": 10.1}}
 
 
-def fly(plant: PlantConfig, mission_text: str, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Fly a mission with the default brain; truth time, depth and piston."""
-    config = FloatConfig()
+def fly(plant: PlantConfig, mission_text: str, seed: int = 0, config: FloatConfig | None = None
+        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Fly a mission with the brain of `config` (default: the default float); truth time,
+    depth and piston, and each tick's segment (-1 outside one)."""
+    config = config or FloatConfig()
     brain = Brain(parse_mission(parse(mission_text), config), config)
-    t, z, x = [], [], []
+    t, z, x, seg = [], [], [], []
     with SimHal(plant, seed=seed) as hal:
         while not brain.finished:
             tick = brain.tick(hal.read())
@@ -53,7 +55,8 @@ def fly(plant: PlantConfig, mission_text: str, seed: int = 0) -> tuple[np.ndarra
             t.append(truth.t_s)
             z.append(truth.depth_m)
             x.append(truth.piston_mm)
-    return np.array(t), np.array(z), np.array(x)
+            seg.append(-1 if tick.segment is None else tick.segment)
+    return np.array(t), np.array(z), np.array(x), np.array(seg)
 
 
 def bound_s(plant: PlantConfig, start_m: float, target_m: float) -> float:
@@ -82,7 +85,7 @@ def step_case(controller: str, plant_keys: dict, start_m: float, target_m: float
                f"  - hold: {{depth_m: {target_m}, duration_s: {hold}}}\n")
     if controller == "tracking":
         mission = mission.replace("controller: tracking\n", "")
-    t, z, _ = fly(plant, mission)
+    t, z, _, _ = fly(plant, mission)
     m = step_metrics(t, z, start_m, target_m)
     # "Settled" only if the last 20 % of the run stays in the band.
     tail = z[int(0.8 * len(z)):]
@@ -99,7 +102,7 @@ def hold_case(controller: str, plant_keys: dict, depth_m: float = 2.0, duration_
     plant = PlantConfig.model_validate({**plant_keys, "initial": {"depth_m": depth_m}})
     mission = (f"name: hold\n{'' if controller == 'tracking' else f'controller: {controller}'}\n"
                f"segments:\n  - hold: {{depth_m: {depth_m}, duration_s: {duration_s + settle_s}}}\n")
-    t, z, x = fly(plant, mission)
+    t, z, x, _ = fly(plant, mission)
     k = t >= settle_s
     rms = float(np.sqrt(np.mean((z[k] - depth_m) ** 2)))
     travel = float(np.sum(np.abs(np.diff(x[k]))) / (duration_s / 60))

@@ -22,11 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from profiler.brain import Brain
+from control import fly
 from profiler.config import FloatConfig
-from profiler.mission import parse_mission
-from profiler.yamlfile import parse
-from sim import PlantConfig, SimHal
+from sim import PlantConfig
 
 SEEDS = range(4)
 PLANTS = {"identified": {}, "physical": {"model": "physical"}}
@@ -43,20 +41,8 @@ def run(args: tuple[str, str, bool, int]) -> dict:
     mission_text, initial, segment, skip_s = CASES[case]
     config = FloatConfig() if load else FloatConfig.model_validate({"estimation": {"piston_load_psd_v2_s": 0.0}})
     plant = PlantConfig.model_validate({**PLANTS[plant_name], **initial})
-    mission = parse_mission(parse(mission_text), config)
     target = 2.0 if case == "hold at 2 m" else 3.0
-    brain = Brain(mission, config)
-    t, z, x, seg = [], [], [], []
-    with SimHal(plant, seed=seed) as hal:
-        while not brain.finished:
-            tick = brain.tick(hal.read())
-            hal.command(tick.voltage_v)
-            truth = hal.truth()
-            t.append(truth.t_s)
-            z.append(truth.depth_m)
-            x.append(truth.piston_mm)
-            seg.append(-1 if tick.segment is None else tick.segment)
-    t, z, x, seg = map(np.array, (t, z, x, seg))
+    t, z, x, seg = fly(plant, mission_text, seed, config)
     start = t[seg == segment][0]
     k = (seg == segment) & (t >= start + skip_s)
     minutes = (t[k][-1] - t[k][0]) / 60.0

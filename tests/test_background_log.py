@@ -1,13 +1,12 @@
 """The log written by a child process (profiler.background_log): the same bytes as a RunLog,
-crash safety when the loop is killed, errors carried back, metrics recorded beside it."""
+errors carried back, metrics recorded beside it (a killed loop: tests/test_log.py, beside
+RunLog's)."""
 from __future__ import annotations
 
 import inspect
 import math
 import os
 import signal
-import subprocess
-import sys
 import zlib
 from pathlib import Path
 
@@ -22,7 +21,7 @@ from profiler.background_log import BackgroundLog, LogError, open_log
 from profiler.brain import TICK_STATE_FIELDS, Brain, Tick
 from profiler.config import FloatConfig
 from profiler.executive import Event
-from profiler.log import FLOAT_STATE, SIM_TRUTH, RunLog, read_log
+from profiler.log import FLOAT_STATE, RunLog, read_log
 from profiler.mission import parse_mission
 from profiler.yamlfile import parse
 from profiler.runner import fly
@@ -121,41 +120,6 @@ def test_an_unwritable_path_is_an_input_error_before_any_fork(tmp_path: Path):
     from hal.errors import InputError
     with pytest.raises(InputError, match="cannot write the log"):
         BackgroundLog(tmp_path / "no" / "such" / "dir" / "x.mcap", simulated=True)
-
-
-KILLED = """
-import math, os, signal, sys
-from profiler.background_log import BackgroundLog
-log = BackgroundLog(sys.argv[1], simulated=True)
-log.metadata("run", {"seed": "3"})
-for k in range(int(sys.argv[2])):
-    t = k * 0.02
-    log.state(t, 1.0 + math.sin(k), 1.0, 0.0, 1.8, 1.8, 2.0, 3.0, 1.5, 1.2, 1.8, "hold", 0,
-              0.1, 0.2, 0.3, False)
-    log.truth(t, 1.0, 0.0, 1.8, 1.83)
-os.kill(os.getpid(), signal.SIGKILL)
-"""
-
-
-@needs_fork
-@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX SIGKILL")
-def test_a_killed_loop_loses_at_most_the_last_second(tmp_path: Path):
-    """DESIGN.md §5. The writer inherits the script's stdout, so run() returns once the
-    writer too has finished (it sees the pipe close, keeps what it has, and exits)."""
-    path = tmp_path / "killed.mcap"
-    ticks = 7 * 50 + 33  # to 7.64 s
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
-    result = subprocess.run([sys.executable, "-c", KILLED, str(path), str(ticks)], env=env,
-                            capture_output=True, text=True, timeout=120, check=False)
-    assert result.returncode == -signal.SIGKILL, result.stderr
-    contents = read_log(path)
-    assert contents.truncated  # no summary: the loop was killed
-    times = [s["t_s"] for s in contents.topic(FLOAT_STATE)]
-    last_s = (ticks - 1) * 0.02
-    assert last_s - 1.0 <= times[-1] <= last_s
-    assert times == [k * 0.02 for k in range(len(times))]
-    assert len(contents.topic(SIM_TRUTH)) == len(times)
-    assert contents.metadata["run"] == {"seed": "3"}
 
 
 def test_records_built_every_tick_have_all_their_fields():

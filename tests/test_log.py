@@ -323,9 +323,9 @@ def test_float_time_log_flushes_on_wall_time(tmp_path: Path, monkeypatch):
 
 
 SIGKILL_SCRIPT = """
-import math, os, signal, sys
-from profiler.log import RunLog
-log = RunLog(sys.argv[1], simulated=True)
+import importlib, math, os, signal, sys
+module, name = sys.argv[3].split(":")
+log = getattr(importlib.import_module(module), name)(sys.argv[1], simulated=True)
 log.metadata("run", {"seed": "3"})
 log.attach("mission.yaml", "name: killed\\n")
 for k in range(int(sys.argv[2])):
@@ -338,19 +338,27 @@ os.kill(os.getpid(), signal.SIGKILL)
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX SIGKILL")
-def test_sigkill_loses_at_most_the_last_second(tmp_path: Path):
+@pytest.mark.parametrize("writer, ticks, lost_s", [
+    # to 4.32 s at 50 Hz: the last flush was before 4.0 s; at most a flush period is lost
+    ("profiler.log:RunLog", 4 * 50 + 17, 0.5 + TICK_S),
+    # to 7.64 s: the loop hands over once a second (profiler.background_log); the writer
+    # inherits the script's stdout, so run() returns once it too has finished
+    pytest.param("profiler.background_log:BackgroundLog", 7 * 50 + 33, 1.0,
+                 marks=pytest.mark.skipif("fork" not in __import__("multiprocessing").get_all_start_methods(),
+                                          reason="needs fork")),
+])
+def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, writer: str, ticks: int, lost_s: float):
     path = tmp_path / "killed.mcap"
-    ticks = 4 * 50 + 17  # to 4.32 s at 50 Hz: the last flush was before 4.0 s
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
-    result = subprocess.run([sys.executable, "-c", SIGKILL_SCRIPT, str(path), str(ticks)],
-                            env=env, capture_output=True, text=True, timeout=60, check=False)
+    result = subprocess.run([sys.executable, "-c", SIGKILL_SCRIPT, str(path), str(ticks), writer],
+                            env=env, capture_output=True, text=True, timeout=120, check=False)
     assert result.returncode == -signal.SIGKILL, result.stderr
     contents = read_log(path)
     assert contents.truncated and contents.error and "truncated" in contents.error
     last_written_s = (ticks - 1) * TICK_S
     times = [s["t_s"] for s in contents.topic(FLOAT_STATE)]
-    assert times[-1] >= last_written_s - 1.0  # DESIGN §5
-    assert times[-1] >= last_written_s - 0.5 - TICK_S  # and so is the flush period
+    assert last_written_s - 1.0 <= times[-1] <= last_written_s  # DESIGN §5
+    assert times[-1] >= last_written_s - lost_s  # and so is the flush or hand-over period
     assert times == [k * TICK_S for k in range(len(times))]
     assert len(contents.topic(SIM_TRUTH)) == len(times)
     assert contents.message_count == 2 * len(times)
