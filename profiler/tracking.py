@@ -63,7 +63,9 @@ class TrackingController:
         self._plan_neutral = (0.0, 0.0)  # (neutral_mm, drift) the plan was made with
         self._smoothed: float | None = None
         self._predive = False
-        self._cache: dict[tuple, tuple[list, float] | None] = {}
+        # plans by (start, target, speed, neutral bucket): (rows, duration s, the neutral mm
+        # the plan was solved for), or None for a move that does not fit
+        self._cache: dict[tuple, tuple[list, float, float] | None] = {}
         self.plans = 0
         self.cache_hits = 0
         self.replans = 0
@@ -106,7 +108,11 @@ class TrackingController:
             self._rows = [(0.0, model.neutral_at(target_m), 0.0, target_m, 0.0)]
             self._plan_end_s = t_s
             return
-        self._rows, duration_s = cached
+        # The rows are absolute piston positions for the neutral the plan was solved for: the
+        # command shifts them by the difference to the estimate (step), so that neutral, not
+        # the one of this tick, is the plan's (a cached plan was solved for a neighbour).
+        self._rows, duration_s, solved_neutral_mm = cached
+        self._plan_neutral = (solved_neutral_mm, drift)
         self._plan_end_s = t_s + duration_s
 
     def _key(self, z: float, target_m: float, speed: float | None, neutral_mm: float) -> tuple:
@@ -127,8 +133,9 @@ class TrackingController:
                 self._cache[key] = self._solve(target_m, speed, z0, 0.0, neutral_mm, x0, 0.0)
 
     def _solve(self, target_m: float, speed: float | None, z: float, w: float, neutral_mm: float,
-               x: float, v: float) -> tuple[list, float] | None:
-        """The plan's rows every tick and its duration, or None: the LP (profiler.trajectory)."""
+               x: float, v: float) -> tuple[list, float, float] | None:
+        """The plan's rows every tick, its duration and the neutral it was solved for, or None:
+        the LP (profiler.trajectory)."""
         cfg = self.config
         tr = cfg.tracking
         model = Model(cfg.actuator, cfg.body, neutral_mm, cfg.neutral_drift_mm_per_m)
@@ -149,7 +156,7 @@ class TrackingController:
         plan = fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
         if plan is None:
             return None
-        return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s
+        return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s, neutral_mm
 
     def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
              neutral_mm: float, x: float, v: float, load_v: float = 0.0) -> TrackingTerms:
