@@ -14,7 +14,11 @@ What it does at the edges (SI inside):
 
 Link faults are counted and survived, never raised into the loop: corrupted frames, lost
 frames (sequence gaps), late frames, write failures, firmware restarts (re-configured at
-once), a port that goes away (reopened every `reconnect_interval_s`). Each Sample carries a
+once), a port that goes away (reopened every `reconnect_interval_s`). The sequence number
+and the board's clock decide what is a sample: a duplicate, a replayed or stale frame and a
+frame of the host's own types are dropped (`frames_rejected`), a frame that arrives behind a
+newer one fills its gap (not lost, not a restart), and a clock that jumps ahead is a fault
+(`clock_jumps`), followed only once the next frame confirms it. Each Sample carries a
 LinkStatus so that the executive can decide when the link cannot be trusted. Only when
 nothing valid has arrived for `link_lost_s` does `read()` raise LinkLost: the firmware's
 own watchdog has then long since driven the float to full buoyancy.
@@ -37,6 +41,9 @@ from hal.errors import LinkError, LinkLost
 from hal.params import Params
 from hal.types import LinkStatus, Sample, Truth
 from hal.wire import DUTY_FULL_SCALE, Config, Decoder, Info, Motor, Release, Status, Telemetry, encode
+
+#: skipped sequence numbers remembered, so that a frame arriving late fills its gap
+_GAP_MEMORY = 64
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 
@@ -64,6 +71,12 @@ class SerialParams(Params):
     link_lost_s: float = Field(30.0, gt=0, description="raise LinkLost after no valid telemetry for this long, s")
     write_timeout_s: float = Field(0.05, gt=0, description="give up a write after this long, s (counted, not raised)")
     max_backlog_frames: int = Field(25, ge=1, description="queued telemetry beyond this is dropped as late (the loop fell behind)")
+    clock_slack_s: float = Field(
+        1.0, gt=0, le=60, description="the board's clock may run this far ahead of what the host's clock and the "
+                                      "sequence numbers explain before a frame is a clock jump (a fault), s")
+    max_clock_rate: float = Field(
+        10.0, ge=1, le=100, description="the board's clock may run at most this many times faster than the host's "
+                                        "(a board that runs on alone while the host is stalled)")
 
 
 # --------------------------------------------------------------------------- conversions
@@ -125,7 +138,7 @@ class SerialHal:
                               DUTY_FULL_SCALE, round(p.full_travel_s * 1000))
         self._ser: serial.Serial | None = None
         self._decoder = Decoder()
-        self._queue: deque[tuple[Telemetry, float]] = deque()
+        self._queue: deque[tuple[Telemetry, float, float]] = deque()  # frame, t_s, arrival
         self._tx_seq = 0
         self._surface_pa: float | None = p.surface_pressure_pa
         self._failsafe_cmd = False
@@ -135,6 +148,9 @@ class SerialHal:
         # time
         self._t_ms_raw: int | None = None   # last raw device clock
         self._t_ms_offset = 0               # unwrapping and restarts
+        self._t_ms_host: float = 0.0         # host time the last accepted telemetry arrived
+        self._jump: tuple[int, int] | None = None  # (seq, t_ms) of a frame whose clock jumped
+        self._gaps: deque[int] = deque(maxlen=_GAP_MEMORY)  # skipped sequence numbers
         self._last_t_s: float | None = None  # last t_s returned by read()
         self._deadline: float | None = None  # when the next sample is declared missing
         self._last_valid_s = 0.0             # host time of the last valid telemetry
@@ -152,6 +168,7 @@ class SerialHal:
         # counters
         self._lost = self._late = self._missing = self._sent = self._write_errors = 0
         self._resets = self._reconnects = 0
+        self._rejected = self._clock_jumps = 0
         self._ok_base = self._bad_base = 0  # decoder counts of decoders before a reconnect
 
     # -- the Hal protocol ------------------------------------------------------------------
@@ -199,8 +216,7 @@ class SerialHal:
             self._deadline = now + self.params.missing_after_periods * self._period_s
         while True:
             while self._queue:
-                frame, arrived = self._queue.popleft()
-                t_s = self._time_s(frame.t_ms)
+                frame, t_s, arrived = self._queue.popleft()
                 if self._last_t_s is not None and t_s <= self._last_t_s + 1e-9:
                     self._late += 1  # its instant was already reported missing
                     continue
@@ -279,6 +295,8 @@ class SerialHal:
             device_status=status,
             loop_latency_s=None if t is None or t.latency_us == 0xFFFF else t.latency_us * 1e-6,
             temperature_c=None if t is None or status & Status.PRESSURE_FAULT else t.temperature_centi_c / 100.0,
+            frames_rejected=self._rejected,
+            clock_jumps=self._clock_jumps,
         )
 
     # -- connecting ------------------------------------------------------------------------
@@ -335,7 +353,7 @@ class SerialHal:
         MOTOR 0 meanwhile, so the firmware's watchdog stays quiet); None at the deadline."""
         while True:
             while self._queue:
-                frame, _ = self._queue.popleft()
+                frame, _, _ = self._queue.popleft()
                 self._send_motor(0)
                 if want(frame):
                     return frame
@@ -420,16 +438,20 @@ class SerialHal:
             self._receive(frame, now)
 
     def _receive(self, frame, now: float) -> None:
-        if isinstance(frame, (Motor, Config)):
-            return  # our own frames echoed back: not from the device (counted nowhere)
-        if self._dev_seq is not None:
-            self._lost += (frame.seq - self._dev_seq - 1) & 0xFF
-        self._dev_seq = frame.seq
-        self._last_valid_s = now
+        if not isinstance(frame, (Telemetry, Info)):
+            self._rejected += 1  # the host's own types: an echo, a loop-back or a forgery
+            return
         if isinstance(frame, Info):
+            if not self._admit_seq(frame.seq):
+                return
+            self._last_valid_s = now
             self._info = frame
             self._pending_info = frame
             return
+        t_s = self._admit_telemetry(frame, now)
+        if t_s is None:
+            return
+        self._last_valid_s = now
         self._last = frame
         self._telemetry_seq = frame.seq
         self._remote_bad.update(frame.rx_bad)
@@ -437,7 +459,7 @@ class SerialHal:
         self._trips.update(frame.watchdog_trips)
         if self._opened and not frame.status & Status.CONFIGURED:
             self._send_config()  # the firmware restarted (or was replugged): configure again
-        self._queue.append((frame, now))
+        self._queue.append((frame, t_s, now))
         while len(self._queue) > self.params.max_backlog_frames:
             self._queue.popleft()
             self._late += 1
@@ -475,19 +497,95 @@ class SerialHal:
 
     # -- samples ---------------------------------------------------------------------------
 
-    def _time_s(self, t_ms: int) -> float:
-        """The device clock, unwrapped (u32 ms) and kept going across firmware restarts."""
-        last = self._t_ms_raw
-        if last is not None and t_ms < last:
-            if last - t_ms > 0x80000000:
-                self._t_ms_offset += 1 << 32  # wrapped after 49.7 days
-            else:
-                # restarted: continue one period after the last sample
+    def _admit_seq(self, seq: int) -> bool:
+        """Sequence bookkeeping for a frame without a clock (INFO): False to drop it."""
+        last = self._dev_seq
+        if last is None:
+            self._dev_seq = seq
+            return True
+        step = (seq - last) & 0xFF
+        if step == 0:
+            self._rejected += 1  # a duplicate
+            return False
+        if step >= 0x80:  # behind the newest: a late arrival fills its gap, else it is stale
+            if seq in self._gaps:
+                self._gaps.remove(seq)
+                self._lost -= 1
+                return True
+            self._rejected += 1
+            return False
+        self._skip(last, step)
+        self._dev_seq = seq
+        return True
+
+    def _skip(self, last: int, step: int) -> None:
+        self._lost += step - 1
+        for k in range(1, min(step, _GAP_MEMORY + 1)):
+            self._gaps.append((last + k) & 0xFF)
+
+    def _admit_telemetry(self, f: Telemetry, now: float) -> float | None:
+        """The sample time of a telemetry frame, s, or None when it is not a new sample:
+        a duplicate, stale or replayed frame, one that arrived behind a newer one, or one
+        whose clock jumped ahead. The device clock is unwrapped (u32 ms) and kept going
+        across firmware restarts."""
+        raw, last = f.t_ms, self._t_ms_raw
+        if last is None:
+            self._dev_seq = f.seq
+            return self._accept(f, now)
+        if raw == last:
+            self._rejected += 1  # a duplicate (the clock never stands still between samples)
+            return None
+        wrapped = raw < last and last - raw > 0x80000000
+        if raw < last and not wrapped:
+            if not f.status & Status.CONFIGURED:
+                # restarted: continue one period after the last sample, a new sequence
                 self._resets += 1
                 prev_s = self._last_t_s if self._last_t_s is not None else (last + self._t_ms_offset) / 1000
-                self._t_ms_offset = round((prev_s + self._period_s) * 1000) - t_ms
-        self._t_ms_raw = t_ms
-        return (t_ms + self._t_ms_offset) / 1000.0
+                self._t_ms_offset = round((prev_s + self._period_s) * 1000) - raw
+                self._gaps.clear()
+                self._jump = None
+                self._dev_seq = f.seq
+                return self._accept(f, now)
+            if f.seq in self._gaps:  # it came behind a newer frame: not lost, not a sample
+                self._gaps.remove(f.seq)
+                self._lost -= 1
+                self._late += 1
+            else:
+                self._rejected += 1  # stale or replayed: its instant is past
+            return None
+        step = (f.seq - self._dev_seq) & 0xFF if self._dev_seq is not None else 1
+        if step == 0:
+            self._rejected += 1  # a sequence number already taken, with another clock
+            return None
+        dt_ms = raw - last + ((1 << 32) if wrapped else 0)
+        if dt_ms > self._allowed_ms(step, now - self._t_ms_host):
+            jump = self._jump
+            if jump is not None and 0 < (f.seq - jump[0]) & 0xFF <= 4 \
+                    and 0 < raw - jump[1] <= self._allowed_ms((f.seq - jump[0]) & 0xFF, 0.0):
+                # the next frame confirms the new clock: follow it, time goes on continuously
+                self._jump = None
+                self._t_ms_offset = last + self._t_ms_offset + round(step * self._period_s * 1000) - raw
+                self._skip(self._dev_seq, step)
+                self._dev_seq = f.seq
+                return self._accept(f, now)
+            self._jump = (f.seq, raw)
+            self._clock_jumps += 1
+            return None
+        self._jump = None
+        if wrapped:
+            self._t_ms_offset += 1 << 32  # wrapped after 49.7 days
+        self._skip(self._dev_seq, step)
+        self._dev_seq = f.seq
+        return self._accept(f, now)
+
+    def _allowed_ms(self, step: int, host_dt_s: float) -> float:
+        p = self.params
+        return 1000.0 * (p.clock_slack_s + p.max_clock_rate * max(0.0, host_dt_s) + 2 * step * self._period_s)
+
+    def _accept(self, f: Telemetry, now: float) -> float:
+        self._t_ms_raw = f.t_ms
+        self._t_ms_host = now
+        return (f.t_ms + self._t_ms_offset) / 1000.0
 
     def _sample(self, f: Telemetry, t_s: float, arrived: float) -> Sample:
         p = self.params

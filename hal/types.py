@@ -30,6 +30,8 @@ class LinkStatus:
     device_status: int         # the raw status flags of the last telemetry (hal.wire.Status)
     loop_latency_s: float | None  # device-measured: telemetry sent -> the command answering it received, s
     temperature_c: float | None   # the pressure sensor's temperature, °C
+    frames_rejected: int = 0   # valid frames dropped: duplicates, stale or replayed, the host's own types
+    clock_jumps: int = 0       # telemetry whose clock leapt ahead of the host's (dropped: a fault)
 
 
 class Sample(NamedTuple):

@@ -4,9 +4,11 @@ polled by the runner every tick; a reason it gives aborts the mission (DESIGN.md
 The executive already aborts after `link_timeout_s` without a depth reading (silence). On
 top of that the mission is aborted when the port goes away, when the firmware's own
 watchdog has taken the motor (our commands are not getting through), when the firmware
-restarted (its state is not ours any more), or when over the last `window_s` more than
+restarted (its state is not ours any more), when the board's clock jumped ahead (its
+samples cannot be placed in time), or when over the last `window_s` more than
 `max_bad_fraction` of the telemetry frames were corrupted or lost, or the board rejected more
-than `max_rejected_fraction` of our commands. A few bad frames are only counted.
+than `max_rejected_fraction` of our commands. Frames the HAL dropped (duplicates, stale or
+replayed frames, the host's own types) count as bad. A few bad frames are only counted.
 """
 from __future__ import annotations
 
@@ -41,6 +43,7 @@ class LinkMonitor:
         self._expected = max(1.0, limits.window_s / sample_period_s)
         self._window: deque[tuple[float, int, int, int]] = deque()
         self._resets: int | None = None
+        self._jumps = 0
         self._trips: int | None = None
         self._failsafe_samples = 0
         self._last_logged: tuple | None = None
@@ -50,7 +53,7 @@ class LinkMonitor:
         """The reason to abort at this sample, or None."""
         lim = self.limits
         if self._resets is None:
-            self._resets, self._trips = link.device_resets, link.watchdog_trips
+            self._resets, self._trips, self._jumps = link.device_resets, link.watchdog_trips, link.clock_jumps
         if not link.connected:
             return "link: the serial port went away"
         # A watchdog that tripped before our first command (the board waited for the host)
@@ -61,12 +64,14 @@ class LinkMonitor:
             return "link: the firmware's watchdog took over (our commands did not arrive)"
         if lim.abort_on_device_reset and link.device_resets > self._resets:
             return "link: the firmware restarted"
+        if link.clock_jumps > self._jumps:
+            return "link: the board's clock jumped ahead"
         w = self._window
-        w.append((t_s, link.frames_bad + link.frames_lost, link.remote_bad, link.commands_sent))
+        w.append((t_s, link.frames_bad + link.frames_lost + link.frames_rejected, link.remote_bad, link.commands_sent))
         while w[0][0] < t_s - lim.window_s:
             w.popleft()
         t0, bad0, rejected0, sent0 = w[0]
-        bad = link.frames_bad + link.frames_lost - bad0
+        bad = link.frames_bad + link.frames_lost + link.frames_rejected - bad0
         if bad > lim.max_bad_fraction * self._expected:
             return f"link: {bad} of the last {self._expected:.0f} telemetry frames were bad or lost"
         sent, rejected = link.commands_sent - sent0, link.remote_bad - rejected0
@@ -78,7 +83,7 @@ class LinkMonitor:
         """Once a second, and at once when a counter or flag other than the ok counts changed."""
         key = (link.connected, link.frames_bad, link.frames_lost, link.frames_late, link.samples_missing,
                link.remote_bad, link.write_errors, link.device_resets, link.reconnects, link.failsafe,
-               link.watchdog_trips, link.device_status & _LOGGED_STATUS)
+               link.watchdog_trips, link.device_status & _LOGGED_STATUS, link.frames_rejected, link.clock_jumps)
         if key != self._last_logged or t_s - self._last_logged_t >= 1.0:
             self._last_logged, self._last_logged_t = key, t_s
             return True

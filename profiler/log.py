@@ -152,6 +152,8 @@ _LINK_FIELDS = (
     _Field("loop_latency_s", "nullable",
            "board-measured: telemetry sent to the command answering it received, s; null unknown"),
     _Field("temperature_c", "nullable", "pressure sensor temperature, degC; null unknown"),
+    _Field("frames_rejected", "number", "valid frames dropped: duplicates, stale or replayed, the host's own types"),
+    _Field("clock_jumps", "number", "telemetry whose clock leapt ahead of the host's (a fault)"),
     _Field("connected", "bool", "the port is open"),
     _Field("failsafe", "bool", "the firmware's watchdog has the motor"),
 )
@@ -526,7 +528,7 @@ class RunLog:
                                   st.samples_missing, st.remote_bad, st.remote_ok, st.commands_sent,
                                   st.write_errors, st.device_resets, st.reconnects,
                                   st.watchdog_trips, st.device_status, st.loop_latency_s,
-                                  st.temperature_c),
+                                  st.temperature_c, st.frames_rejected, st.clock_jumps),
                           ("true" if st.connected else "false", "true" if st.failsafe else "false"))
         self._put(topic.channel_id, t_s, text.encode())
 
