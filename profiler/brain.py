@@ -112,6 +112,9 @@ class Brain:
         self._piston_states = [0.0, 0.0, 0.0] if self._piston_load else [0.0, 0.0]
         self.load_v = 0.0   # V, the piston filter's load estimate (0 without the load state)
         self._drift_mm_per_m = config.neutral_drift_mm_per_m
+        self._stop_margin_mm = est.neutral_stop_margin_mm
+        self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
+        self._full_buoyancy = False  # the last tick asked for full buoyancy (surface, abort)
 
     @property
     def finished(self) -> bool:
@@ -163,11 +166,27 @@ class Brain:
         if z < 0.0:
             # The float cannot rise above the surface: there it is held, not rising.
             z, w = 0.0, max(w, 0.0)
-        if z < self._neutral_min_depth_m:
-            # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n.
+        if z < self._neutral_min_depth_m or not self._neutral_informative(x_body, w):
+            # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n. Nor at
+            # full buoyancy (surfacing, aborting) or with the piston against a stop: the climb
+            # is far outside the linear model's range (quadratic drag, a stop that holds the
+            # piston), and what eq. 10 would read from it is not the neutral position.
             b = b_before
         df.x = [z, w, b]
         return z, w, b, x, v
+
+    def _neutral_informative(self, x_body: float | None, w_m_s: float) -> bool:
+        """Does this tick's motion tell the neutral position (eq. 10 near a hover, under
+        control)? Not while the brain asks for full buoyancy, not faster than
+        `estimation.neutral_max_speed_m_s` (drag grows with the square of the speed, eq. 10
+        is linear), nor with the piston within `estimation.neutral_stop_margin_mm` of a stop."""
+        if self._full_buoyancy or abs(w_m_s) > self._neutral_max_speed_m_s:
+            return False
+        if x_body is None:
+            return True
+        lo, hi = self._travel_mm
+        margin = self._stop_margin_mm
+        return lo + margin < x_body < hi - margin
 
     def tick(self, sample: Sample) -> Tick:
         cfg = self.config
@@ -201,6 +220,7 @@ class Brain:
         travel = self._travel_mm
         p = d = 0.0
         saturated = False
+        full_buoyancy = False
         if self._tracking is not None:
             # Ours acts on the estimates only.
             z, x = z_est, x_est
@@ -229,6 +249,7 @@ class Brain:
             # Full buoyancy (surface, abort) or nothing to control on: the integrator keeps
             # its value, it is the neutral position the next dive starts from.
             piston_ref = travel[1]
+            full_buoyancy = ref is None
             self._pid = PidState(self._pid.integral_mm, None)
             voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
             integrator = self._pid.integral_mm if self._tracking is None else (
@@ -247,6 +268,7 @@ class Brain:
             p, d, piston_ref, saturated = terms.p_mm, terms.d_mm, terms.piston_ref_mm, terms.saturated
             voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator)
             integrator = self._pid.integral_mm
+        self._full_buoyancy = full_buoyancy or decided in (State.ABORT, State.ABORTED, State.DONE)
         if decided == State.DONE:
             voltage = 0.0
         supervisor = self.supervisor

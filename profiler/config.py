@@ -60,6 +60,10 @@ class Estimation(Params):
         1e-7, ge=0, description="the load on the piston (the water pressure of eq. 7), as the voltage the motor spends on it: a random walk of this PSD, V²/s (README, the controller: holding on the physical plant 2.4 -> 1.0 mm RMS at 2 m, 4.4 -> 1.7 mm after a dive to 3 m); 0: no load state, eq. 9 as identified")
     neutral_min_depth_m: float = Field(
         0.05, ge=0, description="the neutral position is learnt only deeper than this, m: at the surface the float is held up, not neutral")
+    neutral_stop_margin_mm: float = Field(
+        1.0, ge=0, description="the neutral position is learnt only with the piston further than this from an end stop, mm: a piston against a stop moves the float outside eq. 10's linear range")
+    neutral_max_speed_m_s: float = Field(
+        1.0, gt=0, description="... and only while the estimated vertical speed is under this, m/s: eq. 10's linear drag holds near a hover")
     gate_sigma: float = Field(6.0, gt=2, description="a reading this many innovation sigmas off is an outlier")
     reacquire_after: int = Field(25, ge=1, description="... unless this many in a row: then it is followed")
 
@@ -74,6 +78,8 @@ class Tracking(Params):
     replan_error_m: float = Field(
         0.05, gt=0, description="replan from where the float is when it is this far from the plan, m")
     replan_interval_s: float = Field(3.0, gt=0, description="... but not more often than this, s")
+    replan_overshoot_fraction: float = Field(
+        0.02, ge=0, lt=1, description="when no move without overshoot fits (the float is behind its plan), the replan may pass the target by this share of the remaining move")
     plan_travel_reserve_mm: float = Field(
         1.5, ge=0, description="the plan keeps this far from the end stops, mm")
     plan_step_s: float = Field(0.2, gt=0, description="the plan's voltage is held at least this long, s")

@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from hal.types import make_record
+from hal.params import ActuatorParams, BodyParams
 from profiler.config import FloatConfig
 from profiler.control import clamp
 from profiler.trajectory import Limits, Model, fastest
@@ -38,10 +39,10 @@ class TrackingTerms(NamedTuple):
     saturated: bool
 
 
-def loop_gains(config: FloatConfig, omega_rad_s: float) -> tuple[float, float]:
-    """(k_z mm/m, k_w mm per m/s) for poles at omega, damping config.tracking.damping."""
-    a = config.body.gain_m_per_s_per_mm / config.body.time_constant_s
-    return omega_rad_s ** 2 / a, 2.0 * config.tracking.damping * omega_rad_s / a
+def loop_gains(body: BodyParams, damping: float, omega_rad_s: float) -> tuple[float, float]:
+    """(k_z mm/m, k_w mm per m/s) for poles at omega with this damping on `body`."""
+    a = body.gain_m_per_s_per_mm / body.time_constant_s
+    return omega_rad_s ** 2 / a, 2.0 * damping * omega_rad_s / a
 
 
 class TrackingController:
@@ -52,8 +53,10 @@ class TrackingController:
     def __init__(self, config: FloatConfig):
         self.config = config
         tr = config.tracking
-        self._track = loop_gains(config, tr.track_bandwidth_rad_s)
-        self._hold = loop_gains(config, tr.hold_bandwidth_rad_s)
+        # The model it plans and feeds back with: the configuration's, until set_model.
+        self.actuator, self.body = config.actuator, config.body
+        self._track = loop_gains(self.body, tr.damping, tr.track_bandwidth_rad_s)
+        self._hold = loop_gains(self.body, tr.damping, tr.hold_bandwidth_rad_s)
         self._dt = config.sensors.dt_s
         self._target: float | None = None
         self._speed: float | None = None
@@ -77,11 +80,21 @@ class TrackingController:
         # the hold's low-pass on the command: its gain per tick, or None for none
         self._smoothing = min(1.0, self._dt / tr.hold_smoothing_s) if tr.hold_smoothing_s > 0 else None
 
+    def set_model(self, actuator: ActuatorParams, body: BodyParams) -> None:
+        """Plan and feed back with this model from now on (what the brain has learnt of its
+        float, profiler.learning). The move under way keeps its plan; the next plan, replan
+        and the gains use the new model, and plans made for the old one are forgotten."""
+        tr = self.config.tracking
+        self.actuator, self.body = actuator, body
+        self._track = loop_gains(body, tr.damping, tr.track_bandwidth_rad_s)
+        self._hold = loop_gains(body, tr.damping, tr.hold_bandwidth_rad_s)
+        self._cache.clear()
+
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:
         cfg = self.config
         drift = cfg.neutral_drift_mm_per_m
-        model = Model(cfg.actuator, cfg.body, neutral_mm, drift)
+        model = Model(self.actuator, self.body, neutral_mm, drift)
         self._t0 = t_s
         self._plan_neutral = (neutral_mm, drift)
         neutral_here = model.neutral_at(max(z, 0.0))
@@ -102,8 +115,8 @@ class TrackingController:
         else:
             self.cache_hits += 1
         if cached is None:
-            # No move fits (a neutral position outside the usable travel, say): feedback alone,
-            # on the target itself.
+            # Nothing fits even with the whole authority and a bounded overshoot (a neutral
+            # position outside the travel, say): feedback alone, on the target itself.
             self.plan_failures += 1
             self._rows = [(0.0, model.neutral_at(target_m), 0.0, target_m, 0.0)]
             self._plan_end_s = t_s
@@ -138,25 +151,44 @@ class TrackingController:
         the LP (profiler.trajectory)."""
         cfg = self.config
         tr = cfg.tracking
-        model = Model(cfg.actuator, cfg.body, neutral_mm, cfg.neutral_drift_mm_per_m)
+        model = Model(self.actuator, self.body, neutral_mm, cfg.neutral_drift_mm_per_m)
         lo, hi = cfg.actuator.travel_mm
+        u_max = cfg.actuator.max_voltage_v
         reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
-        # Small corrections may start moving away from the target: no overshoot constraint.
-        limits = Limits(tr.plan_voltage_fraction * cfg.actuator.max_voltage_v,
-                        (lo + reserve, hi - reserve), speed,
-                        no_overshoot=abs(target_m - z) > 0.1)
+        # The surface holds a rising float: it starts there at rest, not moving up.
+        if z < cfg.surface_threshold_m:
+            w = max(w, 0.0)
         start = np.array([v, clamp(x, lo, hi), w, max(z, 0.0)])
+        # Small corrections may start moving away from the target: no overshoot constraint.
+        # A float that is behind its plan may find no move within the plan's share of the
+        # authority: then the whole voltage and travel, then a bounded overshoot.
+        strict = abs(target_m - z) > 0.1
+        past_m = tr.replan_overshoot_fraction * abs(target_m - z)
+        tries = [Limits(tr.plan_voltage_fraction * u_max, (lo + reserve, hi - reserve), speed,
+                        no_overshoot=strict)]
+        if strict:
+            tries += [Limits(u_max, (lo, hi), speed, no_overshoot=True),
+                      Limits(u_max, (lo, hi), speed, no_overshoot=True, overshoot_m=past_m)]
+        for limits in tries:
+            plan = self._fastest(model, start, target_m, speed, limits)
+            if plan is not None:
+                return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s, neutral_mm
+        return None
+
+    def _fastest(self, model: Model, start: np.ndarray, target_m: float, speed: float | None,
+                 limits: Limits):
+        cfg = self.config
+        tr = cfg.tracking
+        lo, hi = cfg.actuator.travel_mm
+        z = float(start[3])
         # The plan's step must be a whole number of ticks; long moves take longer steps so the
         # LP stays small (config.tracking.plan_steps).
-        fastest_m_s = cfg.body.gain_m_per_s_per_mm * 0.25 * (hi - lo)
+        fastest_m_s = self.body.gain_m_per_s_per_mm * 0.25 * (hi - lo)
         if speed is not None:
             fastest_m_s = min(fastest_m_s, speed)
-        guess_s = abs(target_m - z) / fastest_m_s + 0.5 * cfg.body.time_constant_s
+        guess_s = abs(target_m - z) / fastest_m_s + 0.5 * self.body.time_constant_s
         step = max(1, round(max(tr.plan_step_s, guess_s / tr.plan_steps) / self._dt)) * self._dt
-        plan = fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
-        if plan is None:
-            return None
-        return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s, neutral_mm
+        return fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
 
     def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
              neutral_mm: float, x: float, v: float, load_v: float = 0.0) -> TrackingTerms:

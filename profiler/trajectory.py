@@ -67,7 +67,8 @@ class Limits:
     voltage_v: float
     travel_mm: tuple[float, float]
     speed_m_s: float | None = None     # |w| limit (a profile's speed)
-    no_overshoot: bool = True          # the depth never goes past the target
+    no_overshoot: bool = True          # the depth never goes past the target ...
+    overshoot_m: float = 0.0           # ... by more than this, m (with no_overshoot)
 
 
 def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: float,
@@ -116,10 +117,11 @@ def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: f
     bound(4, lo, hi)
     target = target_m * 1e3
     z0 = free[0, 3]
+    past = limits.overshoot_m * 1e3
     if limits.no_overshoot and target >= z0:
-        bound(3, 0.0, target)
+        bound(3, 0.0, target + past)
     elif limits.no_overshoot:
-        bound(3, target, None)
+        bound(3, max(target - past, 0.0), None)
     else:
         bound(3, 0.0, None)
     if limits.speed_m_s is not None:

@@ -8,6 +8,7 @@ from profiler.config import FloatConfig
 from profiler.mission import parse_mission
 from profiler.runner import fly
 from profiler.sweep import NoLog
+from profiler.tracking import TrackingController
 from profiler.yamlfile import parse
 from sim import PlantConfig, SimHal
 
@@ -45,3 +46,54 @@ def test_a_cached_plan_is_followed_for_the_neutral_it_was_solved_for():
     last_hold = depths[3] - 0.5
     assert np.sqrt(np.mean(last_hold ** 2)) < 0.003
     assert abs(np.mean(last_hold[len(last_hold) // 2:])) < 0.002
+
+
+def test_a_float_rising_into_the_surface_still_gets_a_plan_down():
+    # The surface holds a rising float: a start moving up at the surface is a start at rest
+    # there, not a move the depth bound (never above the surface) makes impossible.
+    tc = TrackingController(FloatConfig())
+    plan = tc._solve(2.0, None, 0.0, -0.01, 3.0, 3.0, 0.0)
+    assert plan is not None
+    assert min(row[3] for row in plan[0]) >= 0.0
+
+
+def test_a_replan_uses_the_whole_authority_before_giving_up_the_plan():
+    # With the plan's share of the voltage too small for the move, the whole voltage and
+    # travel still make one; without overshoot, or within the bounded overshoot.
+    config = FloatConfig.model_validate({"tracking": {"plan_voltage_fraction": 0.02}})
+    tc = TrackingController(config)
+    rows, duration_s, _ = tc._solve(1.5, None, 1.0, 0.05, 0.0, -5.0, 0.0)
+    allowance = config.tracking.replan_overshoot_fraction * 0.5
+    assert max(row[3] for row in rows) <= 1.5 + allowance + 1e-9
+    assert max(abs(row[4]) for row in rows) > 0.5 * config.actuator.max_voltage_v
+    assert duration_s < 60
+
+
+SURFACE_THEN_DIVE = """name: surface-then-dive
+segments:
+  - dive: {depth_m: 3}
+  - hold: {duration_s: 60}
+  - surface: {}
+  - dive: {depth_m: 2}
+  - hold: {duration_s: 60}
+"""
+
+
+def test_surfacing_at_full_buoyancy_teaches_the_neutral_estimate_nothing():
+    # The climb at full buoyancy is far outside eq. 10's linear range on the physical plant
+    # (quadratic drag): learning from it moved the estimate by 5 mm and the next dive ended
+    # 8 cm short after 73 s.
+    config = FloatConfig()
+    brain = Brain(parse_mission(parse(SURFACE_THEN_DIVE), config), config)
+    neutral_by_segment: dict[int, float] = {}
+    with SimHal(PlantConfig.model_validate({"model": "physical"}), seed=0) as hal:
+        def record(tick):
+            if tick.segment is not None and tick.segment not in neutral_by_segment:
+                neutral_by_segment[tick.segment] = brain.depth_filter.x[2]
+        outcome = fly(hal, brain, NoLog(), on_tick=record)
+    assert outcome.completed
+    # from the start of the surface segment to the start of the next dive
+    assert abs(neutral_by_segment[3] - neutral_by_segment[2]) < 0.5
+    dive = outcome.segments[3]
+    assert dive.duration_s < 50
+    assert abs(dive.final_depth_m - 2.0) < 0.04
