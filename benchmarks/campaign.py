@@ -1,0 +1,552 @@
+"""Campaign (issue 13, scope 1): realistic missions over a population of fault-free floats,
+the default controller ("tracking") and the paper's PI ("pi") side by side.
+
+Missions: dives up and down with holds, surface then dive again, profiles up and down at
+0.05 m/s, and the pool examples missions/cycle.yaml, pool-fig11.yaml and hour.yaml (nominal
+and physical floats only: it is long; pool-steps.yaml repeats "updown"; experiment-*.yaml
+are not depth missions). Seeds 0-2 on floats the brain's model describes, fewer with model
+error (ON_MODEL_SEEDS, OFF_MODEL_SEEDS); the PI flies seed 0 of every cell.
+Floats (the plant, the simulated truth; the brain believes the default float): nominal, the physical plant, neutral offsets and drifts, each
+model parameter x0.5 / x0.7 / x1.3 / x2, pairs of them, depth sensors quieter and noisier
+than the configuration says. Each run flies as `profiler simulate` does (profiler.runner.fly,
+profiler.cli.build_brain, sim.SimHal), on `profiler sweep`'s LocalRuns and segment_metrics.
+
+Per run: exit status (0 completed, 3 aborted), faults, drop weight, abort reason. Per dive:
+5 % settling (on the truth) / the true plant's minimum rest-to-rest time
+(profiler.trajectory.fastest, full voltage and travel, overshoot allowed; the physical plant:
+the nominal identified model's), overshoot, final error. Per hold: true RMS and final error,
+steady offset (mean error over the hold's last half). Summaries per float class and
+controller, and issue 13's "Done means" as pass/fail.
+
+    python benchmarks/campaign.py --workers 2          # the full campaign (~10 min)
+    python benchmarks/campaign.py --quick              # a small subset (~1 min)
+    python benchmarks/campaign.py --controllers tracking --out /tmp/c.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # run from anywhere, without installing
+
+from profiler.sweep import LocalRuns, NoLog, RunJob, RunResult, SweepInputs, segment_metrics  # noqa: E402
+
+CONTROLLERS = ("tracking", "pi")
+SEEDS = (0, 1, 2)
+QUICK_SEEDS = (0,)
+NOMINAL = {"actuator": {"gain_mm_per_s_per_v": 0.444, "time_constant_s": 0.09},
+           "body": {"gain_m_per_s_per_mm": 0.0156, "time_constant_s": 10.1}}
+PARAMS = (("actuator", "gain_mm_per_s_per_v", "K_x"), ("actuator", "time_constant_s", "tau_x"),
+          ("body", "gain_m_per_s_per_mm", "K_b"), ("body", "time_constant_s", "tau_b"))
+
+# issue 13's "Done means"
+MIN_RUNS = 500
+OVERSHOOT_MAX_PCT = {"pm30": 2.0, "x0.5-2": 5.0, "physical": 5.0}
+RATIO_MAX = {"pm30": 1.3, "x0.5-2": 2.0, "physical": 2.5}
+HOLD_RMS_MAX_MM = {"identified": 3.0, "physical": 5.0}
+HOLD_RMS_MEDIAN_MAX_MM = 1.0  # identified-model floats
+STEADY_OFFSET_MAX_MM = 5.0
+
+_HEAD = "limits: {max_depth_m: 4.5, max_duration_s: %d}\nsegments:\n"
+MISSIONS: dict[str, str] = {
+    "updown": "name: updown\n" + _HEAD % 1500 + """\
+  - dive: {depth_m: 1.5, timeout_s: 300}
+  - hold: {duration_s: 60}
+  - dive: {depth_m: 0.5, timeout_s: 300}
+  - hold: {duration_s: 120}
+  - dive: {depth_m: 3.0, timeout_s: 300}
+  - hold: {duration_s: 90}
+  - dive: {depth_m: 2.0, timeout_s: 300}
+  - hold: {duration_s: 90}
+  - surface: {timeout_s: 300}
+""",
+    "surface-dive": "name: surface-dive\n" + _HEAD % 1500 + """\
+  - dive: {depth_m: 3.0, timeout_s: 300}
+  - hold: {duration_s: 90}
+  - surface: {timeout_s: 300}
+  - dive: {depth_m: 2.0, timeout_s: 300}
+  - hold: {duration_s: 90}
+  - surface: {timeout_s: 300}
+""",
+    "profiles": "name: profiles\n" + _HEAD % 1500 + """\
+  - dive: {depth_m: 1.0, timeout_s: 300}
+  - hold: {duration_s: 60}
+  - profile: {to_depth_m: 3.5, speed_m_s: 0.05}
+  - hold: {duration_s: 60}
+  - profile: {to_depth_m: 1.0, speed_m_s: 0.05}
+  - hold: {duration_s: 60}
+  - surface: {timeout_s: 300}
+""",
+}
+LONG_MISSIONS = ("hour",)  # in missions/ (like cycle and pool-fig11); seed 0, LONG_FLOATS only
+QUICK_MISSIONS = ("updown", "surface-dive")
+
+
+@dataclass(frozen=True)
+class Float:
+    name: str
+    cls: str    # the summary's class
+    band: str   # the dive criterion: pm30, x0.5-2 or physical
+    plant: dict
+
+
+def _scaled(factors: dict[str, float]) -> dict:
+    keys = json.loads(json.dumps(NOMINAL))
+    for group, key, short in PARAMS:
+        if short in factors:
+            keys[group][key] = round(NOMINAL[group][key] * factors[short], 6)
+    return keys
+
+
+def _band(factors: dict[str, float]) -> str:
+    return "pm30" if all(0.7 - 1e-9 <= f <= 1.3 + 1e-9 for f in factors.values()) else "x0.5-2"
+
+
+def floats(quick: bool = False) -> list[Float]:
+    """The population (plant keys over the default plant)."""
+    out = [Float("nominal", "nominal", "pm30", {}), Float("physical", "physical", "physical",
+                                                          {"model": "physical"})]
+    for mm in (0.1, 0.45, 1, 3, 5):
+        for sign in (1, -1):
+            out.append(Float(f"offset {sign * mm:+g} mm", "offsets/drifts", "pm30",
+                             {"neutral_offset_mm": sign * mm}))
+    for d in (0.5, 1.0):
+        for sign in (1, -1):
+            out.append(Float(f"drift {sign * d:+g} mm/m", "offsets/drifts", "pm30",
+                             {"neutral_drift_mm_per_m": sign * d}))
+    for rate in (0.1, 0.3):  # the plant's slow drift of x_n (a leak far below the 2 mm/min alarm)
+        out.append(Float(f"slow drift {rate:g} mm/min", "offsets/drifts", "pm30",
+                         {"faults": [{"kind": "leak", "at_s": 0.0, "rate_mm_per_min": rate}]}))
+    for f, cls in ((0.7, "±30 %"), (1.3, "±30 %"), (0.5, "x0.5-x2"), (2.0, "x0.5-x2")):
+        for _, _, short in PARAMS:
+            out.append(Float(f"{short} x{f:g}", cls, _band({short: f}), _scaled({short: f})))
+    for pair in ({"K_b": 0.7, "tau_b": 1.3}, {"K_b": 1.3, "tau_b": 0.7}, {"K_x": 0.7, "K_b": 0.7},
+                 {"K_x": 0.5, "K_b": 2.0}, {"K_x": 2.0, "K_b": 0.5}, {"K_b": 0.5, "tau_b": 2.0},
+                 {"K_x": 0.5, "tau_b": 2.0}, {"tau_x": 2.0, "tau_b": 0.5}):
+        out.append(Float(" ".join(f"{k} x{v:g}" for k, v in pair.items()), "pairs", _band(pair),
+                         _scaled(pair)))
+    for noise in (0.0005, 0.0008, 0.001, 0.003, 0.005):
+        out.append(Float(f"depth noise {1000 * noise:g} mm", "sensors", "pm30",
+                         {"sensors": {"depth_noise_m": noise, "depth_resolution_m": 0.002}}))
+    if quick:
+        keep = ("nominal", "physical", "offset +0.45 mm", "K_b x0.7 tau_b x1.3", "depth noise 0.8 mm")
+        out = [f for f in out if f.name in keep]
+    return out
+
+
+def mission_text(name: str, controller: str) -> str:
+    text = MISSIONS[name] if name in MISSIONS else (ROOT / "missions" / f"{name}.yaml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("controller:")]
+    if controller != "tracking":
+        lines.insert(1, f"controller: {controller}")
+    return "\n".join(lines) + "\n"
+
+
+ON_MODEL_CLASSES = ("nominal", "physical", "offsets/drifts", "sensors")
+GRID_MISSIONS = ("updown", "surface-dive", "profiles", "cycle", "pool-fig11")
+#: seeds per mission: floats whose model the brain knows (the sensor noise matters more), and
+#: floats with model error (each run costs the tracking controller 2-15x more planning today)
+ON_MODEL_SEEDS = {m: SEEDS for m in GRID_MISSIONS}
+OFF_MODEL_SEEDS = {"updown": SEEDS[:2], "surface-dive": SEEDS[:2], "profiles": SEEDS[:1],
+                   "cycle": SEEDS[:1], "pool-fig11": SEEDS[:1]}
+LONG_FLOATS = ("nominal", "physical")  # hour.yaml, seed 0
+PI_SEEDS = SEEDS[:1]  # the paper's PI (and any other controller): seed 0 of each cell
+
+
+def plan(quick: bool = False, controllers: tuple[str, ...] = CONTROLLERS) -> list[dict]:
+    """Every case: (controller, float, mission, seed); long missions first (load balance)."""
+    cases = []
+    for m in (QUICK_MISSIONS if quick else (*LONG_MISSIONS, *GRID_MISSIONS)):
+        for fl in floats(quick):
+            if quick:
+                seeds = QUICK_SEEDS
+            elif m in LONG_MISSIONS:
+                seeds = SEEDS[:1] if fl.name in LONG_FLOATS else ()
+            else:
+                seeds = (ON_MODEL_SEEDS if fl.cls in ON_MODEL_CLASSES else OFF_MODEL_SEEDS)[m]
+            for s in seeds:
+                for c in controllers:
+                    if c != "tracking" and s not in PI_SEEDS:
+                        continue
+                    cases.append({"controller": c, "float": fl.name, "class": fl.cls, "band": fl.band,
+                                  "plant": fl.plant, "mission": m, "seed": s})
+    return cases
+
+
+# --------------------------------------------------------------------------- one run
+
+class _Trace(NoLog):
+    """A log that keeps what the campaign needs: each tick's segment and true depth, and the
+    events (faults, abort, drop weight)."""
+
+    def __init__(self) -> None:
+        self.t_s: list[float] = []
+        self.segment: list[int] = []
+        self.depth_m: list[float] = []
+        self.events: list[dict] = []
+        self._seg = -1
+
+    def state(self, *fields: Any) -> None:
+        st = fields[11]
+        self._seg = -1 if fields[12] is None or st in ("abort", "aborted") else fields[12]
+
+    def truth(self, t_s: float, depth_m: float, *rest: Any) -> None:
+        self.t_s.append(t_s)
+        self.segment.append(self._seg)
+        self.depth_m.append(depth_m)
+
+    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
+              segment: int | None) -> None:
+        if kind in ("fault", "abort", "drop_weight", "surfaced"):
+            self.events.append({"t_s": round(t_s, 3), "kind": kind, "reason": reason,
+                                "segment": segment})
+
+
+BOUND_DT_S = 0.1  # the minimum-time LP's step: the bound is within 0.1 s (0.05 s: 5-10x slower)
+
+
+def _bound(plant_json: str, start_m: float, target_m: float) -> float:
+    from hal.params import ActuatorParams, BodyParams
+    from profiler.trajectory import Limits, Model, fastest
+    from sim.plant import PlantConfig
+
+    plant = PlantConfig.model_validate(json.loads(plant_json))
+    if plant.model == "identified":
+        act, body = plant.actuator, plant.body
+    else:  # the physical plant: the nominal identified model's minimum (issue 13)
+        act, body = ActuatorParams(max_voltage_v=plant.actuator.max_voltage_v,
+                                   travel_mm=plant.actuator.travel_mm), BodyParams()
+    model = Model(act, body, plant.neutral_offset_mm, plant.neutral_drift_mm_per_m)
+    p = fastest(model, (0.0, model.neutral_at(start_m), 0.0, start_m), target_m,
+                Limits(act.max_voltage_v, act.travel_mm, no_overshoot=False), dt_s=BOUND_DT_S)
+    return p.duration_s if p else math.nan
+
+
+def _bound_key(plant: dict, start_m: float, target_m: float) -> tuple[str, float, float]:
+    keys = {k: v for k, v in plant.items() if k not in ("faults", "sensors")}
+    return json.dumps(keys, sort_keys=True), round(start_m, 3), round(target_m, 3)
+
+
+def bound_s(plant: dict, start_m: float, target_m: float) -> float:
+    """Minimum rest-to-rest time, s, on the plant's own linear model (as benchmarks/control.py):
+    full voltage and travel, overshoot allowed, from rest at neutral."""
+    return _bound(*_bound_key(plant, start_m, target_m))
+
+
+def _bound_job(job: RunJob) -> tuple:
+    return job.plant, _bound(*job.plant)
+
+
+def add_bounds(rows: list[dict], cases: list[dict], workers: int) -> None:
+    """Each dive's bound_s and ratio (settling / bound), each distinct (plant, move) solved once."""
+    plant_of = {i: c["plant"] for i, c in enumerate(cases)}
+    keys = sorted({_bound_key(plant_of[r["index"]], d["start_m"], d["target_m"])
+                   for r in rows for d in r.get("dives", [])})
+    jobs = [RunJob(i, 0, k, "", SweepInputs("", "")) for i, k in enumerate(keys)]
+    table = {}
+    with LocalRuns(_bound_job, jobs, workers) as runs:
+        for res in runs:
+            if isinstance(res, tuple):
+                table[res[0]] = res[1]
+    for r in rows:
+        for d in r.get("dives", []):
+            b = table.get(_bound_key(plant_of[r["index"]], d["start_m"], d["target_m"]), math.nan)
+            d["bound_s"] = _r(b, 2)
+            sett = d["settling_s"]
+            d["ratio"] = _r(sett / b, 3) if sett is not None and b and math.isfinite(b) else None
+
+
+def _r(x: float | None, nd: int = 6) -> float | None:
+    return None if x is None or not math.isfinite(x) else round(float(x), nd)
+
+
+def run_job(job: RunJob) -> dict:
+    """Fly one case (job.plant holds the case dict); never raises: an error is a row with
+    status "failed"."""
+    case = job.plant
+    wall0 = time.perf_counter()
+    try:
+        row = fly_case(case)
+    except Exception as e:  # noqa: BLE001 - a failed run is a row, not a crash
+        import traceback
+        row = {**_case_fields(case), "status": "failed", "exit_status": 1,
+               "reason": f"{type(e).__name__}: {e}", "error": traceback.format_exc()}
+    row["index"] = job.index
+    row["wall_s"] = round(time.perf_counter() - wall0, 3)
+    return row
+
+
+def _case_fields(case: dict) -> dict:
+    return {k: case[k] for k in ("controller", "float", "class", "band", "mission", "seed")}
+
+
+def fly_case(case: dict) -> dict:
+    """One run as `profiler simulate` flies it; the row of the campaign."""
+    from profiler import yamlfile
+    from profiler.cli import build_brain
+    from profiler.config import FloatConfig
+    from profiler.mission import parse_mission
+    from profiler.runner import fly
+    from sim.plant import PlantConfig
+    from sim.simhal import SimHal
+
+    config = FloatConfig()
+    text = mission_text(case["mission"], case["controller"])
+    mission = parse_mission(yamlfile.parse(text, f"<{case['mission']}>"), config)
+    brain = build_brain(mission, config)
+    plant = PlantConfig.model_validate(case["plant"])
+    trace = _Trace()
+    with SimHal(plant, seed=case["seed"]) as hal:
+        outcome = fly(hal, brain, trace)
+    state = outcome.state.value
+    status = {"done": "completed", "aborted": "aborted"}.get(state, "unfinished")
+    reason = outcome.reason
+    if status == "aborted":  # the cause, not the `surfaced` event that ended the run (cli_sweep)
+        reason = next((s.reason for s in outcome.segments if s.outcome == "aborted"),
+                      reason.removeprefix("surfaced after abort: "))
+    drops = [e for e in trace.events if e["kind"] == "drop_weight"]
+    row = {**_case_fields(case), "status": status,
+           "exit_status": 0 if status == "completed" else 3,  # profiler simulate's
+           "reason": reason, "abort_reason": reason if status == "aborted" else None,
+           "duration_s": round(outcome.duration_s, 2),
+           "faults": [e for e in trace.events if e["kind"] == "fault"],
+           "drop_weight": bool(drops), "drop_weight_t_s": drops[0]["t_s"] if drops else None,
+           "dives": [], "holds": [], "profiles": []}
+    import numpy as np
+
+    t = np.asarray(trace.t_s)
+    seg = np.asarray(trace.segment)
+    z = np.asarray(trace.depth_m)
+    previous_target = 0.0
+    for s in outcome.segments:
+        m = segment_metrics(s)
+        target = s.target_m
+        if s.kind == "dive" and s.step is not None and target is not None:
+            sett = m["settling_s"] if s.outcome == "done" else None
+            row["dives"].append({  # bound_s and ratio: add_bounds, once per plant and move
+                "segment": s.index, "start_m": previous_target, "target_m": target,
+                "outcome": s.outcome, "settling_s": _r(sett, 2), "bound_s": None, "ratio": None,
+                "overshoot_pct": _r(s.step.overshoot_pct, 2),
+                "final_error_m": _r(s.step.final_error_m)})
+        elif s.kind == "profile" and s.step is not None:
+            row["profiles"].append({"segment": s.index, "start_m": previous_target, "target_m": target,
+                                    "outcome": s.outcome, "overshoot_pct": _r(s.step.overshoot_pct, 2),
+                                    "rms_error_m": _r(m["rms_error_m"]),
+                                    "final_error_m": _r(m["final_error_m"])})
+        elif s.kind == "hold" and target is not None:
+            k = np.nonzero(seg == s.index)[0]
+            steady = None
+            if k.size:
+                tk = t[k]
+                steady = float(np.mean(z[k[tk >= tk[0] + 0.5 * (tk[-1] - tk[0])]] - target))
+            row["holds"].append({"segment": s.index, "target_m": target, "outcome": s.outcome,
+                                 "duration_s": _r(s.duration_s, 2), "rms_error_m": _r(m["rms_error_m"]),
+                                 "final_error_m": _r(m["final_error_m"]),
+                                 "steady_offset_m": _r(steady)})
+        if s.kind == "surface":
+            previous_target = 0.0
+        elif target is not None:
+            previous_target = target
+    return row
+
+
+# --------------------------------------------------------------------------- summaries
+
+CLASSES = ("nominal", "physical", "offsets/drifts", "±30 %", "x0.5-x2", "pairs", "sensors")
+
+
+def _stats(values: list[float]) -> tuple[float | None, float | None]:
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    return (statistics.median(v), max(v)) if v else (None, None)
+
+
+def summarise(rows: list[dict]) -> list[dict]:
+    """Per (class, controller): counts and median / worst of each figure."""
+    out = []
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    for cls in (*CLASSES, "all"):
+        for c in controllers:
+            rs = [r for r in rows if r["controller"] == c and (cls == "all" or r["class"] == cls)]
+            if not rs:
+                continue
+            dives = [d for r in rs for d in r.get("dives", [])]
+            holds = [h for r in rs for h in r.get("holds", [])]
+            ratio = _stats([d["ratio"] for d in dives])
+            over = _stats([d["overshoot_pct"] for d in dives])
+            rms = _stats([1000 * h["rms_error_m"] for h in holds if h["rms_error_m"] is not None])
+            off = _stats([1000 * abs(h["steady_offset_m"]) for h in holds if h["steady_offset_m"] is not None])
+            out.append({"class": cls, "controller": c, "runs": len(rs),
+                        "aborts": sum(r["status"] != "completed" for r in rs),
+                        "drop_weights": sum(bool(r.get("drop_weight")) for r in rs),
+                        "dives": len(dives), "unsettled_dives": sum(d["ratio"] is None for d in dives),
+                        "ratio_median": ratio[0], "ratio_worst": ratio[1],
+                        "overshoot_pct_median": over[0], "overshoot_pct_worst": over[1],
+                        "holds": len(holds), "hold_rms_mm_median": rms[0], "hold_rms_mm_worst": rms[1],
+                        "steady_offset_mm_median": off[0], "steady_offset_mm_worst": off[1]})
+    return out
+
+
+def _worst(items: list[tuple[float, dict, dict]]) -> str:
+    if not items:
+        return ""
+    v, r, seg = max(items, key=lambda i: i[0])
+    return f"{v:.3g} ({r['float']}, {r['mission']} seed {r['seed']}, segment {seg['segment']})"
+
+
+def criteria(rows: list[dict], controller: str) -> list[dict]:
+    """Issue 13's "Done means" for one controller: [{name, passed, detail}]."""
+    rs = [r for r in rows if r["controller"] == controller]
+    out = []
+    bad = [r for r in rs if r["status"] != "completed" or r.get("drop_weight")]
+    out.append({"name": f"fault-free: >= {MIN_RUNS} runs, no abort, no drop weight",
+                "passed": len(rs) >= MIN_RUNS and not bad,
+                "detail": f"{len(rs)} runs, {sum(r['status'] != 'completed' for r in rs)} aborted or "
+                          f"failed, {sum(bool(r.get('drop_weight')) for r in rs)} drop weights"})
+    for band, label in (("pm30", "within ±30 %"), ("x0.5-2", "within x0.5-x2"),
+                        ("physical", "physical (vs nominal minimum)")):
+        dives = [(d, r) for r in rs if r["band"] == band for d in r.get("dives", [])]
+        if not dives:
+            continue
+        o_max, q_max = OVERSHOOT_MAX_PCT[band], RATIO_MAX[band]
+        over = [(d["overshoot_pct"], r, d) for d, r in dives if d["overshoot_pct"] is not None]
+        ratio = [(d["ratio"], r, d) for d, r in dives if d["ratio"] is not None]
+        unsettled = sum(d["ratio"] is None for d, _ in dives)
+        n_over = sum(v > o_max for v, _, _ in over)
+        n_ratio = sum(v > q_max for v, _, _ in ratio)
+        out.append({"name": f"dives {label}: overshoot <= {o_max:g} %", "passed": n_over == 0,
+                    "detail": f"{n_over} of {len(over)} dives over; worst {_worst(over)}"})
+        out.append({"name": f"dives {label}: settling <= {q_max:g}x minimum",
+                    "passed": n_ratio == 0 and unsettled == 0,
+                    "detail": f"{n_ratio} of {len(dives)} dives over, {unsettled} unsettled; "
+                              f"worst {_worst(ratio)}"})
+    for model, label in (("identified", "identified-model floats"), ("physical", "physical plant")):
+        holds = [(h, r) for r in rs if (r["band"] == "physical") == (model == "physical")
+                 for h in r.get("holds", []) if h["rms_error_m"] is not None]
+        if not holds:
+            continue
+        lim = HOLD_RMS_MAX_MM[model]
+        rms = [(1000 * h["rms_error_m"], r, h) for h, r in holds]
+        n = sum(v > lim for v, _, _ in rms)
+        out.append({"name": f"holds {label}: RMS <= {lim:g} mm", "passed": n == 0,
+                    "detail": f"{n} of {len(rms)} holds over; worst {_worst(rms)}"})
+        if model == "identified":
+            med = statistics.median(v for v, _, _ in rms)
+            out.append({"name": f"holds {label}: median RMS <= {HOLD_RMS_MEDIAN_MAX_MM:g} mm",
+                        "passed": med <= HOLD_RMS_MEDIAN_MAX_MM, "detail": f"median {med:.3g} mm"})
+    offs = [(1000 * abs(h["steady_offset_m"]), r, h) for r in rs for h in r.get("holds", [])
+            if h["steady_offset_m"] is not None]
+    if offs:
+        n = sum(v > STEADY_OFFSET_MAX_MM for v, _, _ in offs)
+        out.append({"name": f"holds: steady offset <= {STEADY_OFFSET_MAX_MM:g} mm", "passed": n == 0,
+                    "detail": f"{n} of {len(offs)} holds over; worst {_worst(offs)}"})
+    return out
+
+
+def _f(x: float | None, fmt: str = ".2f") -> str:
+    return "-" if x is None else format(x, fmt)
+
+
+def markdown(results: dict) -> str:
+    lines = [f"# Campaign ({results['command']}, commit {results['commit'][:10]})", "",
+             f"{results['runs']} runs in {results['wall_s']:.0f} s of wall time with "
+             f"{results['workers']} workers; the machine: 10 million Python additions in "
+             f"{results['reference_loop_s']} s (benchmarks/speed.py's reference loop).", "",
+             "Settling: 5 % settling on the truth / the true plant's minimum rest-to-rest time "
+             "(physical: the nominal model's). Hold RMS and steady offset (|mean error| over the "
+             "hold's last half) on the truth. Each cell: median / worst.", "",
+             "| class | controller | runs | aborts | drop weights | dives (unsettled) | settling / min | "
+             "overshoot % | holds | hold RMS mm | steady offset mm |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for s in results["summary"]:
+        lines.append(
+            f"| {s['class']} | {s['controller']} | {s['runs']} | {s['aborts']} | {s['drop_weights']} | "
+            f"{s['dives']} ({s['unsettled_dives']}) | {_f(s['ratio_median'])} / {_f(s['ratio_worst'])} | "
+            f"{_f(s['overshoot_pct_median'], '.1f')} / {_f(s['overshoot_pct_worst'], '.1f')} | {s['holds']} | "
+            f"{_f(s['hold_rms_mm_median'])} / {_f(s['hold_rms_mm_worst'])} | "
+            f"{_f(s['steady_offset_mm_median'])} / {_f(s['steady_offset_mm_worst'])} |")
+    for c, crit in results["criteria"].items():
+        lines += ["", f"Issue 13's \"Done means\", controller {c}:", "",
+                  "| criterion | result | detail |", "|---|---|---|"]
+        lines += [f"| {k['name']} | {'pass' if k['passed'] else 'FAIL'} | {k['detail']} |" for k in crit]
+    aborted = [r for r in results["rows"] if r["status"] != "completed" or r.get("drop_weight")]
+    if aborted:
+        lines += ["", "Aborted runs and drop weights:", "", "| controller | float | mission | seed | "
+                  "exit | drop weight | reason |", "|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['controller']} | {r['float']} | {r['mission']} | {r['seed']} | {r['exit_status']} | "
+                  f"{_f(r.get('drop_weight_t_s'), '.1f')} | {r['reason']} |" for r in aborted]
+    return "\n".join(lines) + "\n"
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def reference_loop_s() -> float | None:
+    """benchmarks/speed.py's reference loop (the machine's speed), if it offers one."""
+    try:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        from speed import reference_loop_s as ref  # type: ignore[import-not-found]
+        return ref()
+    except Exception:  # noqa: BLE001 - informative only
+        return None
+
+
+def run_cases(cases: list[dict], workers: int, progress: bool = True) -> list[dict]:
+    jobs = [RunJob(i, c["seed"], c, "", SweepInputs("", "")) for i, c in enumerate(cases)]
+    rows: list[dict] = []
+    t0 = time.perf_counter()
+    with LocalRuns(run_job, jobs, workers) as runs:
+        for res in runs:
+            if isinstance(res, RunResult):  # the pool broke: LocalRuns' failed result
+                res = {**_case_fields(cases[res.index]), "index": res.index, "status": "failed",
+                       "exit_status": 1, "reason": res.reason}
+            rows.append(res)
+            if progress and (len(rows) % 50 == 0 or len(rows) == len(jobs)):
+                print(f"  {len(rows)}/{len(jobs)} runs, {time.perf_counter() - t0:.0f} s",
+                      file=sys.stderr, flush=True)
+    return sorted(rows, key=lambda r: r["index"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="a small subset (6 floats, 2 missions, 1 seed)")
+    ap.add_argument("--controllers", default=",".join(CONTROLLERS), help="comma-separated (tracking,pi,pid)")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "campaign.json",
+                    help="the JSON results; the Markdown table goes beside it (.md)")
+    args = ap.parse_args(argv)
+    controllers = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
+    cases = plan(args.quick, controllers)
+    command = "python benchmarks/campaign.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    ref = reference_loop_s()
+    t0 = time.perf_counter()
+    rows = run_cases(cases, args.workers)
+    add_bounds(rows, cases, args.workers)
+    wall = time.perf_counter() - t0
+    results = {"command": command.strip(), "commit": _commit(), "workers": args.workers,
+               "quick": args.quick, "reference_loop_s": ref, "wall_s": round(wall, 1), "runs": len(rows),
+               "summary": summarise(rows), "criteria": {c: criteria(rows, c) for c in controllers},
+               "rows": rows}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=1, ensure_ascii=False) + "\n")
+    md = markdown(results)
+    args.out.with_suffix(".md").write_text(md)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
