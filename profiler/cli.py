@@ -76,10 +76,19 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="with --hal sim: random seed of the sensor noise (default 0)")
     r.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
     r.add_argument("--quiet", action="store_true", help="no live status line, no summary on success")
+    r.add_argument("--yes", action="store_true",
+                   help="fly without asking (with --hal serial the run asks for confirmation on a terminal, "
+                        "and refuses without --yes when standard input is not one)")
+    from profiler import cli_preflight
+
+    cli_preflight.add_water_depth(r)
 
     v = sub.add_parser("validate", help="check a mission file against the float configuration")
     v.add_argument("mission", metavar="MISSION.yaml")
     v.add_argument("--config", metavar="FLOAT.yaml")
+    v.add_argument("--calibration", metavar="CAL.yaml", help="the calibration the mission would start from")
+    cli_preflight.add_water_depth(v)
+    cli_preflight.add_parsers(sub, CALIBRATION_HELP, DEFAULT_PORT)
     _calibrate_parser(sub)
     _log_tool_parsers(sub)
     _sweep_parser(sub)
@@ -213,6 +222,7 @@ class _Setup:
     log_path: Path
     brain: "Brain"
     calibration: "LoadedCalibration | None" = None
+    flight: object | None = None  # profiler.preflight.FlightPlan: what the checks found
 
 
 def _setup(args: argparse.Namespace, *, simulated_plant: bool) -> _Setup:
@@ -232,13 +242,23 @@ def _setup(args: argparse.Namespace, *, simulated_plant: bool) -> _Setup:
             plant_text = doc.text
         else:
             plant = PlantConfig()
+    from profiler import cli_preflight
+
+    _check_seed(args)
+    flight = cli_preflight.plan(args, config, config_text, calibration, mission, plant)
     log_path = Path(args.log) if args.log else _default_log_path(mission)
     try:
         log_path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(Problem(f"cannot create the log's folder: {e}", str(log_path))) from None
     brain = build_brain(mission, config, calibration.file if calibration else None)
-    return _Setup(config, config_text, mission, plant, plant_text, log_path, brain, calibration)
+    return _Setup(config, config_text, mission, plant, plant_text, log_path, brain, calibration, flight)
+
+
+def _check_seed(args: argparse.Namespace) -> None:
+    seed = getattr(args, "seed", None)
+    if seed is not None and not 0 <= seed < 2 ** 63:
+        raise InputError(f"--seed {seed}: must be a whole number from 0 to 2**63 - 1")
 
 
 def _start_log(log, setup: _Setup, run: dict[str, str]) -> None:
@@ -275,6 +295,7 @@ def _simulate(args: argparse.Namespace) -> int:
         speed = outcome.duration_s / wall if wall > 0 else math.inf
         print(f"mission {mission.name} {what}: {outcome.duration_s:.1f} s simulated in {wall:.2f} s "
               f"({speed:.0f}x real time), controller {brain.controller}, seed {args.seed}; log {log_path}")
+        _print_ending(brain)
     return EXIT_OK if outcome.completed else EXIT_ABORTED
 
 
@@ -282,24 +303,45 @@ def _simulate(args: argparse.Namespace) -> int:
 
 @contextmanager
 def _live_status(mission: Mission, enabled: bool, extra: Callable[[], str]) -> Iterator[Callable[["Tick"], None] | None]:
-    """A status line rewritten in place on stderr, when it is a terminal: state, depth,
-    piston, and `extra()` (the link, the loop's timing). At most 5 redraws a second."""
-    if not enabled or not sys.stderr.isatty():
+    """On stderr: a line for each event (a transition, a fault, the drop weight), and on a
+    terminal a status line rewritten in place: state, depth, piston, `extra()` (the link, the
+    loop's timing), with the values that are estimates marked and the age of the last
+    reading. At most 5 redraws a second."""
+    if not enabled:
         yield None
         return
-    from profiler.status import status_line
+    from profiler.status import reading_ages, status_line
 
+    tty = sys.stderr.isatty()
     total = len(mission.segments)
     next_wall_s = 0.0
     width = [0]
+    last = [None, None]  # t_s of the last depth and piston readings
 
     def on_tick(tick: "Tick") -> None:
         nonlocal next_wall_s
+        if tick.depth_m is not None:
+            last[0] = tick.t_s
+        if tick.piston_mm is not None:
+            last[1] = tick.t_s
+        if tick.events:
+            if width[0]:
+                sys.stderr.write("\r" + " " * width[0] + "\r")
+                width[0] = 0
+            for ev in tick.events:
+                seg = f" segment {ev.segment + 1}/{total}" if ev.segment is not None else ""
+                sys.stderr.write(f"t {ev.t_s:7.1f} s  {ev.kind.upper() if ev.kind in ('fault', 'abort', 'drop_weight') else ev.kind}"
+                                 f"{seg}: {ev.reason}\n")
+            next_wall_s = 0.0
+        if not tty:
+            return
         now = time.monotonic()
         if now < next_wall_s:
             return
         next_wall_s = now + 0.2
-        line = f"t {tick.t_s:7.1f} s  {status_line(tick, total)}  u {tick.voltage_v:+5.1f} V  {extra()}"
+        ages = reading_ages(tick, last[0], last[1])
+        line = (f"t {tick.t_s:7.1f} s  {status_line(tick, total)}  u {tick.voltage_v:+5.1f} V  {extra()}"
+                + (f"  [{ages}]" if ages else ""))
         sys.stderr.write("\r" + line.ljust(width[0]))
         width[0] = len(line)
         sys.stderr.flush()
@@ -312,9 +354,26 @@ def _live_status(mission: Mission, enabled: bool, extra: Callable[[], str]) -> I
             sys.stderr.flush()
 
 
+def _acknowledging(stops: list[str], what_next: str) -> Callable[[], str | None]:
+    """stop_requested for fly: the first stop request is acknowledged on stderr, once."""
+    told = [False]
+
+    def stop_requested() -> str | None:
+        if not stops:
+            return None
+        if not told[0]:
+            told[0] = True
+            print(f"\nprofiler: {stops[0]}: aborting the mission: {what_next}", file=sys.stderr, flush=True)
+        return stops[0]
+
+    return stop_requested
+
+
 @contextmanager
-def _opened(hal) -> Iterator[object]:
-    """Enter a HAL; a link that cannot be set up (hal.errors.LinkError) is bad input."""
+def _opened(hal, ready: Callable[[], None] | None = None) -> Iterator[object]:
+    """Enter a HAL; a link that cannot be set up (hal.errors.LinkError) is bad input. `ready`
+    runs once it is open, before whatever comes next is entered (the pre-flight checks of
+    the hardware, before a log is opened)."""
     from hal.errors import LinkError
 
     try:
@@ -322,6 +381,8 @@ def _opened(hal) -> Iterator[object]:
     except LinkError as e:
         raise InputError(Problem(str(e).removeprefix(f"{e.port}: "), e.port)) from None
     try:
+        if ready is not None:
+            ready()
         yield hal
     finally:
         hal.__exit__(None, None, None)
@@ -352,9 +413,15 @@ def _run(args: argparse.Namespace) -> int:
     from profiler.runner import fly
     from profiler.timing import TickTimer
 
+    from profiler import cli_preflight, preflight
+
     kind = _hal_kind(args)
+    if kind == "serial":
+        cli_preflight.require_confirmation(args)
     setup = _setup(args, simulated_plant=kind == "sim")
     mission, brain, config, log_path = setup.mission, setup.brain, setup.config, setup.log_path
+    if not args.quiet:
+        cli_preflight.show(preflight.describe(setup.flight, config), sys.stdout)
     if kind == "sim":
         from hal.paced import PacedHal
         from sim.simhal import SimHal  # only the CLI may import the simulator
@@ -379,7 +446,17 @@ def _run(args: argparse.Namespace) -> int:
     wall0 = time.monotonic()
     # the HAL first: a port that cannot be opened or a board that does not answer is bad
     # input, with nothing started and no log
-    with _stop_on_signals(second_interrupts=True) as stops, _opened(hal), \
+    def ready() -> None:
+        if kind == "serial":  # the board, the readings; then the one question; then a bench move
+            from profiler import bench
+
+            cli_preflight.show(bench.check_board(hal, config, hal.port), sys.stdout)
+            cli_preflight.confirm(args, stops)
+            moved, _ = bench.check_moves(hal, config, hal.port)
+            if not args.quiet:
+                cli_preflight.show(moved, sys.stdout)
+
+    with _stop_on_signals(second_interrupts=True) as stops, _opened(hal, ready), \
             RunLog(log_path, simulated=False) as log, \
             _live_status(mission, not args.quiet, extra) as on_tick:
         if kind == "serial":
@@ -390,8 +467,10 @@ def _run(args: argparse.Namespace) -> int:
         _start_log(log, setup, run_meta)
         extra_kw = {"on_tick": on_tick} if on_tick else {}
         try:
-            outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None,
-                          timer=timer, **extra_kw)
+            outcome = fly(hal, brain, log, stop_requested=_acknowledging(
+                stops, "full buoyancy, logging on, until the float has surfaced (the run then exits 3); "
+                       "Ctrl-C again stops at once: the board's watchdog then surfaces the float, unconfirmed"),
+                timer=timer, **extra_kw)
         except LinkLost as e:
             lost = e
     wall = time.monotonic() - wall0
@@ -407,6 +486,7 @@ def _run(args: argparse.Namespace) -> int:
         where = "the simulator in real time" if kind == "sim" else f"the float on {run_meta['port']}"
         print(f"mission {mission.name} {what}: {outcome.duration_s:.1f} s on {where} in {wall:.1f} s, "
               f"controller {brain.controller}; log {log_path}")
+        _print_ending(brain)
         print(f"timing: {summary.describe()}")
         if kind == "serial":
             ls = hal.link_status()
@@ -418,13 +498,23 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_OK if outcome.completed else EXIT_ABORTED
 
 
+def _print_ending(brain: "Brain") -> None:
+    from profiler.status import ending
+
+    for line in ending(brain):
+        print(line)
+
+
 def _validate(args: argparse.Namespace) -> int:
+    from profiler import cli_preflight
+
     config, config_text = load_config(args.config)
-    _load_calibration(args, config, config_text)  # the one the configuration names, if any
+    calibration = _load_calibration(args, config, config_text)  # --calibration, else the configuration's
     mission = load_mission(args.mission, config)
+    flight = cli_preflight.plan(args, config, config_text, calibration, mission)
     print(f"{args.mission}: mission {mission.name} is valid: {len(mission.segments)} segments, "
-          f"controller {mission.controller or 'default'}, max depth {mission.limits.max_depth_m:g} m, "
-          f"max duration {mission.limits.max_duration_s:g} s")
+          f"controller {flight.controller}, max depth {mission.limits.max_depth_m:g} m, "
+          f"max duration {mission.limits.max_duration_s:g} s, expected {flight.expected_s:.0f} s")
     return EXIT_OK
 
 
@@ -676,11 +766,12 @@ def _calibrate_parser(sub: "argparse._SubParsersAction") -> None:
     c.add_argument("--depth", type=float, action="extend", nargs="+", metavar="M",
                    help="depth to calibrate at, m (default: the configuration's calibrate.depth_m, 2 m); "
                         "several depths (--depth 1 4, or --depth 1 --depth 4) also measure the drift with depth")
-    c.add_argument("--controller", choices=("pi", "pid"),
-                   help="hold with the paper's PI or PID instead of the default controller")
+    c.add_argument("--controller", choices=("tracking", "pi", "pid"),
+                   help="hold with the paper's PI or PID instead of the default controller (tracking)")
     c.add_argument("--seed", type=int, default=0, help="with --hal sim: random seed of the sensor noise (default 0)")
     c.add_argument("--out", metavar="CAL.yaml", default="calibration.yaml",
                    help="the calibration file to write (default calibration.yaml); written only on success, atomically")
+    c.add_argument("--force", action="store_true", help="replace the --out file if it exists (default: refuse)")
     c.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/calibrate-<UTC time>.mcap)")
     c.add_argument("--quiet", action="store_true", help="print nothing on success")
 
@@ -731,15 +822,22 @@ def _calibrate(args: argparse.Namespace) -> int:
     from profiler.mission import parse_mission
     from profiler.runner import fly
 
+    from profiler import cli_preflight
+
     kind = _hal_kind(args)
+    _check_seed(args)
     config, config_text = load_config(args.config)
     start = _load_calibration(args, config, config_text)
     depths = _calibration_depths(args, config)
     out = Path(args.out)
+    if not args.force and (out.exists() or out.is_symlink()):
+        raise InputError(Problem("the calibration file exists: give --force to replace it, or another --out",
+                                 str(out)))
     _writable(out, "calibration file")
     mission = parse_mission(yamlfile.parse(calibration_mission_text(depths, config.calibrate, args.controller),
                                            "<calibration mission>"), config)
     plant, plant_text = _load_plant(args.plant) if kind == "sim" else (None, "")
+    cli_preflight.plan(args, config, config_text, start, mission, plant)
     log_path = Path(args.log) if args.log else _default_log_path(mission)
     _writable(log_path, "log")
     brain = build_brain(mission, config, start.file if start else None)
@@ -759,7 +857,11 @@ def _calibrate(args: argparse.Namespace) -> int:
     truth_n: list[float] = []
     text = None
     wall0 = time.monotonic()
-    with _stop_on_signals(second_interrupts=kind == "serial") as stops, _opened(hal), \
+    def ready() -> None:
+        if kind == "serial":
+            cli_preflight.hardware(hal, config, hal.port, None if args.quiet else sys.stdout)
+
+    with _stop_on_signals(second_interrupts=kind == "serial") as stops, _opened(hal, ready), \
             RunLog(log_path, simulated=kind == "sim") as log, \
             _progress(mission, enabled=not args.quiet) as progress:
         _start_log(log, setup, run_meta)
@@ -1125,6 +1227,10 @@ def main(argv: list[str] | None = None) -> int:
             return _identify(args)
         if args.command in _LOG_TOOLS:
             return _LOG_TOOLS[args.command](args)
+        from profiler.cli_preflight import COMMANDS
+
+        if args.command in COMMANDS:
+            return COMMANDS[args.command](args)
         raise AssertionError(args.command)
     except InputError as e:
         _report_problems(e, sys.stderr)

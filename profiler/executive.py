@@ -187,7 +187,7 @@ class Executive:
         if isinstance(spec, Profile):
             return spec.timeout_s or 1.5 * abs(spec.to_depth_m - self._ref_start) / spec.speed_m_s + 60.0
         if isinstance(spec, Surface):
-            return spec.timeout_s or self.config.surface_timeout_s
+            return (spec.timeout_s or self.config.surface_timeout_s) + spec.hold_s
         if isinstance(spec, ActuatorStep):
             return spec.timeout_s or self._trial_timeout_s
         return None  # a hold, or a piston_step: its duration_s ends it
@@ -283,10 +283,15 @@ class Executive:
             return f"held for {spec.duration_s:g} s" if elapsed >= spec.duration_s else None
         if isinstance(spec, Surface):
             up = depth_m is not None and self._held(depth_m < cfg.surface_threshold_m, t_s,
-                                                    cfg.surface_duration_s)
+                                                    cfg.surface_duration_s + spec.hold_s)
             return f"at the surface after {elapsed:.1f} s" if up else None
         target = self._target
         assert target is not None
+        if isinstance(spec, Profile) and target == 0.0:
+            # up to the surface: at its speed, then full buoyancy until surfaced
+            up = self._reference(t_s) is None and depth_m is not None and self._held(
+                depth_m < cfg.surface_threshold_m, t_s, cfg.surface_duration_s)
+            return f"at the surface after {elapsed:.1f} s" if up else None
         if isinstance(spec, Profile) and self._reference(t_s) != target:
             return None  # the reference is still moving
         s = cfg.settle
@@ -320,6 +325,6 @@ class Executive:
             travelled = spec.speed_m_s * (t_s - self._seg_t0)
             dz = self._target - self._ref_start
             if travelled >= abs(dz):
-                return self._target
+                return self._target if self._target > 0.0 else None  # up to 0 m: then surface
             return self._ref_start + (travelled if dz > 0 else -travelled)
         return self._target if self.state in SEGMENT_STATES else None

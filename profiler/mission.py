@@ -7,7 +7,9 @@ the log see one flat list of segments.
 """
 from __future__ import annotations
 
+import difflib
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, Union
@@ -25,6 +27,8 @@ class Dive(Params):
 
     depth_m: float = Field(gt=0, description="target depth, m")
     timeout_s: float | None = Field(None, gt=0, description="abort if not settled by then, s")
+    speed_m_s: float | None = Field(None, gt=0, le=1.0, description="the most the float moves at on "
+                                                                    "the way, m/s (it then flies as a profile)")
 
 
 class Hold(Params):
@@ -37,7 +41,7 @@ class Hold(Params):
 class Profile(Params):
     """Move the reference from the current target to to_depth_m at speed_m_s, then settle."""
 
-    to_depth_m: float = Field(gt=0, description="end depth, m")
+    to_depth_m: float = Field(ge=0, description="end depth, m; 0: up to the surface, then surface")
     speed_m_s: float = Field(gt=0, le=1.0, description="vertical speed of the reference, m/s")
     timeout_s: float | None = Field(None, gt=0, description="default 1.5 |dz| / speed + 60 s")
 
@@ -46,6 +50,7 @@ class Surface(Params):
     """Full buoyancy until the depth stays under the surface threshold."""
 
     timeout_s: float | None = Field(None, gt=0, description="abort if not surfaced by then, s")
+    hold_s: float = Field(0.0, ge=0, description="then stay at the surface at full buoyancy this long, s")
 
 
 class ActuatorStep(Params):
@@ -127,8 +132,8 @@ class MissionHead(Params):
 
     name: str = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9][A-Za-z0-9._-]*$",
                       description="used in log file names: letters, digits, . _ -")
-    controller: Literal["pi", "pid"] | None = Field(
-        None, description="the paper's PI or PID (Table 1); left out: the project's best")
+    controller: Literal["tracking", "pi", "pid"] | None = Field(
+        None, description="tracking: the project's (the default); pi, pid: the paper's (Table 1)")
     limits: MissionLimits = MissionLimits()
     segments: Any = Field(description="checked segment by segment, see _segments")
 
@@ -150,18 +155,22 @@ class Segment:
             at = f" at {s.depth_m:g} m" if s.depth_m is not None else ""
             return f"hold{at} for {s.duration_s:g} s"
         if isinstance(s, Profile):
+            if s.to_depth_m == 0:
+                return f"profile up to the surface at {s.speed_m_s:g} m/s"
             return f"profile to {s.to_depth_m:g} m at {s.speed_m_s:g} m/s"
         if isinstance(s, ActuatorStep):
             return f"actuator step {s.voltage_v:+g} V from {s.start_position_mm:+g} mm"
         if isinstance(s, PistonStep):
             return f"piston step {s.step_mm:+g} mm"
+        if isinstance(s, Surface) and s.hold_s:
+            return f"surface, stay {s.hold_s:g} s"
         return "surface"
 
 
 @dataclass(frozen=True)
 class Mission:
     name: str
-    controller: Literal["pi", "pid"] | None
+    controller: Literal["tracking", "pi", "pid"] | None
     limits: Limits
     segments: tuple[Segment, ...]
     file: str
@@ -218,9 +227,33 @@ def _segments(items: Any, loc: tuple, doc: yamlfile.Document, problems: list[Pro
                                                         f"got {body!r}"))
             continue
         try:
-            out.append((kind, KINDS[kind].model_validate(body), here + (kind,)))
+            spec = KINDS[kind].model_validate(body)
         except ValidationError as e:
-            problems.extend(yamlfile.problems_from(e, doc, here + (kind,)))
+            problems.extend(_suggest(yamlfile.problems_from(e, doc, here + (kind,)), KINDS[kind]))
+            continue
+        if isinstance(spec, Dive) and spec.speed_m_s is not None:
+            # a dive at a limited speed is a profile: the reference moves at that speed
+            out.append(("profile", Profile(to_depth_m=spec.depth_m, speed_m_s=spec.speed_m_s,
+                                           timeout_s=spec.timeout_s), here + (kind,)))
+        else:
+            out.append((kind, spec, here + (kind,)))
+
+
+def _suggest(problems: list[Problem], model: type[Params]) -> list[Problem]:
+    """An unknown key's problem with the nearest known key: "did you mean"."""
+    out = []
+    for p in problems:
+        m = _UNKNOWN.match(p.message)
+        if m:
+            close = difflib.get_close_matches(m.group(1), list(model.model_fields), n=1, cutoff=0.6)
+            known = ", ".join(model.model_fields)
+            hint = f": did you mean {close[0]!r}?" if close else f" (known: {known})"
+            p = Problem(p.message + hint, p.file, p.line, p.column)
+        out.append(p)
+    return out
+
+
+_UNKNOWN = re.compile(r"^unknown key '([^']*)'$")
 
 
 def _experiment_problems(kind: str, spec: ActuatorStep | PistonStep, loc: tuple,
@@ -272,7 +305,10 @@ def parse_mission(doc: yamlfile.Document, config: FloatConfig) -> Mission:
     try:
         head = yamlfile.validate(MissionHead, doc)
     except InputError as e:  # report the segments' problems too, all in one go
-        problems.extend(e.problems)
+        for p in e.problems:
+            place = next((loc for loc, where in doc.keys.items()
+                          if where == (p.line, p.column) and len(loc) == 2 and loc[0] == "limits"), None)
+            problems.extend(_suggest([p], MissionLimits if place else MissionHead))
     flat: list[tuple[str, SegmentSpec, tuple]] = []
     if "segments" in doc.data:
         _segments(doc.data["segments"], ("segments",), doc, problems, flat)

@@ -6,7 +6,7 @@ import math
 
 from profiler.brain import Tick
 
-__all__ = ["status_line"]
+__all__ = ["ending", "reading_ages", "status_line"]
 
 
 def _minutes(seconds: float) -> str:
@@ -20,7 +20,8 @@ def status_line(tick: Tick, segment_count: int | None = None,
                 time_left_s: float | None = None) -> str:
     """E.g. `hold 3/9  depth 1.502 m -> 1.500 m  piston +2.31 mm  left 05:12`.
 
-    Depth is the estimate (the reading is noisy), "-" while there is none; the target is
+    Depth is the estimate (the reading is noisy), "-" while there is none, marked "~" on a
+    tick without a reading (the estimate alone, see reading_ages); the target is
     left out when there is none (surfacing). `segment_count` shows the segment as i/n
     (1-based); `time_left_s` is whatever the caller counts down (the mission's time limit,
     the segment's duration), left out when None.
@@ -28,11 +29,50 @@ def status_line(tick: Tick, segment_count: int | None = None,
     parts = [tick.state]
     if tick.segment is not None:
         parts[0] += f" {tick.segment + 1}/{segment_count}" if segment_count else f" {tick.segment + 1}"
-    depth = "-" if tick.depth_est_m is None else f"{tick.depth_est_m:.3f} m"
+    # "~": this tick had no reading, the value is the estimate alone
+    depth = "-" if tick.depth_est_m is None else \
+        f"{'~' if tick.depth_m is None else ''}{tick.depth_est_m:.3f} m"
     if tick.target_depth_m is not None:
         depth += f" -> {tick.target_depth_m:.3f} m"
     parts.append(f"depth {depth}")
-    parts.append("piston -" if tick.piston_est_mm is None else f"piston {tick.piston_est_mm:+.2f} mm")
+    parts.append("piston -" if tick.piston_est_mm is None else
+                 f"piston {'~' if tick.piston_mm is None else ''}{tick.piston_est_mm:+.2f} mm")
     if time_left_s is not None and math.isfinite(time_left_s):
         parts.append(f"left {_minutes(time_left_s)}")
     return "  ".join(parts)
+
+
+def ending(brain) -> list[str]:
+    """What a finished run's summary must say besides the segments: the faults seen, the
+    abort's cause, and whether the drop weight went. `brain` is a profiler.brain.Brain."""
+    lines = []
+    faults = brain.supervisor.faults
+    if faults:
+        kinds: dict[str, int] = {}
+        for f in faults:
+            kinds[f.kind] = kinds.get(f.kind, 0) + 1
+        first = {}
+        for f in faults:
+            first.setdefault(f.kind, f)
+        lines.append("faults: " + "; ".join(
+            f"{k}{f' x{n}' if n > 1 else ''} ({'aborted' if first[k].abort else 'rode through'}: {first[k].reason})"
+            for k, n in kinds.items()))
+    cause = brain.executive.abort_reason
+    if cause:
+        lines.append(f"abort cause: {cause}")
+    if brain.supervisor.drop_weight:
+        lines.append("drop weight: RELEASED (the piston could not bring the float up): recover the float "
+                     "and fit a new weight")
+    elif cause:
+        lines.append("drop weight: not released")
+    return lines
+
+
+def reading_ages(tick: Tick, last_depth_s: float | None, last_piston_s: float | None) -> str:
+    """The status line's note when readings are missing: the values shown are estimates."""
+    notes = []
+    if tick.depth_m is None:
+        notes.append("depth" + (f" {tick.t_s - last_depth_s:.1f} s" if last_depth_s is not None else ""))
+    if tick.piston_mm is None:
+        notes.append("piston" + (f" {tick.t_s - last_piston_s:.1f} s" if last_piston_s is not None else ""))
+    return ("ESTIMATES, no reading: " + ", ".join(notes)) if notes else ""

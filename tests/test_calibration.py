@@ -187,7 +187,7 @@ def test_calibrate_at_two_depths_measures_the_drift(tmp_path):
 
 def test_no_convergence_exits_4_and_leaves_the_old_file(tmp_path, capsys):
     old = write(tmp_path, "cal.yaml", "depth_m: 2\nneutral_piston_mm: 0.5\nuncertainty_mm: 0.05\n").read_text()
-    assert calibrate(tmp_path, "neutral_offset_mm: 1.0\n", config="calibrate: {hold_timeout_s: 15}\n") == 4
+    assert calibrate(tmp_path, "neutral_offset_mm: 1.0\n", "--force", config="calibrate: {hold_timeout_s: 15}\n") == 4
     err = capsys.readouterr().err
     assert "FAILED: no convergence at 2 m within 15 s" in err and "left untouched" in err
     assert (tmp_path / "cal.yaml").read_text() == old
@@ -236,7 +236,9 @@ def test_calibrate_over_the_serial_link(tmp_path, capsys):
     # Lockstep at real time: the board waits for a host that keeps up, and runs on in real time
     # when it stalls. The paper's PID holds: the default controller's first LP plan can stall
     # the loop for longer than link_timeout_s (0.2 s) on a loaded machine.
-    plant = PlantConfig.model_validate({"neutral_offset_mm": 2.5, "initial": {"depth_m": 2.0, "piston_mm": 2.5}})
+    # The float starts at the surface: the pre-flight checks refuse a surface pressure measured
+    # at 2 m.
+    plant = PlantConfig.model_validate({"neutral_offset_mm": 2.5, "initial": {"piston_mm": 2.5}})
     with VirtualArduino(plant, seed=2, speed=1, link=tmp_path / "ttyFLOAT") as dev:
         code = main(["calibrate", "--port", str(dev.port), "--config", str(cfg), "--out", str(tmp_path / "c.yaml"),
                      "--log", str(tmp_path / "c.mcap"), "--controller", "pid"])

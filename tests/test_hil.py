@@ -66,7 +66,7 @@ def files(tmp_path, mission):
 def run(tmp_path, rig, mission):
     m, f = files(tmp_path, mission)
     log = tmp_path / "run.mcap"
-    return main(["run", str(m), "--port", rig.port, "--config", str(f), "--log", str(log)]), log
+    return main(["run", str(m), "--port", rig.port, "--config", str(f), "--log", str(log), "--yes"]), log
 
 
 def when(rig, predicate, action, timeout_s=60.0):
@@ -134,7 +134,7 @@ def test_corrupted_and_dropped_bytes_on_the_wire(tmp_path, rig, capsys):
 def test_host_killed_mid_mission_the_firmware_watchdog_surfaces_the_float(tmp_path, rig):
     m, f = files(tmp_path, HOLD % 600)
     host = subprocess.Popen([sys.executable, "-m", "profiler.cli", "run", str(m), "--port", rig.port,
-                             "--config", str(f), "--log", str(tmp_path / "run.mcap"), "--quiet"],
+                             "--config", str(f), "--log", str(tmp_path / "run.mcap"), "--quiet", "--yes"],
                             cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         rig.wait_until(lambda r: r.state.depth_m > 0.25 or host.poll() is not None, 90)

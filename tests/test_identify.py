@@ -335,13 +335,15 @@ def test_a_piston_stopped_with_the_voltage_on_is_saturated():
 def test_an_aborted_trial_is_left_out(tmp_path, capsys):
     mission = write(tmp_path, "m.yaml", """\
 name: aborted
-limits: {max_depth_m: 6.0, max_duration_s: 30}
+limits: {max_depth_m: 6.0}
 segments:
   - actuator_step: {voltage_v: 10}
   - actuator_step: {voltage_v: -2.5}
 """)
+    # the depth readings stop during the second trial: the mission aborts
+    plant = write(tmp_path, "p.yaml", "faults:\n  - {kind: depth_dropout, at_s: 28, duration_s: 5}\n")
     log = tmp_path / "m.mcap"
-    assert simulate(mission, log) == 3
+    assert simulate(mission, log, plant) == 3
     status, out, err = identify_cli(capsys, log)
     assert status == 0 and "trial 1 (u = -2.5 V from +20 mm, segment 1)" in err and "aborted" in err
 

@@ -70,7 +70,7 @@ def test_limits_default_from_the_float_configuration():
     ("name: a\nsegments:\n  - profile: {to_depth_m: 2}\n",
      ["m.yaml:3:5: missing key 'speed_m_s'"]),
     ("name: a\nsegments:\n  - dive: {depth_m: 1, speed: 3}\n",
-     ["m.yaml:3:24: unknown key 'speed'"]),
+     ["m.yaml:3:24: unknown key 'speed': did you mean 'speed_m_s'?"]),
     ("name: a\nsegments:\n  - repeat: 0\n    segments: [{surface: {}}]\n",
      ["m.yaml:3:5: repeat must be a whole number >= 1, got 0"]),
     ("name: a\nsegments:\n  - dive: {depth_m: 1}\n    hold: {duration_s: 3}\n",
@@ -96,7 +96,7 @@ def test_every_problem_is_reported_at_once():
       - hold: {}
     """
     assert problems(text) == [
-        "m.yaml:2:1: unknown key 'controler'",
+        "m.yaml:2:1: unknown key 'controler': did you mean 'controller'?",
         "m.yaml:5:12: depth_m: input should be greater than 0 (got -1)",
         "m.yaml:7:5: missing key 'duration_s'",
         "m.yaml:6:12: dive.depth_m: 9 m is beyond max_depth_m 4.5 m",

@@ -64,7 +64,7 @@ def files(tmp_path, mission=MISSION, config=FLOAT):
 def run(tmp_path, port, *extra, mission=MISSION, config=FLOAT):
     m, f = files(tmp_path, mission, config)
     log = tmp_path / "run.mcap"
-    code = main(["run", str(m), "--port", str(port), "--config", str(f), "--log", str(log), *extra])
+    code = main(["run", str(m), "--port", str(port), "--config", str(f), "--log", str(log), "--yes", *extra])
     return code, log
 
 
@@ -182,7 +182,8 @@ def test_the_drop_weight_is_released_over_the_link(board):
 def test_connect_failures_are_bad_input_and_start_nothing(tmp_path, capsys):
     m, f = files(tmp_path)
     log = tmp_path / "x.mcap"
-    assert main(["run", str(m), "--port", str(tmp_path / "nothing"), "--config", str(f), "--log", str(log)]) == 2
+    assert main(["run", str(m), "--port", str(tmp_path / "nothing"), "--config", str(f), "--log", str(log),
+                 "--yes"]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"{tmp_path / 'nothing'}: cannot open the port") and "Traceback" not in err
     assert not log.exists()
@@ -190,7 +191,8 @@ def test_connect_failures_are_bad_input_and_start_nothing(tmp_path, capsys):
     master, slave = os.openpty()
     try:
         f.write_text("serial: {connect_timeout_s: 0.3}\n")
-        assert main(["run", str(m), "--port", os.ttyname(slave), "--config", str(f), "--log", str(log)]) == 2
+        assert main(["run", str(m), "--port", os.ttyname(slave), "--config", str(f), "--log", str(log),
+                     "--yes"]) == 2
         assert "no telemetry within 0.3 s" in capsys.readouterr().err
         with pytest.raises(LinkError, match="no telemetry"):
             SerialHal(os.ttyname(slave), SerialParams(connect_timeout_s=0.2)).open()
@@ -303,7 +305,7 @@ def test_host_killed_mid_mission_the_firmware_watchdog_surfaces_the_float(tmp_pa
     m, f = files(tmp_path)
     log = tmp_path / "run.mcap"
     host = subprocess.Popen([sys.executable, "-m", "profiler.cli", "run", str(m), "--port", board.port,
-                             "--config", str(f), "--log", str(log), "--quiet"], cwd=ROOT,
+                             "--config", str(f), "--log", str(log), "--quiet", "--yes"], cwd=ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         board.wait_until(lambda d: d.state.depth_m > 0.6 or host.poll() is not None, 60)
