@@ -1,0 +1,247 @@
+"""Pre-flight checks, the example floats, plants and missions, the mission keys of the deck,
+and the small promises of the command line (seeds, --force, names)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from profiler.cli import main
+from profiler.log import read_log
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = sorted((ROOT / "missions").glob("*.yaml"))
+FLOATS = sorted((ROOT / "floats").glob("*.yaml"))
+PLANTS = sorted((ROOT / "plants").glob("*.yaml"))
+CAL = "depth_m: 2.0\nneutral_piston_mm: {x}\nuncertainty_mm: 0.05\n"
+SHORT = """\
+name: short
+limits: {max_depth_m: 4.5, max_duration_s: 900}
+segments:
+  - dive: {depth_m: 1.5, timeout_s: 300}
+  - hold: {duration_s: 20}
+  - surface: {timeout_s: 300}
+"""
+
+
+def write(tmp: Path, name: str, text: str) -> Path:
+    p = tmp / name
+    p.write_text(text)
+    return p
+
+
+def cli(capsys, *args) -> tuple[int, str, str]:
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+# -- refusals: exit 2, the file, the key, the value, nothing started -------------------------
+
+@pytest.mark.parametrize("command", ["validate", "simulate", "preflight", "run"])
+@pytest.mark.parametrize("text, place", [
+    ("neutral_piston_mm: 99", "cal.yaml:2:1: neutral_piston_mm: 99 mm is out of the piston's reach"),
+    ("neutral_piston_mm: -40", "cal.yaml:2:1: neutral_piston_mm: -40 mm is out of the piston's reach"),
+])
+def test_a_calibration_out_of_reach_is_refused(tmp_path, capsys, command, text, place):
+    cal = write(tmp_path, "cal.yaml", CAL.format(x=text.split()[-1]))
+    log = tmp_path / "x.mcap"
+    extra = {"simulate": ["--log", log], "run": ["--hal", "sim", "--log", log], "preflight": ["--hal", "sim"]}
+    code, out, err = cli(capsys, command, ROOT / "missions/cycle.yaml", "--calibration", cal, *extra.get(command, []))
+    assert code == 2 and place in err and "[-20, 20] mm" in err, err
+    assert "Traceback" not in err and not log.exists()
+
+
+def test_a_config_neutral_offset_out_of_reach_is_refused(tmp_path, capsys):
+    cfg = write(tmp_path, "f.yaml", "# typo\nneutral_offset_mm: 30\n")
+    code, _, err = cli(capsys, "simulate", ROOT / "missions/cycle.yaml", "--config", cfg, "--log", tmp_path / "x.mcap")
+    assert code == 2 and f"{cfg}:2:1: neutral_offset_mm: 30 mm is out of the piston's reach" in err
+    assert "drops its weight" in err
+
+
+def test_missions_that_cannot_succeed_are_refused_with_their_places(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", """\
+name: impossible
+limits: {max_duration_s: 600}
+segments:
+  - hold: {depth_m: 1, duration_s: 500}
+  - hold: {duration_s: 500}
+  - profile: {to_depth_m: 4, speed_m_s: 0.01, timeout_s: 60}
+  - dive: {depth_m: 8}
+""")
+    code, _, err = cli(capsys, "preflight", m, "--hal", "sim")
+    assert code == 2, err
+    assert f"{m}:7: segment 3 (dive to 8 m): 8 m is too close to the bottom at 5 m" in err
+    assert f"{m}:6: segment 2 (profile to 4 m at 0.01 m/s): expected to take" in err and "timeout of 60 s" in err
+    assert f"{m}:2:10: max_duration_s: the mission is expected to take" in err and "600 s" in err
+    # validate says the same, with the water's depth given
+    code, _, err2 = cli(capsys, "validate", m, "--water-depth", "5")
+    assert code == 2 and "too close to the bottom at 5 m (--water-depth)" in err2
+
+
+def test_the_water_depth_comes_from_the_plant(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", SHORT.replace("1.5", "4.9").replace("4.5", "6"))
+    deep = write(tmp_path, "p.yaml", "water: {bottom_m: 10}\n")
+    assert cli(capsys, "preflight", m, "--plant", deep)[0] == 0
+    code, _, err = cli(capsys, "preflight", m, "--hal", "sim")
+    assert code == 2 and "the default plant's water.bottom_m" in err
+
+
+def test_preflight_prints_what_the_float_flies_with(tmp_path, capsys):
+    cal = write(tmp_path, "cal.yaml", CAL.format(x="1.5"))
+    code, out, _ = cli(capsys, "preflight", ROOT / "missions/pool-steps.yaml", "--plant", ROOT / "plants/heavy-3mm.yaml",
+                       "--calibration", cal)
+    assert code == 0
+    for want in ("controller pi", "float configuration: defaults", "max depth 4.5 m", f"calibration: {cal}: neutral +1.50 mm",
+                 "water depth: 5 m", "expected duration:", "preflight passed"):
+        assert want in out, out
+
+
+# -- every example flies -------------------------------------------------------------------
+
+@pytest.mark.parametrize("mission", MISSIONS, ids=lambda p: p.stem)
+def test_every_example_mission_completes_in_simulation(tmp_path, capsys, mission):
+    code, out, err = cli(capsys, "simulate", mission, "--log", tmp_path / "m.mcap", "--quiet")
+    assert code == 0, out + err
+
+
+@pytest.mark.parametrize("config", FLOATS, ids=lambda p: p.stem)
+def test_every_example_float_loads_and_flies(tmp_path, capsys, config):
+    code, out, err = cli(capsys, "simulate", write(tmp_path, "m.yaml", SHORT), "--config", config,
+                         "--log", tmp_path / "m.mcap", "--quiet")
+    assert code == 0, out + err
+
+
+def test_the_paper_float_file_is_the_default_with_every_key():
+    from profiler.config import FloatConfig, load_config
+
+    config, text = load_config(ROOT / "floats/paper.yaml")
+    assert config.model_dump().items() <= FloatConfig().model_dump().items()
+    for name in FloatConfig.model_fields:
+        if name in config.model_fields_set:
+            continue
+        assert name == "learning", f"floats/paper.yaml lacks {name}"
+    sea, _ = load_config(ROOT / "floats/sea.yaml")
+    assert sea.water_density_kg_m3 > 1020 and sea.limits.max_depth_m > config.limits.max_depth_m / 2
+
+
+@pytest.mark.parametrize("plant", PLANTS, ids=lambda p: p.stem)
+def test_every_example_plant_loads_and_flies(tmp_path, capsys, plant):
+    code, out, err = cli(capsys, "simulate", write(tmp_path, "m.yaml", SHORT.replace("20}", "100}")),
+                         "--plant", plant, "--log", tmp_path / "m.mcap")
+    if plant.stem == "piston-stall":
+        # the honest summary: the fault, the abort's cause, the drop weight
+        assert code == 3 and "faults: piston_stall" in out and "abort cause: piston_stall" in out, out
+        assert "drop weight: " in out
+    else:
+        assert code == 0, out + err
+
+
+def test_the_readme_calibrate_command_works_with_the_example_plant(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = cli(capsys, "calibrate", "--plant", ROOT / "plants/heavy-3mm.yaml", "--out", "cal.yaml",
+                         "--log", "cal.mcap", "--quiet")
+    assert code == 0, err
+    from profiler.calibration import load_calibration
+
+    cal, _ = load_calibration(tmp_path / "cal.yaml")
+    assert cal.neutral_piston_mm == pytest.approx(3.0, abs=0.15)
+    # a calibration does not silently replace one that is there (default --out calibration.yaml)
+    write(tmp_path, "calibration.yaml", "x")
+    code, _, err = cli(capsys, "calibrate", "--plant", ROOT / "plants/heavy-3mm.yaml", "--log", "c3.mcap")
+    assert code == 2 and "calibration.yaml: the calibration file exists: give --force" in err
+    assert not (tmp_path / "c3.mcap").exists() and (tmp_path / "calibration.yaml").read_text() == "x"
+
+
+# -- the command line keeps its word -------------------------------------------------------
+
+@pytest.mark.parametrize("command", [["simulate", "M"], ["run", "M", "--hal", "sim"],
+                                     ["calibrate", "--hal", "sim"]])
+def test_a_negative_seed_is_bad_input(tmp_path, capsys, command):
+    args = [ROOT / "missions/cycle.yaml" if a == "M" else a for a in command]
+    code, _, err = cli(capsys, *args, "--seed", "-1", "--log", tmp_path / "x.mcap")
+    assert code == 2 and "--seed -1: must be a whole number from 0" in err and "Traceback" not in err
+
+
+def test_the_controller_has_one_name_everywhere(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", "controller: tracking\n" + SHORT)
+    code, out, _ = cli(capsys, "validate", m)
+    assert code == 0 and "controller tracking" in out
+    code, out, _ = cli(capsys, "validate", ROOT / "missions/cycle.yaml")
+    assert code == 0 and "controller tracking" in out
+    code, out, _ = cli(capsys, "simulate", m, "--log", tmp_path / "m.mcap")
+    assert code == 0 and "controller tracking" in out
+
+
+def test_validate_takes_a_calibration(tmp_path, capsys):
+    cal = write(tmp_path, "cal.yaml", CAL.format(x="2.0"))
+    assert cli(capsys, "validate", ROOT / "missions/cycle.yaml", "--calibration", cal)[0] == 0
+
+
+def test_run_on_the_float_without_a_terminal_needs_yes(tmp_path, capsys):
+    code, _, err = cli(capsys, "run", ROOT / "missions/cycle.yaml", "--port", tmp_path / "tty", "--log", tmp_path / "x.mcap")
+    assert code == 2 and "confirm with --yes" in err and not (tmp_path / "x.mcap").exists()
+
+
+def test_unknown_keys_get_a_did_you_mean(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", "name: x\nsegments:\n  - surface: {hold: 30}\n")
+    code, _, err = cli(capsys, "validate", m)
+    assert code == 2 and f"{m}:3:15: unknown key 'hold': did you mean 'hold_s'?" in err
+
+
+# -- the mission keys of the deck ----------------------------------------------------------
+
+def _events(log):
+    return [(e["kind"], e["to_state"], e["t_s"]) for e in read_log(log).topic("/mission/event")]
+
+
+def test_surface_hold_stays_up_at_full_buoyancy(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", """\
+name: interval
+limits: {max_depth_m: 4.5}
+segments:
+  - dive: {depth_m: 1.0, timeout_s: 300}
+  - surface: {timeout_s: 300, hold_s: 60}
+  - dive: {depth_m: 1.0, timeout_s: 300}
+""")
+    log = tmp_path / "m.mcap"
+    assert cli(capsys, "simulate", m, "--log", log)[0] == 0
+    states = read_log(log).topic("/float/state")
+    surfaced = [s for s in states if s["segment"] == 1]
+    assert surfaced[-1]["t_s"] - surfaced[0]["t_s"] > 60
+    tail = [s for s in surfaced if s["t_s"] > surfaced[-1]["t_s"] - 50]
+    assert all(s["piston_ref_mm"] == 25.0 for s in tail) and max(s["depth_est_m"] for s in tail) < 0.2
+
+
+def test_a_profile_up_to_the_surface_rises_at_its_speed_then_surfaces(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", """\
+name: upcast
+limits: {max_depth_m: 4.5}
+segments:
+  - dive: {depth_m: 3.0, timeout_s: 300}
+  - profile: {to_depth_m: 0, speed_m_s: 0.05}
+""")
+    log = tmp_path / "m.mcap"
+    code, out, err = cli(capsys, "simulate", m, "--log", log)
+    assert code == 0, out + err
+    up = [s for s in read_log(log).topic("/float/state") if s["segment"] == 1]
+    assert up[-1]["depth_est_m"] < 0.2
+    # at its speed: about 3 m / 0.05 m/s = 60 s, not the few seconds of a free ascent
+    assert up[-1]["t_s"] - up[0]["t_s"] > 55
+    refs = [s["reference_depth_m"] for s in up if s["reference_depth_m"] is not None]
+    assert refs and min(refs) < 0.5
+
+
+def test_a_dive_at_a_speed_limits_the_descent(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", """\
+name: slow
+limits: {max_depth_m: 4.5}
+segments:
+  - dive: {depth_m: 3.0, timeout_s: 400, speed_m_s: 0.03}
+  - surface: {}
+""")
+    log = tmp_path / "m.mcap"
+    assert cli(capsys, "simulate", m, "--log", log)[0] == 0
+    truth = read_log(log).topic("/sim/truth")
+    first = [t for t in truth if t["t_s"] < 100]
+    assert max(t["velocity_m_s"] for t in first) < 0.03 * 1.3
