@@ -219,7 +219,7 @@ def _bound(plant_json: str, start_m: float, target_m: float) -> float:
     from profiler.trajectory import Limits, Model, fastest
     from sim.plant import PlantConfig
 
-    plant = PlantConfig.model_validate(json.loads(plant_json))
+    plant = PlantConfig.model_validate_json(plant_json)
     if plant.model == "identified":
         act, body = plant.actuator, plant.body
     else:  # the physical plant: the nominal identified model's minimum (issue 13)
@@ -303,7 +303,7 @@ def fly_case(case: dict) -> dict:
     text = mission_text(case["mission"], case["controller"])
     mission = parse_mission(yamlfile.parse(text, f"<{case['mission']}>"), config)
     brain = build_brain(mission, config)
-    plant = PlantConfig.model_validate(case["plant"])
+    plant = PlantConfig.model_validate_json(json.dumps(case["plant"]))  # JSON mode: lists as tuples
     trace = _Trace()
     with SimHal(plant, seed=case["seed"]) as hal:
         outcome = fly(hal, brain, trace)

@@ -90,3 +90,41 @@ def test_campaign_criteria(campaign):
                                "reference_loop_s": None, "summary": campaign.summarise(good),
                                "criteria": {"tracking": campaign.criteria(good, "tracking")}, "rows": good})
     assert "| nominal | tracking | 500 |" in table and "FAIL" not in table
+
+
+@pytest.fixture(scope="module")
+def safety():
+    return _load("safety")
+
+
+def test_safety_invariant_logic(safety):
+    deadline = safety.RESCUE_DEADLINE_S
+    assert safety.invariant(surfaced=True, first_sign_t_s=None, drop_t_s=None)
+    assert not safety.invariant(surfaced=False, first_sign_t_s=None, drop_t_s=None)  # stayed down
+    assert safety.invariant(surfaced=False, first_sign_t_s=100.0, drop_t_s=100.0 + deadline)
+    assert not safety.invariant(surfaced=True, first_sign_t_s=100.0, drop_t_s=100.1 + deadline)  # late
+    assert not safety.invariant(surfaced=False, first_sign_t_s=100.0, drop_t_s=None)
+    assert len(safety.combinations()) == 11 + 55 and len(safety.combinations(quick=True)) == 11
+
+
+SAFETY_SHORT = "name: s\nlimits: {max_depth_m: 40, max_duration_s: 240}\nsegments:\n" \
+               "  - dive: {depth_m: 2.0, timeout_s: 120}\n  - hold: {duration_s: 10}\n  - surface: {timeout_s: 120}\n"
+
+
+def test_safety_short_runs(safety, monkeypatch):
+    monkeypatch.setattr(safety, "MISSION", SAFETY_SHORT)
+    clean = {"float": "deep nominal", "phase": "diving", "faults_injected": [], "seed": 0,
+             "plant": {"water": {"bottom_m": 60.0}, "faults": []}}
+    heavy = {**clean, "faults_injected": ["density_layer"],
+             "plant": {"water": {"bottom_m": 60.0},
+                       "faults": [{"kind": "density_layer", "at_s": 5.0, "neutral_step_mm": 30.0}]}}
+    rows = safety.run_cases([clean, heavy], workers=1, progress=False)
+    ok, sinking = rows
+    assert ok["exit_status"] == 0 and ok["surfaced"] and ok["first_sign_t_s"] is None and ok["invariant_held"]
+    assert sinking["first_sign_t_s"] is not None and sinking["first_sign_t_s"] >= 5.0
+    assert sinking["invariant_held"] == safety.invariant(sinking["surfaced"], sinking["first_sign_t_s"],
+                                                         sinking["drop_weight_t_s"])
+    summary = safety.summarise(rows)
+    assert summary["all"]["runs"] == 2 and summary["by_fault"]["density_layer"]["runs"] == 1
+    assert "runs" in safety.markdown({"command": "c", "commit": "0" * 40, "workers": 1, "wall_s": 1.0,
+                                      "summary": summary, "rows": rows})
