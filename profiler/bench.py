@@ -260,42 +260,42 @@ _KEY = re.compile(r"^(?P<indent>\s*)(?P<key>[A-Za-z_][A-Za-z0-9_]*)\s*:(?P<rest>
 
 
 def with_serial_keys(text: str, file: str, values: dict[str, float]) -> str:
-    """The float configuration's text with serial.<key>: value set for each of `values`:
-    an existing block-style key's value is replaced on its line (comments and the rest
-    kept), a missing one added under `serial:` (or a new `serial:` block appended). The
-    result is validated; InputError when the file's layout does not allow it (flow style)."""
-    doc = yamlfile.parse(text, file) if text.strip() else None
+    """The float configuration's text with serial.<key>: value set for each of `values`: an
+    existing key's value is replaced where it is written (comments and the rest kept), a
+    missing one added to `serial:` (a block or a one-line flow mapping), or a new `serial:`
+    block appended. The result is validated; InputError when the layout does not allow it."""
     lines = text.splitlines()
-    data = doc.data if doc is not None and isinstance(doc.data, dict) else {}
-    serial = data.get("serial")
-    if serial is not None and not isinstance(serial, dict):
-        raise InputError(doc.problem(("serial",), "serial: must be a mapping"))  # type: ignore[union-attr]
     for key, value in values.items():
         text_value = f"{value:.2f}" if key.endswith("counts") else f"{value:.4f}"
+        doc = yamlfile.parse("\n".join(lines) + "\n", file) if any(l.strip() for l in lines) else None
+        data = doc.data if doc is not None and isinstance(doc.data, dict) else {}
+        serial = data.get("serial")
+        if serial is not None and not isinstance(serial, dict):
+            raise InputError(doc.problem(("serial",), "serial: must be a mapping"))  # type: ignore[union-attr]
         if serial is not None and key in serial:
             line, column = doc.keys[("serial", key)]  # type: ignore[union-attr]
             old = lines[line - 1]
-            m = re.match(rf"^(\s*{key}\s*:\s*)([^#\s,}}]+)(.*)$", old[column - 1:])
-            if m is None or old[:column - 1].strip():
-                raise InputError(Problem(f"serial.{key} is not written one key a line: set it by hand to "
-                                         f"{text_value}", file, line, column))
-            lines[line - 1] = old[:column - 1] + m.group(1) + text_value + m.group(3)
+            m = re.match(rf"^({key}\s*:\s*)([^#\s,}}]+)", old[column - 1:])
+            if m is None:
+                raise InputError(Problem(f"serial.{key}: set it by hand to {text_value}", file, line, column))
+            lines[line - 1] = old[:column - 1] + m.group(1) + text_value + old[column - 1 + m.end():]
         elif serial is not None:
             line, column = doc.keys[("serial",)]  # type: ignore[union-attr]
-            if lines[line - 1].split("#")[0].rstrip().endswith(("}", "]")) or \
-                    not lines[line - 1].split("#")[0].rstrip().endswith(":"):
-                raise InputError(Problem(f"serial: is written in flow style: add {key}: {text_value} by hand",
-                                         file, line, column))
-            child = next((l for l in lines[line:] if l.strip() and not l.lstrip().startswith("#")), "")
-            m = _KEY.match(child)
-            indent = m.group("indent") if m and len(m.group("indent")) > column - 1 else " " * (column + 1)
-            lines.insert(line, f"{indent}{key}: {text_value}")
-            doc = yamlfile.parse("\n".join(lines) + "\n", file)
-            serial = doc.data["serial"]
+            head = lines[line - 1]
+            body = head[column - 1:].split("#")[0]
+            if "{" in body and body.rstrip().endswith("}"):
+                close = head.rindex("}", 0, column - 1 + len(body.rstrip()))
+                inside = head[head.index("{", column - 1) + 1:close].strip()
+                lines[line - 1] = head[:close].rstrip() + (", " if inside else "") + f"{key}: {text_value}" + head[close:]
+            elif body.rstrip().endswith(":"):
+                child = next((l for l in lines[line:] if l.strip() and not l.lstrip().startswith("#")), "")
+                m = _KEY.match(child)
+                indent = m.group("indent") if m and len(m.group("indent")) > column - 1 else " " * (column + 1)
+                lines.insert(line, f"{indent}{key}: {text_value}")
+            else:
+                raise InputError(Problem(f"serial: add {key}: {text_value} by hand", file, line, column))
         else:
             lines += ["serial:", f"  {key}: {text_value}"]
-            doc = yamlfile.parse("\n".join(lines) + "\n", file)
-            serial = doc.data["serial"]
     out = "\n".join(lines) + "\n"
     parse_config(yamlfile.parse(out, file))
     return out
