@@ -82,6 +82,12 @@ def _parser() -> argparse.ArgumentParser:
     from profiler import cli_preflight
 
     cli_preflight.add_water_depth(r)
+    r.add_argument("--foxglove", nargs="?", type=int, const=8765, metavar="PORT",
+                   help="serve the log's topics live over the Foxglove WebSocket protocol on PORT (default "
+                        "8765; the live extra: foxglove-sdk); open ws://HOST:PORT in the Foxglove app")
+    r.add_argument("--foxglove-host", default="127.0.0.1", metavar="HOST",
+                   help="address the live view listens on (default 127.0.0.1, this computer only; "
+                        "0.0.0.0 lets a laptop on the float's network connect)")
 
     v = sub.add_parser("validate", help="check a mission file against the float configuration")
     v.add_argument("mission", metavar="MISSION.yaml")
@@ -354,6 +360,20 @@ def _live_status(mission: Mission, enabled: bool, extra: Callable[[], str]) -> I
             sys.stderr.flush()
 
 
+@contextmanager
+def _live_view(args: argparse.Namespace) -> Iterator[object | None]:
+    """The Foxglove live view when --foxglove is given (profiler.live), else None."""
+    if args.foxglove is None:
+        yield None
+        return
+    from profiler.live import LiveView
+
+    with LiveView(args.foxglove, args.foxglove_host) as view:
+        print(f"live view: {view.url} (Foxglove: Open connection, Foxglove WebSocket; layout "
+              f"foxglove/profiler-layout.json)", file=sys.stderr, flush=True)
+        yield view
+
+
 def _acknowledging(stops: list[str], what_next: str) -> Callable[[], str | None]:
     """stop_requested for fly: the first stop request is acknowledged on stderr, once."""
     told = [False]
@@ -456,7 +476,7 @@ def _run(args: argparse.Namespace) -> int:
             if not args.quiet:
                 cli_preflight.show(moved, sys.stdout)
 
-    with _stop_on_signals(second_interrupts=True) as stops, _opened(hal, ready), \
+    with _stop_on_signals(second_interrupts=True) as stops, _live_view(args) as view, _opened(hal, ready), \
             RunLog(log_path, simulated=False) as log, \
             _live_status(mission, not args.quiet, extra) as on_tick:
         if kind == "serial":
@@ -467,6 +487,10 @@ def _run(args: argparse.Namespace) -> int:
         _start_log(log, setup, run_meta)
         extra_kw = {"on_tick": on_tick} if on_tick else {}
         try:
+            if view is not None:
+                from profiler.live import LiveLog
+
+                log = LiveLog(log, view)
             outcome = fly(hal, brain, log, stop_requested=_acknowledging(
                 stops, "full buoyancy, logging on, until the float has surfaced (the run then exits 3); "
                        "Ctrl-C again stops at once: the board's watchdog then surfaces the float, unconfirmed"),
