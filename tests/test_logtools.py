@@ -402,10 +402,14 @@ def test_the_foxglove_layout_names_logged_fields(run):
         paths += [p["value"] for p in config.get("paths", [])]
         if "topicPath" in config:
             paths.append(config["topicPath"])
+    from profiler.live import _CALLS  # every topic's fields, those of real-time runs too
+
+    fields = {topic: {f.name for f in spec} for topic, _, spec in _CALLS.values()}
     for path in paths:
         topic, _, field = path.partition(".")
-        assert topic in contents.schemas, path
-        assert not field or field in contents.schemas[topic]["properties"], path
+        if topic in contents.schemas:  # a simulation's log: it has these topics
+            assert not field or field in contents.schemas[topic]["properties"], path
+        assert topic in fields and (not field or field in fields[topic]), path
     assert {"/float/state.depth_m", "/float/state.depth_est_m", "/float/state.target_depth_m",
             "/sim/truth.depth_m", "/float/state.piston_mm", "/float/state.voltage_v",
             "/float/state.integrator_mm", "/mission/event"} <= set(paths)
