@@ -13,6 +13,7 @@ from profiler.config import FloatConfig
 from profiler.control import PidState, clamp, inner_voltage, pid_step
 from profiler.estimation import LinearFilter, depth_design, piston_design
 from profiler.executive import Event, Executive, State
+from profiler.learning import ModelLearner, differs
 from profiler.mission import Mission
 from profiler.supervisor import Supervisor
 from profiler.tracking import TrackingController
@@ -112,6 +113,14 @@ class Brain:
         self._piston_states = [0.0, 0.0, 0.0] if self._piston_load else [0.0, 0.0]
         self.load_v = 0.0   # V, the piston filter's load estimate (0 without the load state)
         self._drift_mm_per_m = config.neutral_drift_mm_per_m
+        # What it learns of its float in flight; ours plans, feeds back and filters with it.
+        self.learner = ModelLearner(config.learning, config.actuator, config.body, config.sensors.dt_s) \
+            if config.learning.enabled else None
+        self.actuator, self.body = config.actuator, config.body  # the model it flies with
+        self.model_updates = 0
+        self.model_update_times_s: list[float | None] = []
+        self._learnt = None
+        self._experiment = False
         self._stop_margin_mm = est.neutral_stop_margin_mm
         self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
         self._full_buoyancy = False  # the last tick asked for full buoyancy (surface, abort)
@@ -208,6 +217,13 @@ class Brain:
                         f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm"
                 piston = None
         z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
+        learner = self.learner
+        if learner is not None:
+            learner.update(depth, piston, x_est, self._last_u,
+                           not self._full_buoyancy and not self._experiment)
+            if self._tracking is not None and learner.model is not self._learnt:
+                self._learnt = learner.model
+                self._consider(learner.model)
 
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
@@ -229,7 +245,8 @@ class Brain:
             # reading that is missing.
             z = depth if depth is not None else z_est
             x = piston if piston is not None else x_est
-        if trial_voltage is not None or trial_piston_ref is not None:
+        self._experiment = trial_voltage is not None or trial_piston_ref is not None
+        if self._experiment:
             # An experiment segment (profiler.experiment): no depth loop; an open-loop voltage,
             # or the inner loop alone on the piston estimate.
             xi = x_est if x_est is not None else piston
@@ -290,6 +307,30 @@ class Brain:
                            target_depth, ref, integrator, state, segment,
                            p, integrator, d, saturated, events, drop))
 
+    def _consider(self, learnt) -> None:
+        """Fly with what has been learnt once it differs enough from the model flown with:
+        the filters are rebuilt on it (their states kept) and the controller plans and feeds
+        back with it."""
+        share = self.config.learning.min_change
+        actuator, body = learnt.apply(self.config.actuator, self.config.body)
+        if not (differs(actuator.gain_mm_per_s_per_v, self.actuator.gain_mm_per_s_per_v, share)
+                or differs(body.gain_m_per_s_per_mm, self.body.gain_m_per_s_per_mm, share)
+                or differs(body.time_constant_s, self.body.time_constant_s, share)):
+            return
+        self.actuator, self.body = actuator, body
+        self.model_updates += 1
+        self.model_update_times_s.append(self._last_t)
+        cfg, est = self.config, self.config.estimation
+        self.piston_filter = _rebuilt(self.piston_filter, piston_design(
+            actuator, cfg.sensors, est.piston_accel_psd_mm2_s3, est.piston_load_psd_v2_s),
+            still=piston_design(actuator, cfg.sensors, est.piston_still_psd_mm2_s3,
+                                est.piston_load_psd_v2_s), still_below=est.still_below_v)
+        self.depth_filter = _rebuilt(self.depth_filter, depth_design(
+            body, cfg.sensors, cfg.neutral_drift_mm_per_m, est.depth_accel_psd_m2_s3,
+            est.neutral_psd_mm2_s))
+        assert self._tracking is not None
+        self._tracking.set_model(actuator, body)
+
     def _supervise(self, t_s: float, depth: float | None, piston: float | None, z_est: float | None,
                    w_est: float | None, neutral: float | None, x_est: float | None,
                    out_of_range: str) -> list:
@@ -320,3 +361,11 @@ class Brain:
         lo, hi = act.travel_mm
         full_travel_s = 1.5 * (hi - lo) / act.max_speed_mm_s
         return (act.max_voltage_v if t_s - self._abort_t < full_travel_s else 0.0), hi
+
+
+def _rebuilt(old: LinearFilter, design, **still) -> LinearFilter:
+    """A filter on a new design that goes on from `old`'s state and counters."""
+    new = LinearFilter(design, old.gate_sigma, old.reacquire_after, **still)
+    new.x = None if old.x is None else list(old.x)
+    new.rejected, new.reacquired, new._in_a_row = old.rejected, old.reacquired, old._in_a_row
+    return new

@@ -15,6 +15,7 @@ from hal.errors import InputError
 from hal.params import ActuatorParams, BodyParams, Params, SensorParams
 from hal.serial_hal import SerialParams
 from profiler import yamlfile
+from profiler.learning import LearningParams
 from profiler.link import LinkLimits
 
 
@@ -79,7 +80,7 @@ class Tracking(Params):
         0.05, gt=0, description="replan from where the float is when it is this far from the plan, m")
     replan_interval_s: float = Field(3.0, gt=0, description="... but not more often than this, s")
     replan_overshoot_fraction: float = Field(
-        0.02, ge=0, lt=1, description="when no move without overshoot fits (the float is behind its plan), the replan may pass the target by this share of the remaining move")
+        0.02, ge=0, lt=1, description="when no move without overshoot fits (the float is behind its plan, or a slower float than believed), the replan may pass the target by this share of the remaining move, then by 2.5, 5, 10 and 25 times that, then by what the fastest move needs")
     plan_travel_reserve_mm: float = Field(
         1.5, ge=0, description="the plan keeps this far from the end stops, mm")
     plan_step_s: float = Field(0.2, gt=0, description="the plan's voltage is held at least this long, s")
@@ -139,6 +140,7 @@ class FloatConfig(Params):
     neutral_drift_mm_per_m: float = Field(0.0, description="believed d x_n / dz, mm/m")
     estimation: Estimation = Estimation()
     tracking: Tracking = Tracking()
+    learning: LearningParams = Field(LearningParams(), description="what the brain learns of its float in flight (profiler.learning)")
     safety: Safety = Safety()
     paper: PaperGains = PaperGains()
     limits: Limits = Limits()

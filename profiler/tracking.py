@@ -66,6 +66,7 @@ class TrackingController:
         self._plan_neutral = (0.0, 0.0)  # (neutral_mm, drift) the plan was made with
         self._smoothed: float | None = None
         self._predive = False
+        self._replan_now = False
         # plans by (start, target, speed, neutral bucket): (rows, duration s, the neutral mm
         # the plan was solved for), or None for a move that does not fit
         self._cache: dict[tuple, tuple[list, float, float] | None] = {}
@@ -89,6 +90,8 @@ class TrackingController:
         self._track = loop_gains(body, tr.damping, tr.track_bandwidth_rad_s)
         self._hold = loop_gains(body, tr.damping, tr.hold_bandwidth_rad_s)
         self._cache.clear()
+        # A move under way is planned again from where the float is, on the new model.
+        self._replan_now = self._plan_end_s > 0 and not self._predive
 
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:
@@ -167,8 +170,9 @@ class TrackingController:
         tries = [Limits(tr.plan_voltage_fraction * u_max, (lo + reserve, hi - reserve), speed,
                         no_overshoot=strict)]
         if strict:
-            tries += [Limits(u_max, (lo, hi), speed, no_overshoot=True),
-                      Limits(u_max, (lo, hi), speed, no_overshoot=True, overshoot_m=past_m)]
+            tries += [Limits(u_max, (lo, hi), speed, no_overshoot=True, overshoot_m=f * past_m)
+                      for f in (0.0, 1.0, 2.5, 5.0, 10.0, 25.0)]
+            tries.append(Limits(u_max, (lo, hi), speed, no_overshoot=False))
         for limits in tries:
             plan = self._fastest(model, start, target_m, speed, limits)
             if plan is not None:
@@ -206,9 +210,11 @@ class TrackingController:
             if x < rows[0][1] + 0.5 and abs(v) < 0.5:
                 self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
                 k, rows = 0, self._rows
-        elif (k < len(rows) and abs(z - rows[k][3]) > tr.replan_error_m
-                and t_s - self._t0 >= tr.replan_interval_s):
-            # The float is not where the plan expected: the model is off. Plan again from here.
+        elif k < len(rows) and (self._replan_now or (abs(z - rows[k][3]) > tr.replan_error_m
+                                                      and t_s - self._t0 >= tr.replan_interval_s)):
+            # The float is not where the plan expected: the model is off (or has just been
+            # learnt better). Plan again from here.
+            self._replan_now = False
             self.replans += 1
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
             k, rows = 0, self._rows

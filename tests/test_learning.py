@@ -1,0 +1,64 @@
+"""In-flight learning of the float's model (profiler.learning), on the simulator's truth."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hal.params import ActuatorParams, BodyParams
+from profiler.config import FloatConfig
+from profiler.learning import LearningParams, ModelLearner
+from test_tracking import fly_mission
+
+DOWN_UP_DOWN = """name: down-up-down
+segments:
+  - dive: {depth_m: 1.5}
+  - hold: {duration_s: 30}
+  - dive: {depth_m: 0.5}
+  - hold: {duration_s: 30}
+  - dive: {depth_m: 3}
+  - hold: {duration_s: 30}
+"""
+
+
+@pytest.mark.parametrize("plant, learnt", [
+    ({"body": {"gain_m_per_s_per_mm": 0.0312}}, {"body_gain_m_per_s_per_mm": 0.0312}),
+    ({"body": {"time_constant_s": 5.05}}, {"body_time_constant_s": 5.05}),
+    ({"actuator": {"gain_mm_per_s_per_v": 0.222}}, {"actuator_gain_mm_per_s_per_v": 0.222}),
+])
+def test_the_brain_learns_what_the_configuration_got_wrong_and_flies_with_it(plant, learnt):
+    outcome, brain, depths = fly_mission(DOWN_UP_DOWN, plant)
+    assert outcome.completed
+    model = brain.learner.model
+    for key, truth in learnt.items():
+        assert getattr(model, key) == pytest.approx(truth, rel=0.1), (key, model)
+    assert brain.model_updates >= 1
+    assert brain._tracking.body is brain.body
+    # the last dive, flown with what was learnt: no overshoot to speak of
+    dive = outcome.segments[4]
+    assert dive.step.overshoot_pct < 2.0
+
+
+def test_without_learning_the_same_float_overshoots():
+    config = FloatConfig.model_validate({"learning": {"enabled": False}})
+    outcome, brain, _ = fly_mission(DOWN_UP_DOWN, {"actuator": {"gain_mm_per_s_per_v": 0.222}}, config=config)
+    assert brain.learner is None
+    assert outcome.segments[0].step.overshoot_pct > 10.0
+
+
+def test_nothing_is_learnt_at_the_surface_at_full_buoyancy_or_against_a_stop():
+    act, body = ActuatorParams(), BodyParams()
+    learner = ModelLearner(LearningParams(), act, body, 0.02)
+    rng = np.random.default_rng(0)
+    x = 0.0
+    for k in range(5000):
+        u = 14.0 * math.sin(0.01 * k)
+        x += act.gain_mm_per_s_per_v * u * 0.02
+        # at the surface (body), at full buoyancy (both), the piston against its high stop
+        learner.update(0.01 + rng.normal(0, 0.002), x + rng.normal(0, 0.3), x, u, controlling=k < 2500)
+    assert learner.model.body_gain_m_per_s_per_mm is None
+    stop = ModelLearner(LearningParams(), act, body, 0.02)
+    for k in range(5000):
+        stop.update(2.0, 25.0 + rng.normal(0, 0.3), 25.0, 14.0, controlling=True)
+    assert stop.model.actuator_gain_mm_per_s_per_v is None
