@@ -245,3 +245,52 @@ segments:
     truth = read_log(log).topic("/sim/truth")
     first = [t for t in truth if t["t_s"] < 100]
     assert max(t["velocity_m_s"] for t in first) < 0.03 * 1.3
+
+
+# -- honest status: estimates marked, events printed, Ctrl-C acknowledged --------------------
+
+def _tick(**kw):
+    from profiler.brain import Tick
+
+    base = dict(t_s=42.0, depth_m=None, depth_est_m=0.0, velocity_est_m_s=0.0, piston_mm=None,
+                piston_est_mm=25.0, piston_ref_mm=25.0, voltage_v=0.0, target_depth_m=None,
+                reference_depth_m=None, integrator_mm=0.0, state="abort", segment=1, p_mm=0.0,
+                i_mm=0.0, d_mm=0.0, saturated=False, events=())
+    base.update(kw)
+    return Tick(**base)
+
+
+def test_a_link_loss_shows_estimates_not_a_surfacing():
+    from profiler.status import reading_ages, status_line
+
+    tick = _tick()
+    assert "depth ~0.000 m" in status_line(tick, 3) and "piston ~+25.00 mm" in status_line(tick, 3)
+    assert reading_ages(tick, 30.0, 31.5) == "ESTIMATES, no reading: depth 12.0 s, piston 10.5 s"
+    fresh = _tick(depth_m=1.0, piston_mm=2.0)
+    assert "~" not in status_line(fresh, 3) and reading_ages(fresh, 42.0, 42.0) == ""
+
+
+def test_run_prints_a_line_for_each_event(capsys):
+    from profiler import cli
+    from profiler.executive import Event
+    from profiler.mission import load_mission
+    from profiler.config import FloatConfig
+
+    mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())
+    with cli._live_status(mission, True, lambda: "") as on_tick:
+        on_tick(_tick(events=(Event(42.0, "fault", "dive", "dive", "piston_stall: stuck", 1),
+                              Event(42.0, "abort", "dive", "abort", "piston_stall: stuck", 1))))
+    err = capsys.readouterr().err
+    assert "t    42.0 s  FAULT segment 2/10: piston_stall: stuck\n" in err
+    assert "t    42.0 s  ABORT segment 2/10: piston_stall: stuck\n" in err
+
+
+def test_the_first_stop_request_is_acknowledged_once(capsys):
+    from profiler import cli
+
+    stops: list[str] = []
+    ask = cli._acknowledging(stops, "surfacing")
+    assert ask() is None and capsys.readouterr().err == ""
+    stops.append("stopped by SIGINT")
+    assert ask() == ask() == "stopped by SIGINT"
+    assert capsys.readouterr().err.count("profiler: stopped by SIGINT: aborting the mission: surfacing") == 1
