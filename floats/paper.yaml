@@ -46,6 +46,18 @@ tracking:  # the project's controller (profiler.tracking): a planned move plus f
   damping: 0.9  # depth loop damping ratio
   inner_kp_v_per_mm: 15.44  # piston loop gain, V/mm (Table 1's C_x)
   hold_smoothing_s: 2.0  # while holding, the piston command is low-passed with this time constant, s
+learning:  # what the brain learns of its float in flight (profiler.learning)
+  enabled: true  # learn the actuator's and the body's gains in flight and plan with them
+  actuator_block_s: 0.5  # block length of the actuator fit, s (several tau_x of eq. 9)
+  body_block_s: 1.0  # block length of the body fit, s (a tenth of tau_b, eq. 10)
+  memory_s: 900.0  # the fits forget data older than about this, s
+  min_depth_m: 0.3  # learn only deeper than this, m: near the surface the float is held up and waves move it
+  stop_margin_mm: 1.5  # learn only with the piston further than this from an end stop, mm
+  min_actuator_move: 0.5  # an actuator block counts when the unit-gain model moved the piston at least this much, mm/V
+  min_body_speed_m_s: 0.01  # a body block counts when the float moved at least this fast, m/s
+  max_rel_uncertainty: 0.08  # an estimate is used once its standard uncertainty is at most this share of it
+  max_factor: 3.0  # learnt values are kept within this factor of the configuration's
+  min_change: 0.05  # the brain switches to a new estimate only when it differs by more than this share from the one it flies with
 safety:  # Thresholds of the safety supervisor (profiler.supervisor); README "Faults".
   frozen_after_s: 0.5  # a noisy reading unchanged this long is frozen, s (2 mm noise on a 2 mm step: 25 equal samples happen about once in 1e10)
   depth_range_margin_m: 1.0  # a depth reading above the surface by more than this is out of range, m

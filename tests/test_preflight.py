@@ -117,10 +117,7 @@ def test_the_paper_float_file_is_the_default_with_every_key():
 
     config, text = load_config(ROOT / "floats/paper.yaml")
     assert config.model_dump().items() <= FloatConfig().model_dump().items()
-    for name in FloatConfig.model_fields:
-        if name in config.model_fields_set:
-            continue
-        assert name == "learning", f"floats/paper.yaml lacks {name}"
+    assert set(config.model_fields_set) == set(FloatConfig.model_fields), "floats/paper.yaml lacks a key"
     sea, _ = load_config(ROOT / "floats/sea.yaml")
     assert sea.water_density_kg_m3 > 1020 and sea.limits.max_depth_m > config.limits.max_depth_m / 2
 
