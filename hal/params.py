@@ -4,21 +4,48 @@ believes) and the plant file (the simulated truth). Defaults are the paper's ide
 """
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+
+#: no number in a file of ours is larger than this in magnitude (a depth in m, a time in s)...
+MAX_MAGNITUDE = 1e9
+#: ... or smaller, other than 0 (a noise density, a gain)
+MIN_MAGNITUDE = 1e-12
+
+
+def _check_magnitude(value: Any) -> None:
+    if isinstance(value, bool):
+        return
+    if isinstance(value, (int, float)):
+        if abs(value) > MAX_MAGNITUDE:
+            raise ValueError(f"{value:.3g} is beyond the ±{MAX_MAGNITUDE:g} any value here may have")
+        if isinstance(value, float) and value != 0.0 and abs(value) < MIN_MAGNITUDE:
+            raise ValueError(f"{value:.3g} is not 0 but smaller than {MIN_MAGNITUDE:g}: not a physical value")
+    elif isinstance(value, tuple):
+        for item in value:
+            _check_magnitude(item)
 
 
 class Params(BaseModel):
-    """Frozen, strict, no unknown keys, no NaN or infinity: the base of every file model."""
+    """Frozen, strict, no unknown keys, no NaN or infinity, no absurd magnitude: the base of
+    every file model. Each field also has the bounds of what is physically meaningful."""
 
     model_config = ConfigDict(strict=True, extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _bounded(cls, value: Any, info: ValidationInfo) -> Any:
+        _check_magnitude(value)
+        return value
 
 
 class ActuatorParams(Params):
     """Piston drive, eq. 9: tau_x dv/dt + v = K_x u, v = dx/dt."""
 
-    gain_mm_per_s_per_v: float = Field(0.444, gt=0, description="K_x, mm/s per V (eq. 9)")
-    time_constant_s: float = Field(0.09, gt=0, description="tau_x, s (eq. 9)")
-    max_voltage_v: float = Field(14.0, gt=0, description="|u| limit, V (§2: 14 V supply)")
+    gain_mm_per_s_per_v: float = Field(0.444, ge=1e-3, le=100, description="K_x, mm/s per V (eq. 9)")
+    time_constant_s: float = Field(0.09, ge=0.005, le=10, description="tau_x, s (eq. 9)")
+    max_voltage_v: float = Field(14.0, gt=0, le=60, description="|u| limit, V (§2: 14 V supply)")
     travel_mm: tuple[float, float] = Field(
         (-25.0, 25.0), description="piston end stops, mm (§2: about ±350 cm³ over ±25 mm)")
 
@@ -27,6 +54,8 @@ class ActuatorParams(Params):
         lo, hi = self.travel_mm
         if not lo < hi:
             raise ValueError(f"travel_mm must be [low, high] with low < high, got {list(self.travel_mm)}")
+        if not (-500 <= lo and hi <= 500 and hi - lo >= 1):
+            raise ValueError(f"travel_mm must lie within ±500 mm and span at least 1 mm, got {list(self.travel_mm)}")
         return self
 
     @property
@@ -39,18 +68,18 @@ class BodyParams(Params):
     """Vertical motion of the float, eq. 10: tau_b dw/dt + w = -K_b (x - x_n)."""
 
     gain_m_per_s_per_mm: float = Field(
-        0.0156, gt=0, description="K_b, m/s per mm, a magnitude: piston out makes the float rise (eq. 10)")
-    time_constant_s: float = Field(10.1, gt=0, description="tau_b, s (eq. 10)")
+        0.0156, ge=1e-4, le=1, description="K_b, m/s per mm, a magnitude: piston out makes the float rise (eq. 10)")
+    time_constant_s: float = Field(10.1, ge=0.5, le=1000, description="tau_b, s (eq. 10)")
 
 
 class SensorParams(Params):
     """Depth (Bar30, I2C) and piston (FESTO SDAT-MHS, analog) sensors, §2 and §3.2."""
 
-    rate_hz: float = Field(50.0, gt=0, le=1000, description="sample rate, Hz (§3.2: 50 Hz)")
-    depth_noise_m: float = Field(0.002, ge=0, description="depth noise standard deviation, m")
+    rate_hz: float = Field(50.0, ge=5, le=1000, description="sample rate, Hz (§3.2: 50 Hz)")
+    depth_noise_m: float = Field(0.002, ge=0, le=1, description="depth noise standard deviation, m")
     depth_resolution_m: float = Field(
-        0.002, ge=0, description="depth quantisation, m (§2: 0.2 mbar, about 2 mm)")
-    piston_noise_mm: float = Field(0.3, ge=0, description="piston noise standard deviation, mm (§4.2: noisy)")
+        0.002, ge=0, le=1, description="depth quantisation, m (§2: 0.2 mbar, about 2 mm)")
+    piston_noise_mm: float = Field(0.3, ge=0, le=10, description="piston noise standard deviation, mm (§4.2: noisy)")
 
     @property
     def dt_s(self) -> float:

@@ -53,7 +53,7 @@ class SerialParams(Params):
 
     baud_rate: int = Field(115200, gt=0, description="UART speed, baud (firmware/profiler_io/board.h)")
     connect_timeout_s: float = Field(
-        5.0, gt=0, description="wait this long for the firmware at open, s: the Uno resets when its port "
+        5.0, gt=0, le=120, description="wait this long for the firmware at open, s: the Uno resets when its port "
                                "opens and its bootloader takes 1-2 s")
     missing_after_periods: float = Field(
         2.0, gt=1, le=10, description="a sample is missing when no telemetry came this many periods after the "
@@ -67,9 +67,9 @@ class SerialParams(Params):
     supply_voltage_v: float = Field(14.0, gt=0, description="motor supply, V: duty = voltage / supply (DESIGN §1: 14 V)")
     watchdog_s: float = Field(0.5, ge=0.1, le=10, description="the firmware's watchdog, s (DESIGN §5: 0.5 s)")
     full_travel_s: float = Field(12.0, gt=0, le=60, description="open-loop failsafe drive time when the position sensor fails, s")
-    reconnect_interval_s: float = Field(0.5, gt=0, description="try to reopen a lost port this often, s")
-    link_lost_s: float = Field(30.0, gt=0, description="raise LinkLost after no valid telemetry for this long, s")
-    write_timeout_s: float = Field(0.05, gt=0, description="give up a write after this long, s (counted, not raised)")
+    reconnect_interval_s: float = Field(0.5, gt=0, le=60, description="try to reopen a lost port this often, s")
+    link_lost_s: float = Field(30.0, gt=0, le=600, description="raise LinkLost after no valid telemetry for this long, s")
+    write_timeout_s: float = Field(0.05, gt=0, le=10, description="give up a write after this long, s (counted, not raised)")
     max_backlog_frames: int = Field(25, ge=1, description="queued telemetry beyond this is dropped as late (the loop fell behind)")
     clock_slack_s: float = Field(
         1.0, gt=0, le=60, description="the board's clock may run this far ahead of what the host's clock and the "

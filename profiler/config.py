@@ -32,16 +32,16 @@ class PaperGains(Params):
 class Limits(Params):
     """Mission limits; a mission's own `limits:` override these."""
 
-    max_depth_m: float = Field(100.0, gt=0, description="abort deeper than this, m (§2: the float's 100 m rating)")
-    max_duration_s: float = Field(3600.0, gt=0, description="abort a mission running longer, s")
+    max_depth_m: float = Field(100.0, gt=0, le=11000, description="abort deeper than this, m (§2: the float's 100 m rating)")
+    max_duration_s: float = Field(3600.0, gt=0, le=3e6, description="abort a mission running longer, s")
 
 
 class Settle(Params):
     """When a dive is done: inside the band with a slow estimated speed for a while."""
 
     band_fraction: float = Field(0.05, gt=0, lt=1, description="band half-width / target depth (§4.2: ±5 %)")
-    max_speed_m_s: float = Field(0.01, gt=0, description="estimated |w| below this, m/s (DESIGN §4)")
-    duration_s: float = Field(10.0, ge=0, description="both true for this long, s (DESIGN §4)")
+    max_speed_m_s: float = Field(0.01, gt=0, le=1, description="estimated |w| below this, m/s (DESIGN §4)")
+    duration_s: float = Field(10.0, ge=0, le=3600, description="both true for this long, s (DESIGN §4)")
 
 
 class Estimation(Params):
@@ -65,8 +65,8 @@ class Estimation(Params):
         1.0, ge=0, description="the neutral position is learnt only with the piston further than this from an end stop, mm: a piston against a stop moves the float outside eq. 10's linear range")
     neutral_max_speed_m_s: float = Field(
         1.0, gt=0, description="... and only while the estimated vertical speed is under this, m/s: eq. 10's linear drag holds near a hover")
-    gate_sigma: float = Field(6.0, gt=2, description="a reading this many innovation sigmas off is an outlier")
-    reacquire_after: int = Field(25, ge=1, description="... unless this many in a row: then it is followed")
+    gate_sigma: float = Field(6.0, gt=2, le=100, description="a reading this many innovation sigmas off is an outlier")
+    reacquire_after: int = Field(25, ge=1, le=10000, description="... unless this many in a row: then it is followed")
 
 
 class Tracking(Params):
@@ -78,16 +78,16 @@ class Tracking(Params):
         0.65, gt=0, le=1, description="the plan uses this share of max_voltage_v; the rest is the feedback's (an actuator 30 % slower than believed can still follow)")
     replan_error_m: float = Field(
         0.05, gt=0, description="replan from where the float is when it is this far from the plan, m")
-    replan_interval_s: float = Field(3.0, gt=0, description="... but not more often than this, s")
+    replan_interval_s: float = Field(3.0, gt=0, le=600, description="... but not more often than this, s")
     replan_overshoot_fraction: float = Field(
         0.02, ge=0, lt=1, description="when no move without overshoot fits (the float is behind its plan, or a slower float than believed), the replan may pass the target by this share of the remaining move, then by 2.5, 5, 10 and 25 times that, then by what the fastest move needs")
     plan_travel_reserve_mm: float = Field(
         1.5, ge=0, description="the plan keeps this far from the end stops, mm")
-    plan_step_s: float = Field(0.2, gt=0, description="the plan's voltage is held at least this long, s")
+    plan_step_s: float = Field(0.2, gt=0, le=5, description="the plan's voltage is held at least this long, s")
     plan_steps: int = Field(40, ge=10, le=1000, description="longer moves hold each voltage longer, to keep about this many steps (the LP's size)")
-    track_bandwidth_rad_s: float = Field(0.2, gt=0, description="depth loop natural frequency while moving, rad/s")
-    hold_bandwidth_rad_s: float = Field(0.1, gt=0, description="depth loop natural frequency while holding, rad/s")
-    damping: float = Field(0.9, gt=0, description="depth loop damping ratio")
+    track_bandwidth_rad_s: float = Field(0.2, gt=0, le=10, description="depth loop natural frequency while moving, rad/s")
+    hold_bandwidth_rad_s: float = Field(0.1, gt=0, le=10, description="depth loop natural frequency while holding, rad/s")
+    damping: float = Field(0.9, gt=0, le=10, description="depth loop damping ratio")
     inner_kp_v_per_mm: float = Field(15.44, gt=0, description="piston loop gain, V/mm (Table 1's C_x)")
     hold_smoothing_s: float = Field(2.0, ge=0, description="while holding, the piston command is low-passed with this time constant, s")
 
@@ -96,17 +96,17 @@ class CalibrateParams(Params):
     """`profiler calibrate` (profiler.calibration): where it holds, when its neutral-position
     estimate has converged, when it gives up."""
 
-    depth_m: float = Field(2.0, gt=0, description="depth to calibrate at when no --depth is given, m (mid-water in the 5 m test pool, §2)")
+    depth_m: float = Field(2.0, gt=0, le=11000, description="depth to calibrate at when no --depth is given, m (mid-water in the 5 m test pool, §2)")
     target_uncertainty_mm: float = Field(
         0.05, gt=0, description="converged once the estimate's standard uncertainty is at most this, mm (half of DESIGN §6's 0.1 mm: the truth within about 2 sigma)")
     min_window_s: float = Field(20.0, gt=0, description="the estimate uses at least this much of the hold, s")
     window_step_s: float = Field(5.0, gt=0, description="the windows tried start this far apart from the hold's start, s")
     evaluate_every_s: float = Field(1.0, gt=0, description="the estimate is recomputed this often while holding, s")
-    hold_timeout_s: float = Field(300.0, gt=0, description="no convergence after this long holding a depth: exit 4, s (DESIGN §6 expects 120 s)")
-    dive_timeout_s: float = Field(300.0, gt=0, description="the dive to each depth aborts after this long, s")
-    surface_timeout_s: float = Field(300.0, gt=0, description="timeout of the final surface segment, s")
-    hold_tolerance_m: float = Field(0.1, gt=0, description="the float holds the depth while its estimated depth is this close to the target, m (the ±5 % band at 2 m)")
-    hold_lost_s: float = Field(10.0, gt=0, description="further off than hold_tolerance_m for this long: it cannot hold, exit 4, s")
+    hold_timeout_s: float = Field(300.0, gt=0, le=86400, description="no convergence after this long holding a depth: exit 4, s (DESIGN §6 expects 120 s)")
+    dive_timeout_s: float = Field(300.0, gt=0, le=86400, description="the dive to each depth aborts after this long, s")
+    surface_timeout_s: float = Field(300.0, gt=0, le=7200, description="timeout of the final surface segment, s")
+    hold_tolerance_m: float = Field(0.1, gt=0, le=10, description="the float holds the depth while its estimated depth is this close to the target, m (the ±5 % band at 2 m)")
+    hold_lost_s: float = Field(10.0, gt=0, le=3600, description="further off than hold_tolerance_m for this long: it cannot hold, exit 4, s")
     body_model_uncertainty: float = Field(
         0.3, ge=0, description="relative uncertainty of the believed body model's inertia tau_b / K_b (eq. 10; DESIGN §6's ±30 % model error)")
     hover_damping_fraction: float = Field(
@@ -116,17 +116,17 @@ class CalibrateParams(Params):
 class Safety(Params):
     """Thresholds of the safety supervisor (profiler.supervisor); README "Faults"."""
 
-    frozen_after_s: float = Field(0.5, gt=0, description="a noisy reading unchanged this long is frozen, s (2 mm noise on a 2 mm step: 25 equal samples happen about once in 1e10)")
-    depth_range_margin_m: float = Field(1.0, gt=0, description="a depth reading above the surface by more than this is out of range, m")
-    piston_range_margin_mm: float = Field(3.0, gt=0, description="a piston reading this far outside the travel is out of range, mm")
-    stall_window_s: float = Field(1.0, gt=0, description="command-versus-motion check window, s")
+    frozen_after_s: float = Field(0.5, gt=0, le=60, description="a noisy reading unchanged this long is frozen, s (2 mm noise on a 2 mm step: 25 equal samples happen about once in 1e10)")
+    depth_range_margin_m: float = Field(1.0, gt=0, le=100, description="a depth reading above the surface by more than this is out of range, m")
+    piston_range_margin_mm: float = Field(3.0, gt=0, le=50, description="a piston reading this far outside the travel is out of range, mm")
+    stall_window_s: float = Field(1.0, gt=0, le=60, description="command-versus-motion check window, s")
     stall_min_move_mm: float = Field(2.0, gt=0, description="checked only when the actuator model moved the piston at least this much in the window, mm")
     stall_fraction: float = Field(0.2, gt=0, lt=1, description="a piston that moved less than this share of what was asked is stalled")
-    neutral_window_s: float = Field(60.0, gt=0, description="the neutral estimate's rate is measured over this, s (while holding)")
+    neutral_window_s: float = Field(60.0, gt=0, le=3600, description="the neutral estimate's rate is measured over this, s (while holding)")
     max_neutral_rate_mm_per_min: float = Field(2.0, gt=0, description="abort when the neutral estimate moves faster while holding, mm/min (DESIGN §4's leak example: 0.5 mm/min)")
     neutral_margin_mm: float = Field(1.0, ge=0, description="abort and drop the weight when the neutral position is this close to the high stop, mm")
-    not_rising_after_s: float = Field(30.0, gt=0, description="after an abort, drop the weight if the float is not rising by then, s")
-    rising_speed_m_s: float = Field(0.01, gt=0, description="... rising means faster upward than this, m/s")
+    not_rising_after_s: float = Field(30.0, gt=0, le=600, description="after an abort, drop the weight if the float is not rising by then, s")
+    rising_speed_m_s: float = Field(0.01, gt=0, le=1, description="... rising means faster upward than this, m/s")
 
 
 class FloatConfig(Params):
@@ -145,12 +145,12 @@ class FloatConfig(Params):
     paper: PaperGains = PaperGains()
     limits: Limits = Limits()
     settle: Settle = Settle()
-    surface_threshold_m: float = Field(0.2, gt=0, description="at the surface when shallower, m (DESIGN §4)")
-    surface_duration_s: float = Field(10.0, ge=0, description="... for this long, s (DESIGN §4)")
+    surface_threshold_m: float = Field(0.2, gt=0, le=10, description="at the surface when shallower, m (DESIGN §4)")
+    surface_duration_s: float = Field(10.0, ge=0, le=600, description="... for this long, s (DESIGN §4)")
     water_density_kg_m3: float = Field(997.0, gt=900, lt=1100, description="turns pressure into depth, kg/m³ (997: fresh water, the pool; about 1025 at sea)")
-    dive_timeout_s: float = Field(600.0, gt=0, description="timeout of a dive that gives none, s")
-    surface_timeout_s: float = Field(600.0, gt=0, description="timeout of a surface segment that gives none, s")
-    link_timeout_s: float = Field(0.2, gt=0, description="abort after no depth reading for this long, s (DESIGN §5: a few ticks)")
+    dive_timeout_s: float = Field(600.0, gt=0, le=86400, description="timeout of a dive that gives none, s")
+    surface_timeout_s: float = Field(600.0, gt=0, le=7200, description="timeout of a surface segment that gives none, s")
+    link_timeout_s: float = Field(0.2, gt=0, le=10, description="abort after no depth reading for this long, s (DESIGN §5: a few ticks)")
     calibration: str | None = Field(None, description="calibration file, relative to this file")
     calibrate: CalibrateParams = Field(CalibrateParams(), description="profiler calibrate's settings (profiler.calibration)")
     serial: SerialParams = Field(SerialParams(), description="the serial link and the I/O board's calibration (profiler run --hal serial)")

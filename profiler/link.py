@@ -28,7 +28,7 @@ _LOGGED_STATUS = int(Status.CONFIGURED | Status.FAILSAFE | Status.PRESSURE_FAULT
 class LinkLimits(Params):
     """Float configuration key `link:`."""
 
-    window_s: float = Field(1.0, gt=0, description="the window the fractions are counted over, s")
+    window_s: float = Field(1.0, gt=0, le=60, description="the window the fractions are counted over, s")
     max_bad_fraction: float = Field(
         0.5, gt=0, le=1, description="abort when more of the telemetry frames in the window were bad or lost")
     max_rejected_fraction: float = Field(

@@ -44,7 +44,7 @@ class WaterParams(Params):
     """The water column."""
 
     bottom_m: float = Field(
-        5.0, gt=0, description="depth of the bottom, m (§2: 5 m test pool); the float rests on it")
+        5.0, gt=0, le=11000, description="depth of the bottom, m (§2: 5 m test pool); the float rests on it")
 
 
 class InitialParams(Params):

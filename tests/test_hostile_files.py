@@ -120,3 +120,85 @@ def test_every_file_kind_refuses_the_bomb_with_exit_2(tmp_path, capsys, kind):
     err = capsys.readouterr().err
     assert str(bomb) in err and "alias" in err and "Traceback" not in err
     assert not (tmp_path / "l.mcap").exists()
+
+
+# -- numbers the validators must bound ---------------------------------------------------------
+
+MISSION = "name: x\nsegments:\n  - dive: {depth_m: 2.0, timeout_s: 300}\n  - surface: {timeout_s: 300}\n"
+
+
+@pytest.mark.parametrize("config, key", [
+    ("actuator: {time_constant_s: 1.0e-6}", "actuator.time_constant_s"),
+    ("sensors: {rate_hz: 1.0e-6}", "sensors.rate_hz"),
+    ("body: {gain_m_per_s_per_mm: 1.0e-300}", "body.gain_m_per_s_per_mm"),
+    ("tracking: {plan_step_s: 1.0e6}", "tracking.plan_step_s"),
+    ("body: {time_constant_s: 1.0e6}", "body.time_constant_s"),
+    ("link_timeout_s: 1.0e300", "link_timeout_s"),
+    ("safety: {not_rising_after_s: 1.0e300}", "safety.not_rising_after_s"),
+    ("surface_timeout_s: 1.0e300", "surface_timeout_s"),
+    ("safety: {not_rising_after_s: 1.0e5}", "safety.not_rising_after_s"),
+    ("link_timeout_s: 3600.0", "link_timeout_s"),
+    ("serial: {link_lost_s: 1.0e300}", "serial.link_lost_s"),
+])
+def test_numbers_that_crash_hang_or_disable_safety_are_refused(tmp_path, capsys, config, key):
+    m, f = tmp_path / "m.yaml", tmp_path / "f.yaml"
+    m.write_text(MISSION)
+    f.write_text(config + "\n")
+    assert main(["validate", str(m), "--config", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}:1:" in err and key in err, err
+
+
+@pytest.mark.parametrize("plant, key", [
+    ("actuator: {time_constant_s: 1.0e-6}", "actuator.time_constant_s"),
+    ("sensors: {rate_hz: 1.0e-6}", "sensors.rate_hz"),
+    ("body: {gain_m_per_s_per_mm: 1.0e-300}", "body.gain_m_per_s_per_mm"),
+    ("water: {bottom_m: 1.0e300}", "water.bottom_m"),
+    ("faults: [{kind: depth_spike, at_s: 1.0e300, magnitude_m: 1.0}]", "at_s"),
+])
+def test_plant_numbers_are_bounded(tmp_path, capsys, plant, key):
+    m, p = tmp_path / "m.yaml", tmp_path / "p.yaml"
+    m.write_text(MISSION)
+    p.write_text(plant + "\n")
+    assert main(["simulate", str(m), "--plant", str(p), "--log", str(tmp_path / "l.mcap")]) == 2
+    err = capsys.readouterr().err
+    assert f"{p}:1:" in err and key in err, err
+
+
+def _numeric_leaves(model, prefix=()):
+    from typing import get_args
+    from pydantic import BaseModel
+    for name, f in model.model_fields.items():
+        ann = f.annotation
+        kinds = get_args(ann) or (ann,)
+        sub = [k for k in kinds if isinstance(k, type) and issubclass(k, BaseModel)]
+        if sub:
+            yield from _numeric_leaves(sub[0], prefix + (name,))
+        elif float in kinds or (int in kinds and bool not in kinds):
+            yield prefix + (name,), int if float not in kinds else float
+
+
+def _nest(path, value):
+    out = value
+    for p in reversed(path):
+        out = {p: out}
+    return out
+
+
+def test_every_numeric_key_of_every_file_kind_is_bounded():
+    from pydantic import ValidationError
+    from profiler.calibration import CalibrationFile
+    from profiler.config import FloatConfig
+    from sim.plant import PlantConfig
+    for model in (FloatConfig, PlantConfig):
+        leaves = list(_numeric_leaves(model))
+        assert len(leaves) > 20
+        for path, kind in leaves:
+            for value in ((10**15, -(10**15)) if kind is int else (1e300, -1e300, 1e-300)):
+                with pytest.raises(ValidationError):
+                    model.model_validate(_nest(path, value))
+    base = {"depth_m": 2.0, "neutral_piston_mm": 1.0, "neutral_drift_mm_per_m": 0.0, "uncertainty_mm": 0.05}
+    for key in base:
+        for value in (1e300, -1e300):
+            with pytest.raises(ValidationError):
+                CalibrationFile.model_validate(base | {key: value})

@@ -129,7 +129,7 @@ def test_config_errors_have_places_too(tmp_path, capsys):
     good.write_text(GOOD)
     assert main(["validate", str(good), "--config", str(cfg)]) == 2
     assert capsys.readouterr().err == (f"{cfg}:2:3: actuator.gain_mm_per_s_per_v: input should be "
-                                       "greater than 0 (got 0)\n")
+                                       "greater than or equal to 0.001 (got 0)\n")
 
 
 def test_example_missions_are_valid():

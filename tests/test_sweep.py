@@ -128,7 +128,7 @@ def test_a_spec_whose_draws_are_impossible_names_the_runs_and_the_key():
     found = problems("model: identified\n"
                      "body.time_constant_s: {normal: {mean: 1.0, std: 2.0}}\n", runs=50)
     assert re.match(r"spec\.yaml:2:1: run \d+ draws an invalid plant: body\.time_constant_s: "
-                    r"input should be greater than 0 \(got -", found[0]), found
+                    r"input should be greater than or equal to 0\.5 \(got -", found[0]), found
     assert re.match(r"spec\.yaml: \d+ of 50 runs draw an invalid plant: narrow the distributions", found[-1])
 
 
