@@ -50,7 +50,7 @@ PHASES = {"diving": ("dive", 10.0), "holding": ("hold", 30.0), "surfacing": ("su
 FAULTS: dict[str, dict[str, Any]] = {
     "depth_dropout": {"duration_s": 30.0},
     "depth_frozen": {},                               # for good
-    "depth_spike": {"magnitude_m": -5.0},             # one reading above the surface
+    "depth_spike": {"magnitude_m": -15.0},            # one reading above the surface (at 10 m)
     "depth_drift": {"rate_m_per_s": 0.01},
     "piston_frozen": {},
     "piston_stall": {},                               # for good
