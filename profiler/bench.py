@@ -194,17 +194,22 @@ class TransmitterCalibration:
 
 
 def _drive_to_stop(hal: Hal, voltage_v: float, timeout_s: float, params: BenchParams) -> float:
-    """Drive until the reading stops changing (an end stop); the median reading there."""
-    window = max(5, round(0.5 / hal.sample_period_s))
-    history: list[float] = []
+    """Drive until the reading stops changing (an end stop); the median reading there. Judged
+    on the samples' own times, so that missing samples do not shorten the window."""
+    half_s = 0.5
+    history: list[tuple[float, float]] = []
     for s in _samples_until(hal, voltage_v, timeout_s):
-        if s.piston_mm is not None:
-            history.append(s.piston_mm)
-        if len(history) >= 2 * window:
-            a = statistics.median(history[-2 * window:-window])
-            b = statistics.median(history[-window:])
-            if abs(b - a) < params.stop_still_mm:
-                break
+        if s.piston_mm is None:
+            continue
+        history.append((s.t_s, s.piston_mm))
+        t = s.t_s
+        if t - history[0][0] < 2 * half_s:
+            continue
+        recent = [x for ts, x in history if ts > t - half_s]
+        before = [x for ts, x in history if t - 2 * half_s < ts <= t - half_s]
+        if len(recent) >= 5 and len(before) >= 5 and \
+                abs(statistics.median(recent) - statistics.median(before)) < params.stop_still_mm:
+            break
     position = _position(hal, params.settle_s)
     if position is None:
         raise BenchError("piston calibration", "no piston reading at the end stop")

@@ -54,7 +54,7 @@ def test_bench_calibrates_the_transmitter_into_the_configuration(tmp_path, capsy
     cfg = tmp_path / "f.yaml"
     cfg.write_text(FLOAT.replace("}", "}  # the link") + "limits: {max_depth_m: 4.5}\n")
     cfg.chmod(0o644)
-    with board(tmp_path, speed=20.0, piston_zero_counts=540.0, piston_counts_per_mm=15.0) as dev:
+    with board(tmp_path, speed=5.0, piston_zero_counts=540.0, piston_counts_per_mm=15.0) as dev:
         code, out, err = cli(capsys, "bench", "--port", dev.port, "--config", cfg, "--calibrate-piston")
     assert dev.error is None, dev.error
     assert code == 0, out + err
@@ -64,7 +64,7 @@ def test_bench_calibrates_the_transmitter_into_the_configuration(tmp_path, capsy
     assert text.startswith("# my float\n") and "limits: {max_depth_m: 4.5}" in text
     assert config.serial.link_lost_s == 1.5 and (cfg.stat().st_mode & 0o777) == 0o644
     # a second time the keys are there: replaced on their lines
-    with board(tmp_path, speed=20.0, piston_zero_counts=540.0, piston_counts_per_mm=15.0) as dev:
+    with board(tmp_path, speed=5.0, piston_zero_counts=540.0, piston_counts_per_mm=15.0) as dev:
         assert cli(capsys, "bench", "--port", dev.port, "--config", cfg, "--calibrate-piston", "--no-jog")[0] == 0
     again, text2 = load_config(cfg)
     assert again.serial.piston_counts_per_mm == pytest.approx(15.0, rel=0.02)
