@@ -302,7 +302,7 @@ class Brain:
         if drop:
             self._dropped = True
             events += (Event(t_s, "drop_weight", state, state,
-                             "drop weight released: the piston cannot bring the float up", segment),)
+                             supervisor.drop_reason, segment),)
         return make_record(Tick, (t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
                            target_depth, ref, integrator, state, segment,
                            p, integrator, d, saturated, events, drop))

@@ -14,7 +14,7 @@ spec.loader.exec_module(matrix)
 # kind -> (aborts?, detected within s (None: not claimed)) as the README documents.
 EXPECTED = {
     "depth_dropout": (True, 0.3),
-    "depth_frozen": (True, 0.6),
+    "depth_frozen": (True, 2.5),      # judged against how often the readings change (profiler.supervisor.FrozenReading)
     "depth_spike": (False, 0.02),
     "depth_drift": (True, None),        # undetectable while holding; the surface times out
     "piston_frozen": (True, 0.6),
@@ -43,7 +43,9 @@ def test_fault(tmp_path, kind, params, scenario):
     assert r["surfaced"], r
     assert r["log_complete"] and r["check_log_ok"] in (None, "ok", "ok (null readings)"), r
     if kind in ("depth_spike", "piston_noise_burst", "density_layer", "depth_dropout", "link_silence",
-                "sample_corrupt", "depth_frozen", "piston_frozen"):
+                "sample_corrupt", "piston_frozen"):
         assert not r["drop_weight"], r  # the piston can still bring it up: keep the weight
+    # A frozen depth reading cannot confirm a surfacing: the weight goes at the ascent time-out
+    # (safety.ascent_timeout_s), not before.
     if kind == "piston_stall":
         assert r["drop_weight"], r      # stuck below neutral: only the weight brings it up
