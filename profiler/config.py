@@ -125,8 +125,10 @@ class Safety(Params):
     neutral_window_s: float = Field(60.0, gt=0, le=3600, description="the neutral estimate's rate is measured over this, s (while holding)")
     max_neutral_rate_mm_per_min: float = Field(2.0, gt=0, description="abort when the neutral estimate moves faster while holding, mm/min (DESIGN §4's leak example: 0.5 mm/min)")
     neutral_margin_mm: float = Field(1.0, ge=0, description="abort and drop the weight when the neutral position is this close to the high stop, mm")
-    not_rising_after_s: float = Field(30.0, gt=0, le=600, description="after an abort, drop the weight if the float is not rising by then, s")
+    not_rising_after_s: float = Field(30.0, gt=0, le=600, description="at full buoyancy (surfacing, or after an abort), drop the weight if the depth readings do not show the float rising by then, s")
     rising_speed_m_s: float = Field(0.01, gt=0, le=1, description="... rising means faster upward than this, m/s")
+    rising_window_s: float = Field(10.0, gt=0, le=600, description="... over this window of depth readings (the change of their median between its halves), s")
+    ascent_timeout_s: float = Field(300.0, gt=0, le=86400, description="at full buoyancy, drop the weight when no surfacing can be confirmed by then (readings missing or frozen), s; at most 0.8 surface_timeout_s, so that it goes before the run gives up")
 
 
 class FloatConfig(Params):
