@@ -10,7 +10,8 @@ from profiler.cli import main
 from profiler.log import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSIONS = sorted((ROOT / "missions").glob("*.yaml"))
+# the two experiment missions fly to completion in tests/test_identify.py (default_logs)
+MISSIONS = sorted(p for p in (ROOT / "missions").glob("*.yaml") if not p.stem.startswith("experiment-"))
 FLOATS = sorted((ROOT / "floats").glob("*.yaml"))
 PLANTS = sorted((ROOT / "plants").glob("*.yaml"))
 CAL = "depth_m: 2.0\nneutral_piston_mm: {x}\nuncertainty_mm: 0.05\n"
