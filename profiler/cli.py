@@ -436,9 +436,9 @@ def _run(args: argparse.Namespace) -> int:
     from profiler import cli_preflight, preflight
 
     kind = _hal_kind(args)
+    setup = _setup(args, simulated_plant=kind == "sim")
     if kind == "serial":
         cli_preflight.require_confirmation(args)
-    setup = _setup(args, simulated_plant=kind == "sim")
     mission, brain, config, log_path = setup.mission, setup.brain, setup.config, setup.log_path
     if not args.quiet:
         cli_preflight.show(preflight.describe(setup.flight, config), sys.stdout)
