@@ -30,23 +30,10 @@ from multiprocessing.connection import Connection
 from types import TracebackType
 from typing import Any
 
-from hal.errors import ProfilerError
-from profiler.log import RunLog
+from profiler.log import LogError, RunLog
 from profiler.metrics import MetricsRecorder, SegmentReport
 
 __all__ = ["BackgroundLog", "LogError", "open_log"]
-
-
-class LogError(ProfilerError):
-    """The background log writer failed; `path` is the log, `cause` what went wrong there."""
-
-    def __init__(self, path: str, cause: str):
-        self.path = path
-        self.cause = cause
-        super().__init__(f"{path}: the log writer failed: {cause}")
-
-    def __reduce__(self) -> tuple:  # it crosses from the writer's process to the loop's
-        return (LogError, (self.path, self.cause))
 
 
 # Calls the child makes on its RunLog, by the numbers the loop sends. _TICKS carries
@@ -166,6 +153,15 @@ class BackgroundLog:
             raise reply
         return reply
 
+    def abandon(self) -> None:
+        """Give up a log that cannot be written (the child failed): wait for the child,
+        raise nothing. Idempotent."""
+        if not self._closed:
+            try:
+                self._release()
+            except OSError:
+                pass
+
     def close(self) -> None:
         """Hand over what is left, let the child write the summary, wait for it (idempotent)."""
         if self._closed:
@@ -264,11 +260,8 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
                     conn.send(None)
                     return
     except BaseException as e:  # noqa: BLE001 - every failure goes back to the loop
-        try:
-            log.close()
-        except BaseException:  # noqa: BLE001 - the first failure is the one to report
-            pass
-        error = LogError(str(log.path), f"{type(e).__name__}: {e}")
+        log.abandon()
+        error = e if isinstance(e, LogError) else LogError(str(log.path), f"{type(e).__name__}: {e}")
         try:
             pickle.dumps(error)
             conn.send(error)

@@ -20,6 +20,25 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator, TextIO
 
+# SIGINT and SIGTERM are handled from the first instant, before the slow imports and the
+# files: a signal then ends the process with a message (main() reports it), never silently
+# (SIGTERM's default) and never with a log writer left behind. Runs install their own
+# handler (_stop_on_signals) and put this one back.
+_signals_before_main: list[str] = []
+_main_started = [False]
+
+
+def _early_signal(signum: int, _frame: object) -> None:
+    name = signal.Signals(signum).name
+    if not _main_started[0]:
+        _signals_before_main.append(name)
+        return
+    raise KeyboardInterrupt(f"stopped by {name}")
+
+
+for _signum in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_signum, _early_signal)
+
 # The float's matrices are a few states wide: a BLAS thread pool buys nothing and its idle
 # threads spin against the tick loop and the log writer for this machine's cores (issue 9:
 # one OpenBLAS thread made `profiler simulate` about 10 % slower on 2 cores). Before numpy
@@ -153,6 +172,10 @@ def print_summary(outcome, out: TextIO) -> None:
               f"{_fmt(s.rms_error_m * 1000 if s.target_m is not None else None, '.1f', ' mm'):>8} "
               f"{_fmt(s.travel_mm_per_min, '.1f', ' mm/min'):>10} "
               f"{_fmt(s.final_integrator_mm, '+.2f', ' mm'):>8}", file=out)
+    log_error = getattr(outcome, "log_error", None)
+    if log_error:
+        print(f"log: could not be written ({log_error}); the run went on without it, the file "
+              "holds what was written before", file=out)
 
 
 def build_brain(mission: Mission, config: FloatConfig,
@@ -253,10 +276,9 @@ def _setup(args: argparse.Namespace, *, simulated_plant: bool) -> _Setup:
     _check_seed(args)
     flight = cli_preflight.plan(args, config, config_text, calibration, mission, plant)
     log_path = Path(args.log) if args.log else _default_log_path(mission)
-    try:
-        log_path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(Problem(f"cannot create the log's folder: {e}", str(log_path))) from None
+    from profiler.log import check_log_path
+
+    check_log_path(log_path)  # before anything moves
     brain = build_brain(mission, config, calibration.file if calibration else None)
     return _Setup(config, config_text, mission, plant, plant_text, log_path, brain, calibration, flight)
 
@@ -684,6 +706,9 @@ def _replay(args: argparse.Namespace) -> int:
     out = Path(args.log) if args.log else Path(args.source).with_suffix(".replay.mcap")
     if out.resolve() == Path(args.source).resolve():
         raise InputError(Problem("the replay's log would overwrite the log it replays", str(out)))
+    from profiler.log import check_log_path
+
+    check_log_path(out)
     calibration = _embedded_calibration(contents)
     brain = build_brain(mission, config, calibration.file if calibration else None)
     original = contents.metadata.get("run", {})
@@ -863,7 +888,9 @@ def _calibrate(args: argparse.Namespace) -> int:
     plant, plant_text = _load_plant(args.plant) if kind == "sim" else (None, "")
     cli_preflight.plan(args, config, config_text, start, mission, plant)
     log_path = Path(args.log) if args.log else _default_log_path(mission)
-    _writable(log_path, "log")
+    from profiler.log import check_log_path
+
+    check_log_path(log_path)
     brain = build_brain(mission, config, start.file if start else None)
     setup = _Setup(config, config_text, mission, plant, plant_text, log_path, brain, start)
     if kind == "sim":
@@ -1235,8 +1262,16 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:  # e.g. reset by an embedding program
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, _early_signal)
+    _main_started[0] = True
+    if _signals_before_main:
+        print(f"profiler: stopped by {_signals_before_main[0]} before anything started", file=sys.stderr)
+        _signals_before_main.clear()
+        return EXIT_ABORTED
     try:
+        args = _parser().parse_args(argv)
         if args.command == "simulate":
             return _simulate(args)
         if args.command == "validate":
@@ -1256,14 +1291,19 @@ def main(argv: list[str] | None = None) -> int:
         if args.command in COMMANDS:
             return COMMANDS[args.command](args)
         raise AssertionError(args.command)
+    except SystemExit:
+        raise
     except InputError as e:
         _report_problems(e, sys.stderr)
         return EXIT_INPUT
     except ProfilerError as e:
         print(f"profiler: {e}", file=sys.stderr)
-        return EXIT_INTERNAL
-    except KeyboardInterrupt:
-        print("profiler: interrupted", file=sys.stderr)
+        from profiler.log import LogError
+
+        # a log that could not be completed once the run had ended or stopped: not a bug
+        return EXIT_ABORTED if isinstance(e, LogError) else EXIT_INTERNAL
+    except KeyboardInterrupt as e:
+        print(f"profiler: interrupted{f' ({e})' if str(e) else ''}", file=sys.stderr)
         return EXIT_ABORTED
     except BrokenPipeError:
         # whoever read our output stopped (`profiler report LOG | head`): not a bug of ours

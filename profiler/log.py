@@ -17,6 +17,9 @@ comes from the wall clock, so equal runs give byte-identical files. On the float
 UTC nanoseconds at the write: the UTC time at open plus the monotonic clock since, so that an
 NTP step of the system clock mid-run cannot make log_time go backwards.
 
+A write that fails (a full disk, a file-size limit) raises LogError; the caller decides
+what a lost log means (profiler.runner: abort and surface) and `abandon()`s the log.
+
 Crash safety: the file is chunked (zstd) and every chunk is handed to the OS once
 `flush_period_s` of log time has passed since the last flush, and at every event, attachment
 and metadata record, so a SIGKILL loses at most about `flush_period_s` of log.
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import struct
 import time
 import zlib
@@ -60,10 +64,10 @@ from mcap.records import (
 )
 from mcap.stream_reader import StreamReader
 
-from hal.errors import InputError, Problem
+from hal.errors import InputError, Problem, ProfilerError
 
 __all__ = ["FLOAT_LINK", "FLOAT_STATE", "FLOAT_TIMING", "MISSION_EVENT", "SIM_TRUTH", "LogContents",
-           "RunLog", "read_log"]
+           "LogError", "RunLog", "check_log_path", "read_log"]
 
 FLOAT_STATE = "/float/state"
 SIM_TRUTH = "/sim/truth"
@@ -213,6 +217,48 @@ _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI").pack  # opcode, length, channel, en
 _ZSTD_CHUNK_HEAD = struct.Struct("<BQQQQII4sQ").pack
 
 
+class LogError(ProfilerError):
+    """The log cannot be written; `path` is the log, `cause` what went wrong there."""
+
+    def __init__(self, path: str, cause: str):
+        self.path = path
+        self.cause = cause
+        super().__init__(f"{path}: the log writer failed: {cause}")
+
+    def __reduce__(self) -> tuple:  # it may cross from a writer process to the loop's
+        return (LogError, (self.path, self.cause))
+
+
+def _os_cause(e: OSError) -> str:
+    return f"OSError: [Errno {e.errno}] {e.strerror}" if e.errno else f"OSError: {e}"
+
+
+def check_log_path(path: str | os.PathLike[str], create_folder: bool = True) -> None:
+    """InputError unless a log can be written at `path`: its folder is created (or must
+    exist); a directory, a device (/dev/full), a FIFO or a socket is refused, as is a file or
+    folder that cannot be written. Called before anything moves."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        st = None
+    except OSError as e:
+        raise InputError(Problem(f"cannot use the log: {e.strerror or e}", str(path))) from None
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise InputError(Problem("the log is a directory", str(path)))
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise InputError(Problem("the log must be a regular file (this is a device, a FIFO or a "
+                                 "socket)", str(path)))
+    if not create_folder and not path.parent.is_dir():
+        raise InputError(Problem("cannot write the log: no such folder", str(path)))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(Problem(f"cannot create the log's folder: {e.strerror or e}", str(path))) from None
+    if not os.access(path.parent, os.W_OK) or (st is not None and not os.access(path, os.W_OK)):
+        raise InputError(Problem("cannot write the log (permission denied)", str(path)))
+
+
 class _McapFile:
     """A minimal chunked MCAP writer (https://mcap.dev/spec) tuned for the per-message path.
 
@@ -224,8 +270,9 @@ class _McapFile:
     them, so a stream reader of a cut file always has them.
     """
 
-    def __init__(self, file: IO[bytes], profile: str):
+    def __init__(self, file: IO[bytes], profile: str, name: str = ""):
         self._file = file
+        self._name = name
         self._offset = 0  # bytes handed to `file` so far
         self._builder = RecordBuilder()
         self._zstd = zstandard.ZstdCompressor(level=_ZSTD_LEVEL)  # reused: saves ~15 µs/chunk
@@ -284,7 +331,10 @@ class _McapFile:
     def flush(self) -> None:
         """Close the open chunk and hand everything to the OS."""
         self._finish_chunk()
-        self._file.flush()
+        try:
+            self._file.flush()
+        except OSError as e:
+            raise LogError(self._name, _os_cause(e)) from None
 
     def finish(self) -> None:
         """Close the data section, write the summary and footer (the file stays open)."""
@@ -372,7 +422,10 @@ class _McapFile:
         return len(data)
 
     def _write(self, data: bytes) -> None:
-        self._file.write(data)
+        try:
+            self._file.write(data)
+        except OSError as e:
+            raise LogError(self._name, _os_cause(e)) from None
         self._offset += len(data)
 
 
@@ -411,6 +464,7 @@ class RunLog:
                                   "The serial link's counters (hal.types.LinkStatus).",
                                   _LINK_FIELDS, float_digits)
         self._closed = False
+        check_log_path(self.path, create_folder=False)
         try:
             # Buffered: a flush hands the buffer to the OS, where it survives SIGKILL, and no
             # syscall is made per record in between.
@@ -419,7 +473,7 @@ class RunLog:
             raise InputError(Problem(f"cannot write the log: {e.strerror or e}",
                                      str(self.path))) from None
         try:
-            self._writer = _McapFile(self._file, profile)
+            self._writer = _McapFile(self._file, profile, str(self.path))
             self._register(self._state_topic)
             self._register(self._event_topic)
             if simulated:
@@ -429,8 +483,11 @@ class RunLog:
                         "utc: log_time = UTC ns at open + monotonic ns since",
                 "format": "1"})
             self._writer.flush()
+        except LogError as e:
+            self._close_quietly()
+            raise InputError(Problem(f"cannot write the log: {e.cause}", str(self.path))) from None
         except BaseException:
-            self._file.close()
+            self._close_quietly()
             raise
         self._add = self._writer.add_message
         self._utc_minus_monotonic_ns = 0 if simulated else _wall_ns() - _monotonic_ns()
@@ -451,17 +508,37 @@ class RunLog:
         self._add = _closed_add
         try:
             self._writer.finish()
-        finally:
+        except BaseException:
+            self._close_quietly()
+            raise
+        try:
             self._file.close()
+        except OSError as e:
+            raise LogError(str(self.path), _os_cause(e)) from None
+
+    def abandon(self) -> None:
+        """Give up a log that cannot be written: close it without the summary, raising
+        nothing (what reached the disk reads as a truncated log). Idempotent."""
+        self._closed = True
+        self._add = _closed_add
+        self._close_quietly()
+
+    def _close_quietly(self) -> None:
+        try:
+            self._file.close()
+        except OSError:  # the buffer could not be written either: it is lost
+            pass
 
     def hand_over(self) -> None:
         """Give the file up to another process that now writes it (profiler.background_log):
         hand everything to the OS, then close this process's handle without writing the
         summary. The log is closed here."""
-        self._writer.flush()
-        self._closed = True
-        self._add = _closed_add
-        self._file.close()
+        try:
+            self._writer.flush()
+        finally:
+            self._closed = True
+            self._add = _closed_add
+            self._close_quietly()
 
     def hand_to_os(self) -> None:
         """Hand everything written so far to the OS and close, without the summary: the file

@@ -2,7 +2,9 @@
 
 `fly` owns no resources: the caller opens the HAL and the log as context managers, so both
 are released on every path. On any exception inside the loop the HAL's failsafe is
-commanded before the exception goes on.
+commanded before the exception goes on. A log that cannot be written (LogError, or an
+OSError from a writer of another kind) is not such an exception: the run goes on without
+it, the mission is aborted to the surface under full supervision, and the Outcome says why.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ from hal.types import Hal
 from profiler.brain import TICK_STATE_FIELDS, Brain, Tick
 from profiler.executive import State
 from profiler.link import LinkMonitor
+from profiler.log import LogError
 from profiler.metrics import MetricsRecorder, MissionMetrics, SegmentReport
 from profiler.timing import TickTimer
 
@@ -27,6 +30,16 @@ class StateLog(Protocol):
               neutral_piston_mm: float) -> None: ...
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
               segment: int | None) -> None: ...
+
+
+class _NoLog:
+    """Where the calls go once the log could not be written."""
+
+    def state(self, *_: Any) -> None: ...
+    def truth(self, *_: Any) -> None: ...
+    def event(self, *_: Any) -> None: ...
+    def timing(self, *_: Any) -> None: ...
+    def link(self, *_: Any) -> None: ...
 
 
 class _Recorded:
@@ -86,6 +99,7 @@ class Outcome:
     duration_s: float
     ticks: int
     segments: list[SegmentReport]
+    log_error: str | None = None  # why the log stopped being written, when it did
 
     @property
     def completed(self) -> bool:
@@ -105,8 +119,12 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
     """
     link_monitor: LinkMonitor | None = None
     # The metrics read the same calls the log gets, as a report reads the log.
-    log = _recording(log, MetricsRecorder(MissionMetrics(
-        brain.config.settle.band_fraction, [(s.kind, s.describe()) for s in brain.mission.segments])))
+    def recorder() -> MetricsRecorder:
+        return MetricsRecorder(MissionMetrics(
+            brain.config.settle.band_fraction, [(s.kind, s.describe()) for s in brain.mission.segments]))
+    given = log
+    log = _recording(log, recorder())
+    log_error: str | None = None
     t0: float | None = None
     ticks = 0
     last_event_reason = ""
@@ -137,23 +155,41 @@ def fly(hal: Hal, brain: Brain, log: StateLog, *,
             if tick.drop_weight:
                 hal.drop_weight()
             ticks += 1
+            tt = None
             if timer is not None:
                 tt = timer.commanded(getattr(hal, "received_s", None), sample.missing)
-                log.timing(tick.t_s, tt.period_s, tt.jitter_s, tt.compute_s, tt.latency_s,
-                           tt.missed, sample.missing)
-            if link is not None and link_monitor is not None and link_monitor.should_log(tick.t_s, link):
-                log.link(tick.t_s, link)
-            # A Tick opens with /float/state's fields in its order (TICK_STATE_FIELDS), a
-            # Truth with /sim/truth's, an Event is /mission/event's: no field by field copy.
-            truth = hal.truth()
-            log.ticks((tick[:TICK_STATE_FIELDS], None if truth is None else (tick.t_s,) + truth[1:]))
+            try:
+                if tt is not None:
+                    log.timing(tick.t_s, tt.period_s, tt.jitter_s, tt.compute_s, tt.latency_s,
+                               tt.missed, sample.missing)
+                if link is not None and link_monitor is not None and link_monitor.should_log(tick.t_s, link):
+                    log.link(tick.t_s, link)
+                # A Tick opens with /float/state's fields in its order (TICK_STATE_FIELDS), a
+                # Truth with /sim/truth's, an Event is /mission/event's: no field by field copy.
+                truth = hal.truth()
+                log.ticks((tick[:TICK_STATE_FIELDS], None if truth is None else (tick.t_s,) + truth[1:]))
+                if tick.events:
+                    for ev in tick.events:
+                        log.event(*ev)
+            except (LogError, OSError) as e:
+                # Storage is not a reason to stop supervising: fly on without the log, and
+                # bring the float up. What the log had (a background writer's metrics) is lost.
+                log_error = e.cause if isinstance(e, LogError) else f"{type(e).__name__}: {e}"
+                abandon = getattr(given, "abandon", None)
+                if abandon is not None:
+                    abandon()
+                log = _Recorded(_NoLog(), log._recorder if isinstance(log, _Recorded) else recorder())
+                brain.request_abort(f"log: cannot write the log: {log_error}")
             if tick.events:
-                for ev in tick.events:
-                    log.event(*ev)
-                    last_event_reason = ev.reason
+                last_event_reason = tick.events[-1].reason
             if on_tick is not None:
                 on_tick(tick)
     except BaseException:
         hal.failsafe()
         raise
-    return Outcome(brain.state, last_event_reason, tick.t_s if tick else 0.0, ticks, log.segments())
+    try:
+        segments = log.segments()
+    except (LogError, OSError) as e:
+        log_error = log_error or (e.cause if isinstance(e, LogError) else f"{type(e).__name__}: {e}")
+        segments = []
+    return Outcome(brain.state, last_event_reason, tick.t_s if tick else 0.0, ticks, segments, log_error)

@@ -120,7 +120,7 @@ def test_abort_on_max_depth_surfaces_and_exits_3(tmp_path, capsys):
     ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "p.yaml": "actuator: {gain: 1}\n"},
      ["m.yaml", "--plant", "p.yaml"], "p.yaml:1:12: unknown key 'gain'"),
     ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "p.yaml": "sensors: {rate_hz: -5}\n"},
-     ["m.yaml", "--plant", "p.yaml"], "p.yaml:1:11: sensors.rate_hz: input should be greater than 0 (got -5)"),
+     ["m.yaml", "--plant", "p.yaml"], "p.yaml:1:11: sensors.rate_hz: input should be greater than or equal to 5 (got -5)"),
     ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "p.yaml": "faults:\n  - {kind: leek, at_s: 3}\n"},
      ["m.yaml", "--plant", "p.yaml"], "p.yaml:2:5:"),
     ({"m.yaml": "name: a\nsegments:\n  - dive: {depth_m: 1}\n", "f.yaml": "limits: {max_depth_m: 0.5}\n"},
