@@ -32,6 +32,7 @@ precompiled format strings, not dicts and json.dumps; `ticks()` is the per-tick 
 from __future__ import annotations
 
 import json
+import math
 import os
 import stat
 import struct
@@ -741,11 +742,79 @@ class LogContents:
         return self.messages.get(name, [])
 
 
-def read_log(path: str | os.PathLike[str]) -> LogContents:
+#: the fields each record of our topics must have (the rest are checked when present):
+#: what the contract names, so that logs written before a field was added still read
+_REQUIRED = {
+    FLOAT_STATE: {"t_s", "depth_m", "depth_est_m", "velocity_est_m_s", "piston_mm", "piston_est_mm",
+                  "piston_ref_mm", "voltage_v", "target_depth_m", "reference_depth_m", "integrator_mm",
+                  "state", "segment"},
+    SIM_TRUTH: {"t_s", "depth_m", "velocity_m_s", "piston_mm", "neutral_piston_mm"},
+    MISSION_EVENT: {"t_s", "kind"},
+    FLOAT_TIMING: {"t_s"},
+    FLOAT_LINK: {"t_s"},
+}
+#: numbers in a log beyond this magnitude are not values we write (a time, a depth, a count)
+_MAX_LOGGED = 1e15
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:60] + "..."
+
+
+def _kind_problem(kind: str, value: Any) -> str | None:
+    """What is wrong with a logged value of this field kind, or None."""
+    if value is None:
+        return None if kind in ("nullable", "segment") else "null"
+    if kind == "string":
+        return None if isinstance(value, str) else "not a string"
+    if kind == "bool":
+        return None if isinstance(value, bool) else "not true or false"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return "not a number"
+    if kind == "segment" and (not isinstance(value, int) or not 0 <= value < 1_000_000):
+        return "not a segment index"
+    if not (-_MAX_LOGGED <= value <= _MAX_LOGGED):  # also NaN, which compares false
+        return "not a finite number of a sensible size"
+    return None
+
+
+def _check_records(out: LogContents) -> None:
+    """InputError unless every record of our topics has our schema's fields, of their types,
+    and t_s never goes back: a log from another program cannot crash the tools that read it."""
+    tables = {FLOAT_STATE: _STATE_FIELDS, SIM_TRUTH: _TRUTH_FIELDS, MISSION_EVENT: _EVENT_FIELDS,
+              FLOAT_TIMING: _TIMING_FIELDS, FLOAT_LINK: _LINK_FIELDS}
+    for topic, table in tables.items():
+        required = _REQUIRED[topic]
+        kinds = [(f.name, f.kind) for f in table]
+        last_t = -math.inf
+        for i, msg in enumerate(out.messages.get(topic, ())):
+            where = f"{topic}: record {i + 1}"
+            if not isinstance(msg, dict):
+                raise InputError(Problem(f"{where} is not a JSON object", out.path))
+            for name, kind in kinds:
+                if name not in msg:
+                    if name in required:
+                        raise InputError(Problem(f"{where}: {name}: no such field", out.path))
+                    continue
+                wrong = _kind_problem(kind, msg[name])
+                if wrong:
+                    raise InputError(Problem(f"{where}: {name} = {_short(msg[name])} is {wrong}", out.path))
+            t = msg["t_s"]
+            if t < last_t and topic in (FLOAT_STATE, SIM_TRUTH):
+                raise InputError(Problem(f"{where}: t_s = {t!r} goes back in time (after {last_t!r})",
+                                         out.path))
+            last_t = t
+
+
+def read_log(path: str | os.PathLike[str], check: bool = True) -> LogContents:
     """Read a log as a stream, so a truncated one gives every complete chunk before the cut.
 
     Messages on channels that are not JSON are counted but not decoded. Raises InputError
-    if the file cannot be read or is not MCAP at all.
+    if the file cannot be read or is not MCAP at all, or (with `check`) when a record of one
+    of our topics does not follow its schema (the topic, the record and the field named): a
+    null where a number belongs means a non-finite value was logged, which the tools that
+    compute with the records cannot use either.
     """
     name = str(path)
     try:
@@ -804,4 +873,6 @@ def read_log(path: str | os.PathLike[str]) -> LogContents:
                          f"{type(e).__name__}: {e}")
         # the closing magic follows the footer: without it the file was cut
         out.truncated = not complete or out.error is not None
+        if check:
+            _check_records(out)
         return out

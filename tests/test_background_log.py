@@ -166,6 +166,6 @@ def test_a_writer_that_dies_is_a_log_error_and_what_it_wrote_stays(tmp_path: Pat
     with pytest.raises(LogError, match="killed by signal 9"):
         feed(log, ticks=200)
     log.close()  # nothing more to do, and no error twice
-    contents = read_log(path)
+    contents = read_log(path, check=False)  # feed() logs non-finite numbers on purpose
     # flushed every 0.5 s of log time: all but the last half second of the 4 s
     assert contents.truncated and 175 <= len(contents.topic(FLOAT_STATE)) <= 200

@@ -201,7 +201,7 @@ def test_odd_inputs_still_give_valid_json(tmp_path: Path, float_digits: int | No
                         segment=np.int64(2), saturated=np.bool_(True), integrator_mm=2 ** 60)
             log.state(**args)
             log.event(i * TICK_S, s, s, s, s, i)
-    contents = read_log(path)
+    contents = read_log(path, check=False)  # the values are odd on purpose: no schema check
     states, events = contents.topic(FLOAT_STATE), contents.topic(MISSION_EVENT)
     assert [s["state"] for s in states] == odd_strings
     assert [e["reason"] for e in events] == odd_strings
