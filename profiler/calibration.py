@@ -41,8 +41,6 @@ neutral position's drift with depth is the weighted least-squares line through t
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol, Sequence
@@ -52,7 +50,7 @@ from pydantic import Field
 
 from hal.errors import InputError, Problem
 from hal.params import BodyParams, Params, SensorParams
-from profiler import yamlfile
+from profiler import outfile, yamlfile
 
 if TYPE_CHECKING:
     from profiler.brain import Tick
@@ -141,27 +139,10 @@ def calibration_text(calibration: CalibrationFile, header: Sequence[str] = ()) -
     return "\n".join(lines) + "\n"
 
 
-def write_atomically(path: str | Path, text: str) -> None:
-    """Write `text` to `path` so that a reader sees the old file or the new one, never a part:
-    a temporary file beside it, flushed to disk, then renamed over it."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    except OSError as e:
-        raise InputError(Problem(f"cannot write the calibration file: {e.strerror or e}", str(path))) from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+def write_atomically(path: str | Path, text: str) -> Path:
+    """Write the calibration file atomically, only as a regular file (profiler.outfile):
+    returns the file written, a symlink's target."""
+    return outfile.write_atomically(path, text, "calibration file")
 
 
 # -- the estimator ---------------------------------------------------------------------------

@@ -883,6 +883,9 @@ def _calibrate(args: argparse.Namespace) -> int:
         raise InputError(Problem("the calibration file exists: give --force to replace it, or another --out",
                                  str(out)))
     _writable(out, "calibration file")
+    from profiler.outfile import output_target
+
+    output_target(out, "calibration file")  # a regular file only: refused before anything moves
     mission = parse_mission(yamlfile.parse(calibration_mission_text(depths, config.calibrate, args.controller),
                                            "<calibration mission>"), config)
     plant, plant_text = _load_plant(args.plant) if kind == "sim" else (None, "")
@@ -974,7 +977,9 @@ def _calibrate(args: argparse.Namespace) -> int:
             f"not finished ({outcome.reason})"
         print(f"profiler calibrate: {what}; {out} left untouched; {speed}; log {log_path}", file=sys.stderr)
         return EXIT_ABORTED if outcome.state.value == "aborted" else EXIT_NO_RESULT
-    write_atomically(out, text)
+    written = write_atomically(out, text)
+    if written != out:
+        print(f"profiler calibrate: {out} is a symlink: wrote its target {written}", file=sys.stderr)
     if not args.quiet:
         c = result
         drift = (f"{c.neutral_drift_mm_per_m:+.4f} mm/m (fitted over {len(depths)} depths)" if len(depths) > 1
