@@ -123,8 +123,8 @@ EXPERIMENT_KINDS = ("actuator_step", "piston_step")
 
 
 class MissionLimits(Params):
-    max_depth_m: float | None = Field(None, gt=0, description="abort deeper than this, m")
-    max_duration_s: float | None = Field(None, gt=0, description="abort after this long, s")
+    max_depth_m: float | None = Field(None, gt=0, le=11000, description="abort deeper than this, m")
+    max_duration_s: float | None = Field(None, gt=0, le=3e6, description="abort after this long, s")
 
 
 class MissionHead(Params):

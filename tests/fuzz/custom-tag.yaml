@@ -1,0 +1,1 @@
+actuator: !custom {time_constant_s: 1}

@@ -1,0 +1,1 @@
+faults: {kind: depth_spike}

@@ -1,0 +1,2 @@
+depth_m: .nan
+neutral_piston_mm: .inf

@@ -1,0 +1,1 @@
+!!python/object:os.system {a: 1}

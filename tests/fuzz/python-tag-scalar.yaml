@@ -1,0 +1,2 @@
+name: !!python/name:os.system
+segments: []

@@ -1,0 +1,2 @@
+name: x
+segments: &a [*a]

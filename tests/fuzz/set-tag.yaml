@@ -1,0 +1,1 @@
+segments: !!set {a, b}

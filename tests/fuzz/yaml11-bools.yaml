@@ -1,0 +1,2 @@
+name: yes
+segments: [{surface: {timeout_s: on}}]
