@@ -236,7 +236,7 @@ def parse(text: str, file: str = "<string>") -> Document:
     except yaml.YAMLError as e:
         raise InputError(Problem(f"YAML error: {str(e)[:4 * QUOTE_CHARS]}", file)) from None
     except RecursionError:  # a last guard: the limits above keep the recursion shallow
-        raise InputError(Problem(f"nested too deeply", file)) from None
+        raise InputError(Problem("nested too deeply", file)) from None
     finally:
         if loader is not None:
             loader.dispose()

@@ -2,7 +2,6 @@
 its schema before use. A record that breaks it is exit 2 naming the topic, the record and
 the field; no log, however made, gives a traceback (exit 1)."""
 import json
-import math
 
 import pytest
 from hypothesis import HealthCheck, given, settings
