@@ -30,7 +30,7 @@ from multiprocessing.connection import Connection
 from types import TracebackType
 from typing import Any
 
-from profiler.log import LogError, RunLog
+from profiler.log import LogError, RunLog, _disable
 from profiler.metrics import MetricsRecorder, SegmentReport
 
 __all__ = ["BackgroundLog", "LogError", "open_log"]
@@ -155,12 +155,14 @@ class BackgroundLog:
 
     def abandon(self) -> None:
         """Give up a log that cannot be written (the child failed): wait for the child,
-        raise nothing. Idempotent."""
+        raise nothing; from then on every call is taken and nothing written. Idempotent."""
         if not self._closed:
             try:
                 self._release()
             except OSError:
                 pass
+        _disable(self)
+        self.segments = lambda: []  # type: ignore[method-assign]
 
     def close(self) -> None:
         """Hand over what is left, let the child write the summary, wait for it (idempotent)."""

@@ -519,10 +519,12 @@ class RunLog:
 
     def abandon(self) -> None:
         """Give up a log that cannot be written: close it without the summary, raising
-        nothing (what reached the disk reads as a truncated log). Idempotent."""
+        nothing (what reached the disk reads as a truncated log); from then on every call
+        is taken and nothing written, so that whoever else holds the log goes on. Idempotent."""
         self._closed = True
         self._add = _closed_add
         self._close_quietly()
+        _disable(self)
 
     def _close_quietly(self) -> None:
         try:
@@ -705,6 +707,19 @@ class RunLog:
     def _check_open(self) -> None:
         if self._closed:
             raise ValueError(f"{self.path}: the log is closed")
+
+
+#: the calls an abandoned log takes without writing
+WRITING_CALLS = ("state", "truth", "ticks", "timing", "link", "event", "attach", "metadata", "close")
+
+
+def _ignore(*_: Any, **__: Any) -> None:
+    return None
+
+
+def _disable(log: Any) -> None:
+    for name in WRITING_CALLS:
+        setattr(log, name, _ignore)
 
 
 def _closed_add(*_: Any) -> None:

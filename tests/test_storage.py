@@ -79,6 +79,18 @@ def test_a_log_that_fills_up_mid_simulation_aborts_and_surfaces(tmp_path):
     assert log.stat().st_size <= 60000
 
 
+def test_a_log_that_fills_up_mid_calibration_aborts_and_leaves_the_old_file(tmp_path):
+    out = tmp_path / "cal.yaml"
+    log = tmp_path / "cal.mcap"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", LIMITED, "60000", "calibrate", "--hal", "sim", "--out", str(out),
+                        "--log", str(log)], capture_output=True, text=True, env=env, timeout=600)
+    out_text = r.stdout + r.stderr
+    assert r.returncode == 3, out_text
+    assert "Traceback" not in out_text and "log: cannot write the log" in out_text
+    assert not out.exists()
+
+
 class _Full:
     """A file that takes `room` bytes, then fails as a full disk does."""
 
@@ -117,3 +129,17 @@ def test_an_in_process_log_that_fills_up_aborts_and_surfaces(tmp_path):
     assert "surfaced after abort: log: cannot write the log" in outcome.reason
     assert outcome.segments  # the metrics went on in this process
     assert hal.truth().depth_m < 0.3  # supervision went on: the float surfaced
+
+
+@pytest.mark.parametrize("background", [False, True])
+def test_an_abandoned_log_takes_every_call_and_raises_nothing(tmp_path, background):
+    """Others holding the log (the calibrator writes events) go on once it is abandoned."""
+    from profiler.background_log import open_log
+    log = open_log(tmp_path / "x.mcap", simulated=True, background=background)
+    log.event(0.0, "transition", "idle", "dive", "start", 0)
+    log.abandon()
+    log.event(0.02, "fault", "dive", "abort", "x", 0)
+    log.state(0.04, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, None, None, 0.0, 0.0, 0.0, 0.0, "dive", 0, False)
+    log.metadata("run", {})
+    log.close()
+    log.abandon()
