@@ -75,3 +75,35 @@ sys.exit(code)
     from profiler.log import read_log
     events = read_log(tmp_path / "run.mcap").topic("/mission/event")
     assert events[-1]["kind"] == "surfaced"
+
+
+def test_a_killed_simulation_leaves_no_log_writer_running(tmp_path):
+    """SIGKILL cannot be handled: the writer sees its pipe close, keeps what it has and ends.
+    A subreaper (this script) collects every descendant, so none can linger."""
+    r = python(tmp_path, """
+import ctypes, os, signal, subprocess, sys, time
+ctypes.CDLL(None).prctl(36, 1, 0, 0, 0)   # PR_SET_CHILD_SUBREAPER: orphans come to us
+mission = sys.argv[1].replace("m.yaml", "long.yaml")
+open(mission, "w").write("name: long\\nsegments:\\n  - dive: {depth_m: 2.0, timeout_s: 300}\\n"
+                         "  - hold: {duration_s: 3000}\\n  - surface: {timeout_s: 300}\\n")
+p = subprocess.Popen([sys.executable, "-m", "profiler.cli", "simulate", mission, "--log", sys.argv[2], "--quiet"])
+deadline = time.monotonic() + 60
+while time.monotonic() < deadline and not (os.path.exists(sys.argv[2]) and os.path.getsize(sys.argv[2]) > 20000):
+    time.sleep(0.01)   # a wait on a condition, with a timeout
+os.kill(p.pid, signal.SIGKILL)
+reaped, deadline = 0, time.monotonic() + 30
+while time.monotonic() < deadline:
+    try:
+        pid, _ = os.waitpid(-1, os.WNOHANG)
+    except ChildProcessError:
+        print(f"all {reaped} gone"); break
+    if pid:
+        reaped += 1
+    else:
+        time.sleep(0.01)
+else:
+    print("a process lingers")
+""")
+    assert "all 2 gone" in r.stdout, r.stdout + r.stderr
+    from profiler.log import read_log
+    assert read_log(tmp_path / "run.mcap").topic("/float/state")  # what it had is kept
