@@ -202,3 +202,12 @@ def test_every_numeric_key_of_every_file_kind_is_bounded():
         for value in (1e300, -1e300):
             with pytest.raises(ValidationError):
                 CalibrationFile.model_validate(base | {key: value})
+
+
+def test_the_readmes_example_config_is_accepted(tmp_path, capsys):
+    """README: `estimation.piston_load_psd_v2_s: 1e-8` (a YAML 1.2 float, a string in 1.1)."""
+    f = tmp_path / "f.yaml"
+    f.write_text("estimation: {piston_load_psd_v2_s: 1e-8}\n")
+    m = tmp_path / "m.yaml"
+    m.write_text(MISSION)
+    assert main(["validate", str(m), "--config", str(f)]) == 0, capsys.readouterr().err
