@@ -189,17 +189,17 @@ def _segments(items: Any, loc: tuple, doc: yamlfile.Document, problems: list[Pro
         here = loc + (i,)
         if not isinstance(item, dict):
             problems.append(doc.problem(here, f"a segment must be a mapping such as "
-                                              f"'dive: {{depth_m: 1.5}}', not {item!r}"))
+                                              f"'dive: {{depth_m: 1.5}}', not {yamlfile.quote(item)}"))
             continue
         if "repeat" in item:
             extra = sorted(set(item) - {"repeat", "segments"}, key=str)
             for key in extra:
-                problems.append(doc.problem(here + (key,), f"unknown key {key!r} in a repeat block "
+                problems.append(doc.problem(here + (key,), f"unknown key {yamlfile.quote(key)} in a repeat block "
                                                            "(it takes 'repeat' and 'segments')"))
             count = item["repeat"]
             if not isinstance(count, int) or isinstance(count, bool) or count < 1:
                 problems.append(doc.problem(here + ("repeat",),
-                                            f"repeat must be a whole number >= 1, got {count!r}"))
+                                            f"repeat must be a whole number >= 1, got {yamlfile.quote(count)}"))
                 continue
             if "segments" not in item:
                 problems.append(doc.problem(here, "a repeat block needs 'segments'"))
@@ -218,13 +218,13 @@ def _segments(items: Any, loc: tuple, doc: yamlfile.Document, problems: list[Pro
             continue
         (kind, body), = item.items()
         if kind not in KINDS:
-            problems.append(doc.problem(here + (kind,), f"unknown segment {kind!r} "
+            problems.append(doc.problem(here + (kind,), f"unknown segment {yamlfile.quote(kind)} "
                                                         f"(one of {', '.join(KINDS)}, repeat)"))
             continue
         body = {} if body is None else body
         if not isinstance(body, dict):
             problems.append(doc.problem(here + (kind,), f"{kind} takes a mapping of parameters, "
-                                                        f"got {body!r}"))
+                                                        f"got {yamlfile.quote(body)}"))
             continue
         try:
             spec = KINDS[kind].model_validate(body)

@@ -309,7 +309,7 @@ def parse_spec(doc: yamlfile.Document) -> PlantSpec:
             for key, item in value.items():
                 parts: list[Any] = key.split(".") if isinstance(key, str) else [key]
                 if any(p == "" for p in parts):
-                    problems.append(doc.problem(loc + (key,), f"bad key {key!r}: empty part in a dotted key"))
+                    problems.append(doc.problem(loc + (key,), f"bad key {yamlfile.quote(key)}: empty part in a dotted key"))
                     continue
                 here = place(loc + (key,))
                 for i in range(1, len(parts) + 1):

@@ -270,9 +270,9 @@ def _describe(err: dict[str, Any]) -> str:
     kind = err["type"]
     value = err.get("input")
     if kind == "extra_forbidden":
-        return f"unknown key {loc[-1]!r}"
+        return f"unknown key {quote(loc[-1])}"
     if kind == "missing":
-        return f"missing key {loc[-1]!r}"
+        return f"missing key {quote(loc[-1])}"
     msg = err["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]

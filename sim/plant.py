@@ -86,7 +86,7 @@ class PlantConfig(Params):
     @classmethod
     def _known_model(cls, value: object) -> object:
         if isinstance(value, str) and value not in ("identified", "physical"):
-            raise ValueError(f"unknown model {value!r}; the known models are 'identified' "
+            raise ValueError(f"unknown model {value!r:.60}; the known models are 'identified' "
                              "(eq. 9-10) and 'physical' (eq. 3-4)")
         return value
 

@@ -211,3 +211,28 @@ def test_the_readmes_example_config_is_accepted(tmp_path, capsys):
     m = tmp_path / "m.yaml"
     m.write_text(MISSION)
     assert main(["validate", str(m), "--config", str(f)]) == 0, capsys.readouterr().err
+
+
+LONG = "x" * 300_000
+
+
+@pytest.mark.parametrize("kind, text", [
+    ("mission", f"name: a\nsegments: [{LONG}]\n"),
+    ("mission", f"name: a\nsegments: [{{{LONG}: {{}}}}]\n"),
+    ("mission", f"name: a\nsegments: [{{dive: {LONG}}}]\n"),
+    ("mission", f"name: a\nsegments: [{{repeat: {LONG}, segments: []}}]\n"),
+    ("mission", f"name: a\nsegments: [{{repeat: 2, {LONG}: 1, segments: []}}]\n"),
+    ("plant", f"model: {LONG}\n"),
+    ("sweep", f"a..{LONG}: {{uniform: [1, 2]}}\n"),
+], ids=lambda v: v if len(v) < 20 else v[:12])
+def test_no_message_echoes_a_long_value(tmp_path, capsys, kind, text):
+    f = tmp_path / "f.yaml"
+    f.write_text(text)
+    m = tmp_path / "m.yaml"
+    m.write_text(MISSION)
+    args = {"mission": ["validate", str(f)],
+            "plant": ["simulate", str(m), "--plant", str(f), "--log", str(tmp_path / "l.mcap")],
+            "sweep": ["sweep", str(m), "--plants", str(f), "--out", str(tmp_path / "o")]}[kind]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert str(f) in err and len(err) < 3000, err[:300]
