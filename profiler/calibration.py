@@ -67,22 +67,22 @@ __all__ = ["CalibrationFile", "CalibrationPoint", "Calibrator", "HoldEstimator",
 class CalibrationPoint(Params):
     """One depth of a calibration run: what the hold there gave."""
 
-    depth_m: float = Field(ge=0, description="the window's mean measured depth, m")
-    neutral_piston_mm: float = Field(description="x_n at depth_m, mm")
-    uncertainty_mm: float = Field(ge=0, description="standard uncertainty of neutral_piston_mm, mm")
-    hold_s: float = Field(ge=0, description="time held before the estimate converged, s")
-    window_s: float = Field(ge=0, description="length of the window the estimate used, s")
+    depth_m: float = Field(ge=0, le=11000, description="the window's mean measured depth, m")
+    neutral_piston_mm: float = Field(ge=-500, le=500, description="x_n at depth_m, mm")
+    uncertainty_mm: float = Field(ge=0, le=100, description="standard uncertainty of neutral_piston_mm, mm")
+    hold_s: float = Field(ge=0, le=1e7, description="time held before the estimate converged, s")
+    window_s: float = Field(ge=0, le=1e7, description="length of the window the estimate used, s")
 
 
 class CalibrationFile(Params):
     """The calibration file: x_n(z) = neutral_piston_mm + neutral_drift_mm_per_m (z - depth_m)."""
 
-    depth_m: float = Field(ge=0, description="where it was measured (the first depth, if several), m")
-    neutral_piston_mm: float = Field(description="neutral piston position at depth_m, mm")
+    depth_m: float = Field(ge=0, le=11000, description="where it was measured (the first depth, if several), m")
+    neutral_piston_mm: float = Field(ge=-500, le=500, description="neutral piston position at depth_m, mm")
     neutral_drift_mm_per_m: float = Field(
-        0.0, description="d x_n / dz, mm/m: measured when calibrated at several depths, else the "
+        0.0, ge=-100, le=100, description="d x_n / dz, mm/m: measured when calibrated at several depths, else the "
                          "float configuration's (0 by default)")
-    uncertainty_mm: float = Field(ge=0, description="standard uncertainty of neutral_piston_mm, mm")
+    uncertainty_mm: float = Field(ge=0, le=100, description="standard uncertainty of neutral_piston_mm, mm")
     points: tuple[CalibrationPoint, ...] = Field(
         (), description="optional: the per-depth results the line was fitted to")
 

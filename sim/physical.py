@@ -96,8 +96,8 @@ MAX_SUBSTEP_S = 0.02
 class DensityPoint(Params):
     """One point of the water density profile."""
 
-    depth_m: float = Field(ge=0, description="depth of the point, m")
-    density_kg_per_m3: float = Field(gt=0, description="water density there, kg/m³")
+    depth_m: float = Field(ge=0, le=11000, description="depth of the point, m")
+    density_kg_per_m3: float = Field(ge=900, le=1100, description="water density there, kg/m³")
 
 
 class PhysicalParams(Params):

@@ -69,12 +69,12 @@ class PlantConfig(Params):
         description="eq. 9; with model physical only max_voltage_v and travel_mm apply")
     body: BodyParams = Field(default_factory=BodyParams, description="eq. 10, model identified only")
     neutral_offset_mm: float = Field(
-        0.0, description="true x_n at the surface, mm (the paper assumes 0)")
+        0.0, ge=-500, le=500, description="true x_n at the surface, mm (the paper assumes 0)")
     neutral_drift_mm_per_m: float = Field(
-        0.0, description="d in x_n(z) = neutral_offset_mm + d z, mm/m (hull deformation, §1; 0 in eq. 10)")
+        0.0, ge=-100, le=100, description="d in x_n(z) = neutral_offset_mm + d z, mm/m (hull deformation, §1; 0 in eq. 10)")
     sensors: SensorParams = Field(default_factory=SensorParams, description="§2, §4.2")
     drop_weight_mm: float = Field(
-        30.0, ge=0, description="the drop weight's buoyancy as piston travel, mm: released, x_n moves in "
+        30.0, ge=0, le=500, description="the drop weight's buoyancy as piston travel, mm: released, x_n moves in "
                                 "by this much; 30 mm (about 420 g at 14 cm³/mm) is more than the half travel, "
                                 "so the float rises with the piston stuck fully in")
     water: WaterParams = Field(default_factory=WaterParams, description="the water column")

@@ -236,3 +236,28 @@ def test_no_message_echoes_a_long_value(tmp_path, capsys, kind, text):
     assert main(args) == 2
     err = capsys.readouterr().err
     assert str(f) in err and len(err) < 3000, err[:300]
+
+
+@pytest.mark.parametrize("text, key", [
+    ("depth_m: 2.0\nneutral_piston_mm: 1.0e6\nuncertainty_mm: 0.05\n", "neutral_piston_mm"),
+    ("depth_m: 2.0\nneutral_piston_mm: 1.0\nuncertainty_mm: 1.0e6\n", "uncertainty_mm"),
+    ("depth_m: 1.0e6\nneutral_piston_mm: 1.0\nuncertainty_mm: 0.05\n", "depth_m"),
+])
+def test_calibration_numbers_are_bounded(tmp_path, text, key):
+    from profiler.calibration import load_calibration
+    p = tmp_path / "cal.yaml"
+    p.write_text(text)
+    with pytest.raises(InputError, match=key):
+        load_calibration(p)
+
+
+@pytest.mark.parametrize("plant, key", [
+    ("neutral_offset_mm: 1.0e6", "neutral_offset_mm"),
+    ("model: physical\nphysical: {density_layers: [{depth_m: 1.0, density_kg_per_m3: 1.0e-3}]}", "density_kg_per_m3"),
+])
+def test_more_plant_numbers_are_bounded(tmp_path, capsys, plant, key):
+    m, p = tmp_path / "m.yaml", tmp_path / "p.yaml"
+    m.write_text(MISSION)
+    p.write_text(plant + "\n")
+    assert main(["simulate", str(m), "--plant", str(p), "--log", str(tmp_path / "l.mcap")]) == 2
+    assert key in capsys.readouterr().err
