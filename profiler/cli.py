@@ -20,10 +20,11 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator, TextIO
 
-# SIGINT and SIGTERM are handled from the first instant, before the slow imports and the
-# files: a signal then ends the process with a message (main() reports it), never silently
-# (SIGTERM's default) and never with a log writer left behind. Runs install their own
-# handler (_stop_on_signals) and put this one back.
+# SIGINT and SIGTERM are handled from the first instant of the program, before the slow
+# imports and the files: a signal then ends the process with a message (main() reports it),
+# never silently (SIGTERM's default) and never with a log writer left behind. Runs install
+# their own handler (_stop_on_signals) and put this one back. A process that only imports
+# this module (a sweep worker) keeps its own signal handling.
 _signals_before_main: list[str] = []
 _main_started = [False]
 
@@ -36,8 +37,13 @@ def _early_signal(signum: int, _frame: object) -> None:
     raise KeyboardInterrupt(f"stopped by {name}")
 
 
-for _signum in (signal.SIGINT, signal.SIGTERM):
-    signal.signal(_signum, _early_signal)
+def _install_signal_handlers() -> None:
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, _early_signal)
+
+
+if __name__ == "__main__" or os.path.basename(sys.argv[0] if sys.argv else "") == "profiler":
+    _install_signal_handlers()
 
 # The float's matrices are a few states wide: a BLAS thread pool buys nothing and its idle
 # threads spin against the tick loop and the log writer for this machine's cores (issue 9:
@@ -1267,9 +1273,8 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:  # e.g. reset by an embedding program
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, _early_signal)
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:  # main() called by another program
+        _install_signal_handlers()
     _main_started[0] = True
     if _signals_before_main:
         print(f"profiler: stopped by {_signals_before_main[0]} before anything started", file=sys.stderr)

@@ -26,6 +26,7 @@ def python(tmp_path, script, *args):
 def test_a_signal_while_importing_gives_a_message_and_exit_3(tmp_path, sig):
     r = python(tmp_path, f"""
 import os, signal, sys
+sys.argv[0] = "/usr/bin/profiler"   # as the console script runs it
 import profiler.cli as cli          # the handlers are in place once this module starts
 os.kill(os.getpid(), signal.{sig})
 sys.exit(cli.main(["simulate", sys.argv[1], "--log", sys.argv[2]]))
@@ -33,6 +34,18 @@ sys.exit(cli.main(["simulate", sys.argv[1], "--log", sys.argv[2]]))
     assert r.returncode == 3, r.stderr
     assert f"stopped by {sig} before anything started" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "run.mcap").exists()
+
+
+def test_a_module_that_only_imports_the_cli_keeps_its_signal_handling(tmp_path):
+    """A sweep worker imports profiler.cli: its SIGTERM (a pool's terminate) still ends it."""
+    r = python(tmp_path, """
+import os, signal
+import profiler.cli
+assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+os.kill(os.getpid(), signal.SIGTERM)
+print("still alive")
+""")
+    assert r.returncode == -15 and "still alive" not in r.stdout
 
 
 def test_a_signal_while_loading_the_files_gives_a_message_and_exit_3(tmp_path):
