@@ -51,10 +51,14 @@ learning:  # what the brain learns of its float in flight (profiler.learning)
   actuator_block_s: 0.5  # block length of the actuator fit, s (several tau_x of eq. 9)
   body_block_s: 1.0  # block length of the body fit, s (a tenth of tau_b, eq. 10)
   memory_s: 900.0  # the fits forget data older than about this, s
-  min_depth_m: 0.3  # learn only deeper than this, m: near the surface the float is held up and waves move it
+  min_depth_m: 0.03  # learn the body only deeper than this, m: at the surface the float is held up (and waves move it)
   stop_margin_mm: 1.5  # learn only with the piston further than this from an end stop, mm
   min_actuator_move: 0.5  # an actuator block counts when the unit-gain model moved the piston at least this much, mm/V
   min_body_speed_m_s: 0.01  # a body block counts when the float moved at least this fast, m/s
+  prior_uncertainty: 0.5  # before any data the configuration's gains and time constants are believed within this share (one standard deviation): the fits' prior
+  neutral_prior_mm: 1.0  # ... and the neutral position within this, mm
+  plan_drag_sigmas: 0.0  # moves are planned on the body with the drag at the low end of what is known: tau_b this many standard deviations longer (profiler.learning.planning_body)
+  plan_rel_uncertainty: 0.25  # a body model this well known (the acceleration per mm, K_b / tau_b) replans the move under way, before it is known well enough to filter and hold with
   max_rel_uncertainty: 0.08  # an estimate is used once its standard uncertainty is at most this share of it
   max_factor: 3.0  # learnt values are kept within this factor of the configuration's
   min_change: 0.05  # the brain switches to a new estimate only when it differs by more than this share from the one it flies with
@@ -66,10 +70,12 @@ safety:  # Thresholds of the safety supervisor (profiler.supervisor); README "Fa
   stall_min_move_mm: 2.0  # checked only when the actuator model moved the piston at least this much in the window, mm
   stall_fraction: 0.2  # a piston that moved less than this share of what was asked is stalled
   neutral_window_s: 60.0  # the neutral estimate's rate is measured over this, s (while holding)
-  max_neutral_rate_mm_per_min: 2.0  # abort when the neutral estimate moves faster while holding, mm/min ('s leak example: 0.5 mm/min)
+  max_neutral_rate_mm_per_min: 2.0  # abort when the neutral estimate moves faster while holding, mm/min (a leak of 0.5 mm/min is followed)
   neutral_margin_mm: 1.0  # abort and drop the weight when the neutral position is this close to the high stop, mm
-  not_rising_after_s: 30.0  # after an abort, drop the weight if the float is not rising by then, s
+  not_rising_after_s: 30.0  # at full buoyancy (surfacing, or after an abort), drop the weight if the depth readings do not show the float rising by then, s
   rising_speed_m_s: 0.01  # ... rising means faster upward than this, m/s
+  rising_window_s: 10.0  # ... over this window of depth readings (the change of their median between its halves), s
+  ascent_timeout_s: 300.0  # at full buoyancy, drop the weight when no surfacing can be confirmed by then (readings missing or frozen), s; at most 0.8 surface_timeout_s, so that it goes before the run gives up
 paper:  # the paper's cascade (Figure 9), Table 1's gains, its signs (e = z_t - z)
   inner_kp_v_per_mm: 15.44  # C_x proportional gain, V/mm (Table 1)
   kp_mm_per_m: -9.71  # C_z proportional gain, mm/m (Table 1)

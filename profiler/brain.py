@@ -13,7 +13,7 @@ from profiler.config import FloatConfig
 from profiler.control import PidState, clamp, inner_voltage, pid_step
 from profiler.estimation import LinearFilter, depth_design, piston_design
 from profiler.executive import Event, Executive, State
-from profiler.learning import ModelLearner, differs
+from profiler.learning import ModelLearner, differs, planning_body
 from profiler.mission import Mission
 from profiler.supervisor import Supervisor
 from profiler.tracking import TrackingController
@@ -90,7 +90,7 @@ class Brain:
         # What the brain believes x_n at the surface is before it has seen anything.
         self._neutral0 = config.neutral_offset_mm if neutral_mm is None else neutral_mm
         self._pid = PidState(self._neutral0, None)
-        self._tracking = TrackingController(config) if self.controller == "tracking" else None
+        self._tracking = self._new_tracking(config.actuator, config.body, None)
         if self._tracking is not None:
             self._tracking.prepare(planned_moves(mission), self._neutral0)
         self._last_t: float | None = None
@@ -114,12 +114,15 @@ class Brain:
         self.load_v = 0.0   # V, the piston filter's load estimate (0 without the load state)
         self._drift_mm_per_m = config.neutral_drift_mm_per_m
         # What it learns of its float in flight; ours plans, feeds back and filters with it.
-        self.learner = ModelLearner(config.learning, config.actuator, config.body, config.sensors.dt_s) \
+        self.learner = ModelLearner(config.learning, config.actuator, config.body, config.sensors,
+                                    self._neutral0) \
             if config.learning.enabled else None
         self.actuator, self.body = config.actuator, config.body  # the model it flies with
         self.model_updates = 0
+        self._tau_sd: float | None = None
         self.model_update_times_s: list[float | None] = []
         self._learnt = None
+        self._plan_learnt = None
         self._experiment = False
         self._stop_margin_mm = est.neutral_stop_margin_mm
         self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
@@ -224,6 +227,10 @@ class Brain:
             if self._tracking is not None and learner.model is not self._learnt:
                 self._learnt = learner.model
                 self._consider(learner.model)
+            if self._tracking is not None and learner.plan_model is not self._plan_learnt:
+                self._plan_learnt = learner.plan_model
+                if learner.plan_model is not learner.model:
+                    self._consider_plan(learner.plan_model)
 
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
@@ -259,7 +266,8 @@ class Brain:
                 voltage = inner_voltage(piston_ref, xi, cfg.paper, cfg.actuator) if xi is not None else 0.0
             self._pid = PidState(self._pid.integral_mm, None)
             if self._tracking is not None and reference_reset:
-                self._tracking = TrackingController(cfg)  # a plan from before the trial is stale
+                # a plan from before the trial is stale; what was learnt is not
+                self._tracking = self._new_tracking(self.actuator, self.body, self._tau_sd)
             integrator = self._pid.integral_mm if self._tracking is None else (
                 neutral if neutral is not None else self._neutral0)
         elif ref is None or z is None or x is None or dt <= 0:
@@ -307,6 +315,29 @@ class Brain:
                            target_depth, ref, integrator, state, segment,
                            p, integrator, d, saturated, events, drop))
 
+    def _new_tracking(self, actuator, body, tau_sd: float | None) -> TrackingController | None:
+        """Our controller, planning on `body` with the drag it is least sure of
+        (profiler.learning.planning_body); None for the paper's."""
+        if self.controller != "tracking":
+            return None
+        tracking = TrackingController(self.config)
+        if self.config.learning.enabled:
+            tracking.set_model(actuator, planning_body(body, tau_sd, self.config.learning, self.config.body))
+        return tracking
+
+    def _consider_plan(self, learnt) -> None:
+        """A first estimate of the body, good enough to replan the move under way with."""
+        assert self._tracking is not None
+        cfg = self.config
+        actuator, body = learnt.apply(self.actuator, self.body)
+        planned = self._tracking.body
+        if not (differs(body.gain_m_per_s_per_mm, planned.gain_m_per_s_per_mm, cfg.learning.min_change)
+                or differs(body.time_constant_s, planned.time_constant_s, cfg.learning.min_change)):
+            return
+        self.model_update_times_s.append(self._last_t)
+        self._tracking.set_model(actuator, planning_body(body, learnt.body_time_constant_uncertainty,
+                                                         cfg.learning, cfg.body))
+
     def _consider(self, learnt) -> None:
         """Fly with what has been learnt once it differs enough from the model flown with:
         the filters are rebuilt on it (their states kept) and the controller plans and feeds
@@ -329,7 +360,8 @@ class Brain:
             body, cfg.sensors, cfg.neutral_drift_mm_per_m, est.depth_accel_psd_m2_s3,
             est.neutral_psd_mm2_s))
         assert self._tracking is not None
-        self._tracking.set_model(actuator, body)
+        self._tau_sd = learnt.body_time_constant_uncertainty
+        self._tracking.set_model(actuator, planning_body(body, self._tau_sd, cfg.learning, cfg.body))
 
     def _supervise(self, t_s: float, depth: float | None, piston: float | None, z_est: float | None,
                    w_est: float | None, neutral: float | None, x_est: float | None,

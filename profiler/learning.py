@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
-from hal.params import ActuatorParams, BodyParams, Params
+from hal.params import ActuatorParams, BodyParams, Params, SensorParams
 
 
 class LearningParams(Params):
@@ -41,10 +41,14 @@ class LearningParams(Params):
     actuator_block_s: float = Field(0.5, gt=0, le=10, description="block length of the actuator fit, s (several tau_x of eq. 9)")
     body_block_s: float = Field(1.0, gt=0, le=30, description="block length of the body fit, s (a tenth of tau_b, eq. 10)")
     memory_s: float = Field(900.0, gt=10, le=1e6, description="the fits forget data older than about this, s")
-    min_depth_m: float = Field(0.3, ge=0, le=1000, description="learn only deeper than this, m: near the surface the float is held up and waves move it")
+    min_depth_m: float = Field(0.03, ge=0, le=1000, description="learn the body only deeper than this, m: at the surface the float is held up (and waves move it)")
     stop_margin_mm: float = Field(1.5, ge=0, le=50, description="learn only with the piston further than this from an end stop, mm")
     min_actuator_move: float = Field(0.5, gt=0, le=100, description="an actuator block counts when the unit-gain model moved the piston at least this much, mm/V")
     min_body_speed_m_s: float = Field(0.01, gt=0, le=1, description="a body block counts when the float moved at least this fast, m/s")
+    prior_uncertainty: float = Field(0.5, gt=0, le=10, description="before any data the configuration's gains and time constants are believed within this share (one standard deviation): the fits' prior")
+    neutral_prior_mm: float = Field(1.0, gt=0, le=100, description="... and the neutral position within this, mm")
+    plan_drag_sigmas: float = Field(0.0, ge=0, le=10, description="moves are planned on the body with the drag at the low end of what is known: tau_b this many standard deviations longer (profiler.learning.planning_body)")
+    plan_rel_uncertainty: float = Field(0.25, gt=0, le=1, description="a body model this well known (the acceleration per mm, K_b / tau_b) replans the move under way, before it is known well enough to filter and hold with")
     max_rel_uncertainty: float = Field(0.08, gt=0, le=1, description="an estimate is used once its standard uncertainty is at most this share of it")
     max_factor: float = Field(3.0, ge=1, le=100, description="learnt values are kept within this factor of the configuration's")
     min_change: float = Field(0.05, ge=0, le=1, description="the brain switches to a new estimate only when it differs by more than this share from the one it flies with")
@@ -71,36 +75,38 @@ class LearntModel:
         return actuator, body
 
 
-class _Rls:
-    """Recursive least squares with exponential forgetting; residual variance tracked too."""
+class _Fit:
+    """Bayesian linear regression y = h theta + e, e ~ N(0, r), from a prior N(theta0, p0),
+    updated recursively. The covariance grows by 1/keep per update (older data counts less),
+    never past the prior's. r is the larger of the noise the sensors' configuration implies
+    and the residuals' running mean square."""
 
-    def __init__(self, n: int, forget: float):
-        self.theta = np.zeros(n)
-        self.p = np.eye(n) * 1e6
-        self.forget = forget
+    def __init__(self, theta0: np.ndarray, p0: np.ndarray, r: float, keep: float):
+        self.theta = np.asarray(theta0, dtype=float).copy()
+        self.p = np.asarray(p0, dtype=float).copy()
+        self._p0 = np.diag(self.p).copy()
+        self._r0 = r
+        self._sq = r
+        self.keep = keep
         self.count = 0
-        self._sq = 0.0      # forgotten sum of squared a-priori residuals
-        self._w = 0.0       # ... and of their weights
 
-    def update(self, phi: np.ndarray, y: float) -> None:
-        p_phi = self.p @ phi
-        denom = self.forget + float(phi @ p_phi)
-        residual = y - float(phi @ self.theta)
-        gain = p_phi / denom
+    def update(self, h: np.ndarray, y: float) -> None:
+        r = max(self._r0, self._sq)
+        p_h = self.p @ h
+        s = float(h @ p_h) + r
+        residual = y - float(h @ self.theta)
+        gain = p_h / s
         self.theta = self.theta + gain * residual
-        self.p = (self.p - np.outer(gain, p_phi)) / self.forget
-        self.p = 0.5 * (self.p + self.p.T)
-        if self.count >= len(self.theta):  # the first residuals are the prior's, not noise
-            self._sq = self.forget * self._sq + residual * residual / (denom / self.forget)
-            self._w = self.forget * self._w + 1.0
+        p = self.p - np.outer(gain, p_h)
+        p = 0.5 * (p + p.T) / self.keep
+        d = np.diag(p)
+        if np.any(d > self._p0):  # never less known than before any data
+            scale = np.sqrt(np.minimum(1.0, self._p0 / np.maximum(d, 1e-300)))
+            p = p * np.outer(scale, scale)
+        self.p = p
+        if self.count >= 2:  # the first residuals are mostly the prior's
+            self._sq = self.keep * self._sq + (1.0 - self.keep) * max(residual * residual - float(h @ p_h), 0.0)
         self.count += 1
-
-    @property
-    def noise_var(self) -> float:
-        return self._sq / self._w if self._w > 0 else math.inf
-
-    def covariance(self) -> np.ndarray:
-        return self.p * self.noise_var
 
 
 class ModelLearner:
@@ -111,7 +117,9 @@ class ModelLearner:
     full buoyancy, not in an experiment); `model` is what has been learnt so far.
     """
 
-    def __init__(self, params: LearningParams, actuator: ActuatorParams, body: BodyParams, dt_s: float):
+    def __init__(self, params: LearningParams, actuator: ActuatorParams, body: BodyParams,
+                 sensors: SensorParams, neutral_mm: float = 0.0):
+        dt_s = sensors.dt_s
         self.params = params
         self._actuator0, self._body0 = actuator, body
         self._dt = dt_s
@@ -120,8 +128,23 @@ class ModelLearner:
         self._na = max(2, round(params.actuator_block_s / dt_s))
         self._nb = max(2, round(params.body_block_s / dt_s))
         self._ta, self._tb = self._na * dt_s, self._nb * dt_s
-        self._act = _Rls(2, math.exp(-self._ta / params.memory_s))
-        self._body = _Rls(3, math.exp(-self._tb / params.memory_s))
+        prior = params.prior_uncertainty
+        # Actuator: dx = K_x dm + c T, the load's speed c from 0 +- 1 mm/s.
+        k0 = actuator.gain_mm_per_s_per_v
+        self._act = _Fit(np.array([k0, 0.0]), np.diag([(prior * k0) ** 2, 1.0]),
+                         2.0 * max(sensors.piston_noise_mm, 1e-3) ** 2 / self._na,
+                         math.exp(-self._ta / params.memory_s))
+        # Body: D_{j+1} = phi D_j + beta x_j + gamma, gamma = -beta x_n. The prior on gamma is
+        # the believed neutral position within neutral_prior_mm: with the piston held still
+        # (at a stop, early in a move) the data tell beta x + gamma, and that pins beta.
+        tb = self._tb
+        phi0 = math.exp(-tb / body.time_constant_s)
+        beta0 = -(1.0 - phi0) * tb * body.gain_m_per_s_per_mm
+        z_var = (sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0) / self._nb
+        self._body = _Fit(np.array([phi0, beta0, -beta0 * neutral_mm]),
+                          np.diag([(prior * (1.0 - phi0)) ** 2, (prior * beta0) ** 2,
+                                   (beta0 * params.neutral_prior_mm) ** 2]),
+                          6.0 * z_var, math.exp(-tb / params.memory_s))
         # the believed actuator with unit gain: its speed (mm/s per V) and position (mm/V)
         self._v_unit = 0.0
         self._m_unit = 0.0
@@ -130,7 +153,8 @@ class ModelLearner:
         self._b_block = self._new_block()
         self._b_prev: tuple[float, float] | None = None   # (mean depth, mean piston)
         self._b_delta: float | None = None                 # D_j, m
-        self.model = LearntModel()
+        self.model = LearntModel()       # what the brain filters, plans and holds with
+        self.plan_model = LearntModel()  # ... and what a move under way may be planned with sooner
 
     @staticmethod
     def _new_block() -> list[float]:
@@ -158,7 +182,8 @@ class ModelLearner:
             self._a_block = self._new_block()
         b = self._b_block
         b[0] += 1
-        if not (controlling and away and deep) or piston_est_mm is None or depth_m is None:
+        # (a piston held by a stop is where the stop is: the body's law still holds there)
+        if not (controlling and deep) or piston_est_mm is None or depth_m is None:
             b[3] = 0.0
         else:
             b[1] += depth_m
@@ -178,6 +203,9 @@ class ModelLearner:
             return
         moved_unit = here[1] - prev[1]
         if abs(moved_unit) < self.params.min_actuator_move:
+            return
+        if abs(here[0] - prev[0]) < 0.25 * self._actuator0.gain_mm_per_s_per_v * abs(moved_unit):
+            # a piston that hardly follows is a fault for the supervisor (a stall), not a gain
             return
         self._act.update(np.array([moved_unit, self._ta]), here[0] - prev[0])
         self._offer_actuator()
@@ -209,43 +237,74 @@ class ModelLearner:
         return min(max(value, configured / f), configured * f)
 
     def _offer_actuator(self) -> None:
-        rls = self._act
-        if rls.count < 8:
+        fit = self._act
+        if fit.count < 4:
             return
-        k = float(rls.theta[0])
-        sd = math.sqrt(max(rls.covariance()[0, 0], 0.0))
+        k = float(fit.theta[0])
+        sd = math.sqrt(max(fit.p[0, 0], 0.0))
         if k <= 0 or sd > self.params.max_rel_uncertainty * k:
             return
         k_b = self._bounded(k, self._actuator0.gain_mm_per_s_per_v)
         if k_b is None:
             return
         self.model = _replace(self.model, actuator_gain_mm_per_s_per_v=k_b, actuator_gain_uncertainty=sd)
+        self.plan_model = _replace(self.plan_model, actuator_gain_mm_per_s_per_v=k_b, actuator_gain_uncertainty=sd)
 
     def _offer_body(self) -> None:
-        rls = self._body
-        if rls.count < 10:
+        """What starts and stops a move is the acceleration per mm of piston, a = K_b / tau_b
+        (eq. 10 near a hover): beta = -(1 - phi) T K_b is about -a T², known from the first
+        blocks of a move. tau_b (the drag: phi) takes much longer, and is taken from the fit
+        only once it is known to `max_rel_uncertainty`; until then the one believed (the
+        configuration's, or what was learnt before), and K_b = a tau_b."""
+        fit = self._body
+        if fit.count < 3:
             return
-        phi, beta = float(rls.theta[0]), float(rls.theta[1])
-        if not 0.0 < phi < 1.0 or beta >= 0.0:
+        phi, beta = float(fit.theta[0]), float(fit.theta[1])
+        if beta >= 0.0:
             return
         t = self._tb
-        tau = -t / math.log(phi)
-        gain = -beta / ((1.0 - phi) * t)
-        # their uncertainties, to first order (the delta method)
-        cov = rls.covariance()[:2, :2]
-        d_tau = np.array([t / (phi * math.log(phi) ** 2), 0.0])
-        d_gain = np.array([-beta / ((1.0 - phi) ** 2 * t), -1.0 / ((1.0 - phi) * t)])
-        sd_tau = math.sqrt(max(float(d_tau @ cov @ d_tau), 0.0))
-        sd_gain = math.sqrt(max(float(d_gain @ cov @ d_gain), 0.0))
         limit = self.params.max_rel_uncertainty
-        if sd_tau > limit * tau or sd_gain > limit * gain:
-            return
-        tau_b = self._bounded(tau, self._body0.time_constant_s)
-        gain_b = self._bounded(gain, self._body0.gain_m_per_s_per_mm)
+        cov = fit.p[:2, :2]
+        tau_known = self.model.body_time_constant_s or self._body0.time_constant_s
+        tau_sd = self.model.body_time_constant_uncertainty
+        if 0.0 < phi < 1.0:
+            tau = -t / math.log(phi)
+            # d tau / d phi, to first order (the delta method)
+            sd_tau = t / (phi * math.log(phi) ** 2) * math.sqrt(max(cov[0, 0], 0.0))
+            if sd_tau <= limit * tau and (tau_sd is None or sd_tau < tau_sd or
+                                           abs(tau - tau_known) > 2.0 * tau_sd):
+                tau_known, tau_sd = tau, sd_tau
+        phi_known = math.exp(-t / tau_known)
+        # beta = -(1 - phi) T K_b and K_b = a tau: a = -beta / ((1 - phi) T tau)
+        scale = (1.0 - phi_known) * t * tau_known
+        a = -beta / scale
+        sd_a = math.sqrt(max(cov[1, 1], 0.0)) / scale
+        tau_b = self._bounded(tau_known, self._body0.time_constant_s)
+        gain_b = self._bounded(a * tau_known, self._body0.gain_m_per_s_per_mm)
         if tau_b is None or gain_b is None:
             return
-        self.model = _replace(self.model, body_gain_m_per_s_per_mm=gain_b, body_gain_uncertainty=sd_gain,
-                              body_time_constant_s=tau_b, body_time_constant_uncertainty=sd_tau)
+        learnt = dict(body_gain_m_per_s_per_mm=gain_b, body_gain_uncertainty=sd_a * tau_known,
+                      body_time_constant_s=tau_b, body_time_constant_uncertainty=tau_sd)
+        if sd_a <= self.params.plan_rel_uncertainty * a and self.model.body_gain_m_per_s_per_mm is None:
+            # good enough to plan the move under way with, not yet to filter and hold with
+            self.plan_model = _replace(self.model, **learnt)
+        if sd_a <= limit * a:
+            self.model = self.plan_model = _replace(self.model, **learnt)
+
+
+def planning_body(body: BodyParams, time_constant_sd_s: float | None, params: LearningParams,
+                  configured: BodyParams) -> BodyParams:
+    """The body to plan moves on: `body`'s acceleration per mm (K_b / tau_b) with the drag at
+    the low end of what is known of it, tau_b + `plan_drag_sigmas` standard deviations (the
+    prior's, `prior_uncertainty` of the configuration's, when nothing is learnt yet): a float
+    with less drag than believed coasts further, and a move planned for more drag overshoots.
+    At most `max_factor` times the configuration's tau_b."""
+    sd = time_constant_sd_s if time_constant_sd_s is not None else \
+        params.prior_uncertainty * configured.time_constant_s
+    tau = min(body.time_constant_s + params.plan_drag_sigmas * sd,
+              params.max_factor * configured.time_constant_s)
+    a = body.gain_m_per_s_per_mm / body.time_constant_s
+    return body.model_copy(update={"time_constant_s": tau, "gain_m_per_s_per_mm": a * tau})
 
 
 def _replace(model: LearntModel, **changes: float) -> LearntModel:

@@ -91,7 +91,8 @@ class TrackingController:
         self._hold = loop_gains(body, tr.damping, tr.hold_bandwidth_rad_s)
         self._cache.clear()
         # A move under way is planned again from where the float is, on the new model.
-        self._replan_now = self._plan_end_s > 0 and not self._predive
+        # (Not a profile: its speed limit, not the model, sets its pace.)
+        self._replan_now = self._plan_end_s > 0 and not self._predive and self._speed is None
 
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from hal.params import ActuatorParams, BodyParams
+from hal.params import ActuatorParams, BodyParams, SensorParams
 from profiler.config import FloatConfig
 from profiler.learning import LearningParams, ModelLearner
 from test_tracking import fly_mission
@@ -34,7 +34,7 @@ def test_the_brain_learns_what_the_configuration_got_wrong_and_flies_with_it(pla
     for key, truth in learnt.items():
         assert getattr(model, key) == pytest.approx(truth, rel=0.1), (key, model)
     assert brain.model_updates >= 1
-    assert brain._tracking.body is brain.body
+    assert brain._tracking.body == brain.body  # planned on what was learnt
     # the last dive, flown with what was learnt: no overshoot to speak of
     dive = outcome.segments[4]
     assert dive.step.overshoot_pct < 2.0
@@ -49,7 +49,7 @@ def test_without_learning_the_same_float_overshoots():
 
 def test_nothing_is_learnt_at_the_surface_at_full_buoyancy_or_against_a_stop():
     act, body = ActuatorParams(), BodyParams()
-    learner = ModelLearner(LearningParams(), act, body, 0.02)
+    learner = ModelLearner(LearningParams(), act, body, SensorParams())
     rng = np.random.default_rng(0)
     x = 0.0
     for k in range(5000):
@@ -58,7 +58,7 @@ def test_nothing_is_learnt_at_the_surface_at_full_buoyancy_or_against_a_stop():
         # at the surface (body), at full buoyancy (both), the piston against its high stop
         learner.update(0.01 + rng.normal(0, 0.002), x + rng.normal(0, 0.3), x, u, controlling=k < 2500)
     assert learner.model.body_gain_m_per_s_per_mm is None
-    stop = ModelLearner(LearningParams(), act, body, 0.02)
+    stop = ModelLearner(LearningParams(), act, body, SensorParams())
     for k in range(5000):
         stop.update(2.0, 25.0 + rng.normal(0, 0.3), 25.0, 14.0, controlling=True)
     assert stop.model.actuator_gain_mm_per_s_per_v is None
