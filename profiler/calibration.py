@@ -56,7 +56,7 @@ if TYPE_CHECKING:
     from profiler.brain import Tick
     from profiler.config import CalibrateParams, FloatConfig
 
-__all__ = ["CalibrationFile", "CalibrationPoint", "Calibrator", "HoldEstimator", "NeutralEstimate",
+__all__ = ["CalibrationFile", "CalibrationPoint", "Calibrator", "HoldEstimator", "LearntParams", "NeutralEstimate",
            "apply_calibration", "calibration_mission_text", "calibration_text", "fit_line",
            "load_calibration", "neutral_from_hold", "parse_calibration", "window_mean",
            "write_atomically"]
@@ -74,6 +74,19 @@ class CalibrationPoint(Params):
     window_s: float = Field(ge=0, le=1e7, description="length of the window the estimate used, s")
 
 
+class LearntParams(Params):
+    """What the brain learnt of its float in flight during the calibration (profiler.learning):
+    eq. 9's actuator gain and eq. 10's body gain and time constant, each with its standard
+    uncertainty; a missing key was not learnt. `--calibration` starts the next mission from it."""
+
+    actuator_gain_mm_per_s_per_v: float | None = Field(None, gt=0, le=100, description="K_x, mm/s per V (eq. 9)")
+    actuator_gain_uncertainty: float | None = Field(None, ge=0, le=100, description="its standard uncertainty, mm/s per V")
+    body_gain_m_per_s_per_mm: float | None = Field(None, gt=0, le=1, description="K_b, m/s per mm (eq. 10)")
+    body_gain_uncertainty: float | None = Field(None, ge=0, le=1, description="its standard uncertainty, m/s per mm")
+    body_time_constant_s: float | None = Field(None, gt=0, le=1000, description="tau_b, s (eq. 10)")
+    body_time_constant_uncertainty: float | None = Field(None, ge=0, le=1000, description="its standard uncertainty, s")
+
+
 class CalibrationFile(Params):
     """The calibration file: x_n(z) = neutral_piston_mm + neutral_drift_mm_per_m (z - depth_m)."""
 
@@ -85,6 +98,8 @@ class CalibrationFile(Params):
     uncertainty_mm: float = Field(ge=0, le=100, description="standard uncertainty of neutral_piston_mm, mm")
     points: tuple[CalibrationPoint, ...] = Field(
         (), description="optional: the per-depth results the line was fitted to")
+    learnt: LearntParams | None = Field(
+        None, description="optional: the float's model as the brain learnt it in flight (profiler.learning)")
 
     def neutral_at(self, depth_m: float) -> float:
         """x_n at depth_m, mm."""
@@ -113,8 +128,19 @@ def load_calibration(path: str | Path) -> tuple[CalibrationFile, str]:
 def apply_calibration(config: FloatConfig, calibration: CalibrationFile) -> FloatConfig:
     """The float configuration with the calibrated neutral position: the brain's neutral at
     the surface and its drift (x_n(z) = offset + drift z)."""
-    return config.model_copy(update={"neutral_offset_mm": calibration.surface_neutral_mm,
-                                     "neutral_drift_mm_per_m": calibration.neutral_drift_mm_per_m})
+    update: dict = {"neutral_offset_mm": calibration.surface_neutral_mm,
+                    "neutral_drift_mm_per_m": calibration.neutral_drift_mm_per_m}
+    learnt = calibration.learnt
+    if learnt is not None:
+        # what was learnt in flight replaces what the configuration believed
+        if learnt.actuator_gain_mm_per_s_per_v is not None:
+            update["actuator"] = config.actuator.model_copy(
+                update={"gain_mm_per_s_per_v": learnt.actuator_gain_mm_per_s_per_v})
+        if learnt.body_gain_m_per_s_per_mm is not None and learnt.body_time_constant_s is not None:
+            update["body"] = config.body.model_copy(
+                update={"gain_m_per_s_per_mm": learnt.body_gain_m_per_s_per_mm,
+                        "time_constant_s": learnt.body_time_constant_s})
+    return config.model_copy(update=update)
 
 
 def _num(value: float, digits: int = 4) -> str:
@@ -130,6 +156,11 @@ def calibration_text(calibration: CalibrationFile, header: Sequence[str] = ()) -
               f"neutral_piston_mm: {_num(c.neutral_piston_mm)}",
               f"neutral_drift_mm_per_m: {_num(c.neutral_drift_mm_per_m)}",
               f"uncertainty_mm: {_num(c.uncertainty_mm)}"]
+    if c.learnt is not None:
+        lines.append("learnt:  # in flight (profiler.learning): eq. 9 and 10 as this run found them")
+        for key, value in c.learnt.model_dump().items():
+            if value is not None:
+                lines.append(f"  {key}: {value:.6g}")
     if c.points:
         lines.append("points:")
         for p in c.points:
@@ -452,12 +483,18 @@ class Calibrator:
         return (f": uncertainty {e.uncertainty_mm:.3f} mm > {self.params.target_uncertainty_mm:g} mm "
                 f"(noise {e.noise_mm:.3f}, body model {e.model_mm:.3f}; estimate {e.neutral_mm:+.3f} mm)")
 
-    def result(self, header: Sequence[str] = ()) -> CalibrationFile:
-        """The calibration file of a converged run (depth_m: the first depth)."""
+    def result(self, header: Sequence[str] = (), learnt: object | None = None) -> CalibrationFile:
+        """The calibration file of a converged run (depth_m: the first depth); with `learnt`
+        (a profiler.learning.LearntModel), what the brain learnt of its float too."""
         if not self.converged:
             raise RuntimeError("no calibration: the run did not converge")  # a bug of ours
         points = [r.point() for r in self.results]
         depth0 = self.depths_m[0]
         neutral, drift, u, _ = fit_line(points, depth0, self.config.neutral_drift_mm_per_m)
+        known = None
+        if learnt is not None:
+            values = {k: getattr(learnt, k) for k in LearntParams.model_fields}
+            if any(v is not None for v in values.values()):
+                known = LearntParams(**values)
         return CalibrationFile(depth_m=depth0, neutral_piston_mm=neutral, neutral_drift_mm_per_m=drift,
-                               uncertainty_mm=u, points=tuple(points))
+                               uncertainty_mm=u, points=tuple(points), learnt=known)

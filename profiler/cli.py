@@ -944,7 +944,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         outcome = fly(hal, brain, log, stop_requested=lambda: stops[0] if stops else None,
                       on_tick=on_tick, timer=timer)
         if outcome.completed and calibrator.converged:
-            result = calibrator.result()
+            result = calibrator.result(learnt=brain.learner.model if brain.learner is not None else None)
             n = len(depths)
             drift = (f"fitted over {n} depths" if n > 1 else
                      "not measured (one depth): the float configuration's")

@@ -331,3 +331,16 @@ def test_the_executive_ends_a_segment_on_request():
     assert d.state == State.SURFACE
     assert [(e.kind, e.reason, e.segment) for e in ex.events] == [("segment_done", "calibrated", 0)]
     assert ex.step(0.04, 1.0, 0.0, True).state == State.SURFACE   # used once
+
+
+def test_calibrate_writes_what_the_brain_learnt_and_the_next_mission_starts_from_it(tmp_path):
+    # a float whose body gains twice what the configuration says
+    assert calibrate(tmp_path, "body: {gain_m_per_s_per_mm: 0.0312}\n", "--quiet") == 0
+    cal, text = load_calibration(tmp_path / "cal.yaml")
+    assert "learnt:" in text
+    assert cal.learnt is not None
+    assert cal.learnt.body_gain_m_per_s_per_mm == pytest.approx(0.0312, rel=0.15)
+    assert cal.learnt.actuator_gain_mm_per_s_per_v == pytest.approx(0.444, rel=0.05)
+    config = apply_calibration(FloatConfig(), cal)
+    assert config.body.gain_m_per_s_per_mm == cal.learnt.body_gain_m_per_s_per_mm
+    assert config.actuator.gain_mm_per_s_per_v == cal.learnt.actuator_gain_mm_per_s_per_v
