@@ -62,7 +62,15 @@ if TYPE_CHECKING:
     from profiler.calibration import CalibrationFile
     from profiler.log import LogContents
 
-EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_ABORTED, EXIT_NO_RESULT = 0, 1, 2, 3, 4
+EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_ABORTED, EXIT_NO_RESULT, EXIT_NOT_SURFACED = 0, 1, 2, 3, 4, 5
+
+
+def _flight_status(outcome: "Outcome", brain: "Brain") -> int:
+    """0 completed, 3 aborted and surfaced, 5 aborted and the surfacing never confirmed (the
+    float may be lost: the summary says where it was last known)."""
+    if outcome.completed:
+        return EXIT_OK
+    return EXIT_NOT_SURFACED if brain.executive.surfacing_unconfirmed else EXIT_ABORTED
 DEFAULT_PORT = "/dev/ttyACM0"  # an Uno on USB (its ATmega16U2 is a CDC ACM device)
 CALIBRATION_HELP = ("start at the neutral position of this calibration file (profiler calibrate; "
                     "default: the float configuration's calibration:, else none)")
@@ -330,7 +338,7 @@ def _simulate(args: argparse.Namespace) -> int:
         print(f"mission {mission.name} {what}: {outcome.duration_s:.1f} s simulated in {wall:.2f} s "
               f"({speed:.0f}x real time), controller {brain.controller}, seed {args.seed}; log {log_path}")
         _print_ending(brain)
-    return EXIT_OK if outcome.completed else EXIT_ABORTED
+    return _flight_status(outcome, brain)
 
 
 # -- profiler run: real time, on the float or on the simulator paced like it ----------------
@@ -547,7 +555,7 @@ def _run(args: argparse.Namespace) -> int:
                   f"{ls.frames_late} late, {ls.samples_missing} samples missing; the board rejected "
                   f"{ls.remote_bad} frames; {ls.reconnects} reconnects, {ls.device_resets} firmware "
                   f"restarts, {ls.watchdog_trips} watchdog trips; last loop latency {lat}")
-    return EXIT_OK if outcome.completed else EXIT_ABORTED
+    return _flight_status(outcome, brain)
 
 
 def _print_ending(brain: "Brain") -> None:
@@ -739,9 +747,9 @@ def _replay(args: argparse.Namespace) -> int:
             outcome.state.value, f"not finished when the samples ended (state {outcome.state.value})")
         print(f"replayed {outcome.ticks} of {recorded} samples of {args.source}: mission {mission.name} "
               f"{what}, controller {brain.controller}; {same}; log {out}")
-    if outcome.completed:
-        return EXIT_OK
-    return EXIT_ABORTED if outcome.state.value == "aborted" else EXIT_NO_RESULT
+    if outcome.completed or outcome.state.value == "aborted":
+        return _flight_status(outcome, brain)
+    return EXIT_NO_RESULT
 
 
 _LOG_TOOLS = {"plot": _plot, "report": _report, "export": _export, "replay": _replay}
@@ -982,7 +990,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         what = f"ABORTED ({outcome.reason})" if outcome.state.value == "aborted" else \
             f"not finished ({outcome.reason})"
         print(f"profiler calibrate: {what}; {out} left untouched; {speed}; log {log_path}", file=sys.stderr)
-        return EXIT_ABORTED if outcome.state.value == "aborted" else EXIT_NO_RESULT
+        return _flight_status(outcome, brain) if outcome.state.value == "aborted" else EXIT_NO_RESULT
     written = write_atomically(out, text)
     if written != out:
         print(f"profiler calibrate: {out} is a symlink: wrote its target {written}", file=sys.stderr)

@@ -90,6 +90,7 @@ class Executive:
         self.index: int | None = None
         self.events: list[Event] = []
         self.abort_reason: str | None = None
+        self.surfacing_unconfirmed = False  # aborted, and no surfacing seen by surface_timeout_s
         self._t0 = 0.0
         self._seg_t0 = 0.0
         self._target: float | None = None
@@ -242,6 +243,7 @@ class Executive:
             if surfaced:
                 self._fire(Trigger.SURFACED, t_s, f"surfaced after abort: {self.abort_reason}", depth_m)
             elif t_s - self._seg_t0 > cfg.surface_timeout_s:
+                self.surfacing_unconfirmed = True
                 self._fire(Trigger.SURFACED, t_s, f"surfacing not confirmed after "
                                                   f"{cfg.surface_timeout_s:g} s", depth_m)
         state = self.state

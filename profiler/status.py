@@ -61,10 +61,15 @@ def ending(brain) -> list[str]:
     if cause:
         lines.append(f"abort cause: {cause}")
     if brain.supervisor.drop_weight:
-        lines.append("drop weight: RELEASED (the piston could not bring the float up): recover the float "
-                     "and fit a new weight")
+        lines.append(f"drop weight: RELEASED ({brain.supervisor.drop_reason.removeprefix('drop weight released: ')}): "
+                     "recover the float and fit a new weight")
     elif cause:
         lines.append("drop weight: not released")
+    if brain.executive.surfacing_unconfirmed:
+        ascent = brain.supervisor.ascent
+        where = ("no believable depth reading at all" if ascent.last_depth_m is None else
+                 f"last believable depth reading {ascent.last_depth_m:.2f} m at t = {ascent.last_depth_t_s:.1f} s")
+        lines.append(f"SURFACING NOT CONFIRMED: the float may not be at the surface ({where})")
     return lines
 
 

@@ -124,3 +124,23 @@ def test_a_stall_at_the_surface_drops_the_weight_only_once_the_float_is_below_it
     assert not sup.drop_weight
     sup.check(2.0, 0.5, -5.0, 14.0, "abort", False, (0, 0), 0.5, 0.0, 0.0, -5.0)
     assert sup.drop_weight
+
+
+def test_a_float_whose_surfacing_is_never_confirmed_exits_5_and_says_where_it_was(tmp_path, capsys):
+    # the depth sensor goes silent for good at 20 s: abort, the weight at the ascent time-out,
+    # and no surfacing ever seen: exit 5, not 3 (a script must tell a lost float from a
+    # recovered one)
+    from profiler.cli import main
+
+    mission = tmp_path / "m.yaml"
+    mission.write_text("name: lost\nsegments:\n  - dive: {depth_m: 3}\n  - hold: {duration_s: 60}\n  - surface: {}\n")
+    plant = tmp_path / "p.yaml"
+    plant.write_text("faults: [{kind: depth_dropout, at_s: 20, duration_s: 100000}]\n")
+    config = tmp_path / "f.yaml"
+    config.write_text("surface_timeout_s: 120\n")
+    code = main(["simulate", str(mission), "--plant", str(plant), "--config", str(config),
+                 "--log", str(tmp_path / "m.mcap")])
+    out = capsys.readouterr().out
+    assert code == 5, out
+    assert "SURFACING NOT CONFIRMED" in out and "last believable depth reading" in out
+    assert "drop weight: RELEASED" in out
