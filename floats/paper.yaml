@@ -48,6 +48,7 @@ tracking:  # the project's controller (profiler.tracking): a planned move plus f
   hold_smoothing_s: 2.0  # while holding, the piston command is low-passed with this time constant, s
 learning:  # what the brain learns of its float in flight (profiler.learning)
   enabled: true  # learn the actuator's and the body's gains in flight and plan with them
+  learn_drift: true  # ... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.learning.DriftFit)
   actuator_block_s: 0.5  # block length of the actuator fit, s (several tau_x of eq. 9)
   body_block_s: 1.0  # block length of the body fit, s (a tenth of tau_b, eq. 10)
   memory_s: 900.0  # the fits forget data older than about this, s

@@ -13,7 +13,7 @@ from profiler.config import FloatConfig
 from profiler.control import PidState, clamp, inner_voltage, pid_step
 from profiler.estimation import LinearFilter, depth_design, piston_design
 from profiler.executive import Event, Executive, State
-from profiler.learning import ModelLearner, differs, planning_body
+from profiler.learning import DriftFit, ModelLearner, differs, planning_body
 from profiler.mission import Mission
 from profiler.supervisor import Supervisor
 from profiler.tracking import TrackingController
@@ -119,6 +119,10 @@ class Brain:
             if config.learning.enabled else None
         self.actuator, self.body = config.actuator, config.body  # the model it flies with
         self.model_updates = 0
+        # the drift of the neutral position with depth, learnt from hovers at several depths
+        self._drift_fit = DriftFit(config.sensors.dt_s) \
+            if config.learning.enabled and config.learning.learn_drift else None
+        self.drift_updates = 0
         self._tau_sd: float | None = None
         self.model_update_times_s: list[float | None] = []
         self._learnt = None
@@ -232,6 +236,9 @@ class Brain:
                 if learner.plan_model is not learner.model:
                     self._consider_plan(learner.plan_model)
 
+        if self._drift_fit is not None and z_est is not None and b_est is not None and x_est is not None:
+            self._learn_drift(z_est, w_est, b_est, x_est)
+            b_est = self.depth_filter.x[2]
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
         faults = self._supervise(t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
@@ -278,7 +285,7 @@ class Brain:
             self._pid = PidState(self._pid.integral_mm, None)
             voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
             integrator = self._pid.integral_mm if self._tracking is None else (
-                b_est + cfg.neutral_drift_mm_per_m * z_est if b_est is not None and z_est is not None
+                b_est + self._drift_mm_per_m * z_est if b_est is not None and z_est is not None
                 else self._neutral0)
         elif self._tracking is not None:
             assert z_est is not None and w_est is not None and b_est is not None and v_est is not None
@@ -325,6 +332,26 @@ class Brain:
             tracking.set_model(actuator, planning_body(body, tau_sd, self.config.learning, self.config.body))
         return tracking
 
+    def _learn_drift(self, z_m: float, w_m_s: float | None, b_mm: float, x_mm: float) -> None:
+        """Feed the drift fit a hover sample; fly with the drift it finds once it differs."""
+        assert self._drift_fit is not None
+        hovering = (not self._full_buoyancy and not self._experiment and z_m > 0.3 and w_m_s is not None
+                    and abs(w_m_s) < 0.003 and abs(x_mm - b_mm - self._drift_mm_per_m * z_m) < 1.0)
+        slope = self._drift_fit.update(z_m, b_mm, hovering)
+        if slope is None or abs(slope) < 0.1:
+            return
+        self._drift_fit.shift(slope)
+        self._drift_mm_per_m += slope
+        self.drift_updates += 1
+        cfg, est = self.config, self.config.estimation
+        # the same neutral here, referred to the surface with the new drift
+        z, w, b = self.depth_filter.x
+        self.depth_filter = _rebuilt(self.depth_filter, depth_design(
+            self.body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s))
+        self.depth_filter.x = [z, w, b - slope * z]
+        if self._tracking is not None:
+            self._tracking.set_drift(self._drift_mm_per_m)
+
     def _consider_plan(self, learnt) -> None:
         """A first estimate of the body, good enough to replan the move under way with."""
         assert self._tracking is not None
@@ -357,7 +384,7 @@ class Brain:
             still=piston_design(actuator, cfg.sensors, est.piston_still_psd_mm2_s3,
                                 est.piston_load_psd_v2_s), still_below=est.still_below_v)
         self.depth_filter = _rebuilt(self.depth_filter, depth_design(
-            body, cfg.sensors, cfg.neutral_drift_mm_per_m, est.depth_accel_psd_m2_s3,
+            body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3,
             est.neutral_psd_mm2_s))
         assert self._tracking is not None
         self._tau_sd = learnt.body_time_constant_uncertainty

@@ -38,6 +38,7 @@ class LearningParams(Params):
     """Tuning of the in-flight model learning (profiler.learning)."""
 
     enabled: bool = Field(True, description="learn the actuator's and the body's gains in flight and plan with them")
+    learn_drift: bool = Field(True, description="... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.learning.DriftFit)")
     actuator_block_s: float = Field(0.5, gt=0, le=10, description="block length of the actuator fit, s (several tau_x of eq. 9)")
     body_block_s: float = Field(1.0, gt=0, le=30, description="block length of the body fit, s (a tenth of tau_b, eq. 10)")
     memory_s: float = Field(900.0, gt=10, le=1e6, description="the fits forget data older than about this, s")
@@ -290,6 +291,59 @@ class ModelLearner:
             self.plan_model = _replace(self.model, **learnt)
         if sd_a <= limit * a:
             self.model = self.plan_model = _replace(self.model, **learnt)
+
+
+class DriftFit:
+    """The neutral position's change with depth (eq. 10's x_n(z) = x_n,0 + drift z), from the
+    depth filter's neutral estimate while hovering at different depths: a drift the
+    configuration got wrong shows as a surface-referred estimate that moves with the depth.
+    A least-squares line of the estimate against the depth, one sample a second, forgotten
+    over `memory_s`; offered once the depths span `min_span_m` and the slope's standard
+    uncertainty (the samples counted as `correlation` times fewer: the filter's estimate is
+    slow) is below `max_sd` mm/m."""
+
+    def __init__(self, dt_s: float, memory_s: float = 1800.0, min_span_m: float = 0.8,
+                 max_sd: float = 0.1, correlation: float = 20.0):
+        self._every = max(1, round(1.0 / dt_s))
+        self._keep = math.exp(-1.0 / memory_s)
+        self._min_span_m, self._max_sd, self._correlation = min_span_m, max_sd, correlation
+        self._k = 0
+        self._n = self._sz = self._sb = self._szz = self._szb = self._sbb = 0.0
+        self._zmin, self._zmax = math.inf, -math.inf
+
+    def update(self, depth_m: float, neutral_surface_mm: float, hovering: bool) -> float | None:
+        """A hover sample (depth, the filter's neutral at the surface); the slope of the
+        neutral against the depth (mm/m) when it is known, else None."""
+        self._k += 1
+        if not hovering or self._k % self._every:
+            return None
+        k = self._keep
+        z, b = depth_m, neutral_surface_mm
+        self._n = k * self._n + 1.0
+        self._sz = k * self._sz + z
+        self._sb = k * self._sb + b
+        self._szz = k * self._szz + z * z
+        self._szb = k * self._szb + z * b
+        self._sbb = k * self._sbb + b * b
+        self._zmin, self._zmax = min(self._zmin, z), max(self._zmax, z)
+        if self._zmax - self._zmin < self._min_span_m or self._n < 20:
+            return None
+        n = self._n
+        var_z = self._szz / n - (self._sz / n) ** 2
+        if var_z <= 1e-6:
+            return None
+        slope = (self._szb / n - self._sz * self._sb / n ** 2) / var_z
+        intercept = self._sb / n - slope * self._sz / n
+        resid = max(self._sbb / n - 2 * intercept * self._sb / n - 2 * slope * self._szb / n
+                    + intercept ** 2 + 2 * intercept * slope * self._sz / n + slope ** 2 * self._szz / n, 0.0)
+        sd = math.sqrt(resid / (var_z * max(n / self._correlation, 1.0)))
+        return slope if sd <= self._max_sd else None
+
+    def shift(self, slope: float) -> None:
+        """The estimates are re-referred to a drift `slope` mm/m larger: b -> b - slope z."""
+        self._sbb += -2 * slope * self._szb + slope ** 2 * self._szz
+        self._sb -= slope * self._sz
+        self._szb -= slope * self._szz
 
 
 def planning_body(body: BodyParams, time_constant_sd_s: float | None, params: LearningParams,

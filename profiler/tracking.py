@@ -55,6 +55,7 @@ class TrackingController:
         tr = config.tracking
         # The model it plans and feeds back with: the configuration's, until set_model.
         self.actuator, self.body = config.actuator, config.body
+        self.drift_mm_per_m = config.neutral_drift_mm_per_m
         self._track = loop_gains(self.body, tr.damping, tr.track_bandwidth_rad_s)
         self._hold = loop_gains(self.body, tr.damping, tr.hold_bandwidth_rad_s)
         self._dt = config.sensors.dt_s
@@ -81,6 +82,12 @@ class TrackingController:
         # the hold's low-pass on the command: its gain per tick, or None for none
         self._smoothing = min(1.0, self._dt / tr.hold_smoothing_s) if tr.hold_smoothing_s > 0 else None
 
+    def set_drift(self, drift_mm_per_m: float) -> None:
+        """The neutral position's change with depth, mm/m, learnt (profiler.learning.DriftFit):
+        plans made with another are forgotten."""
+        self.drift_mm_per_m = drift_mm_per_m
+        self._cache.clear()
+
     def set_model(self, actuator: ActuatorParams, body: BodyParams) -> None:
         """Plan and feed back with this model from now on (what the brain has learnt of its
         float, profiler.learning). The move under way keeps its plan; the next plan, replan
@@ -97,7 +104,7 @@ class TrackingController:
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:
         cfg = self.config
-        drift = cfg.neutral_drift_mm_per_m
+        drift = self.drift_mm_per_m
         model = Model(self.actuator, self.body, neutral_mm, drift)
         self._t0 = t_s
         self._plan_neutral = (neutral_mm, drift)
@@ -146,7 +153,7 @@ class TrackingController:
         for z0, target_m, speed in moves:
             key = self._key(z0, target_m, speed, neutral_mm)
             if key not in self._cache:
-                x0 = neutral_mm + self.config.neutral_drift_mm_per_m * max(z0, 0.0)
+                x0 = neutral_mm + self.drift_mm_per_m * max(z0, 0.0)
                 self._cache[key] = self._solve(target_m, speed, z0, 0.0, neutral_mm, x0, 0.0)
 
     def _solve(self, target_m: float, speed: float | None, z: float, w: float, neutral_mm: float,
@@ -155,7 +162,7 @@ class TrackingController:
         the LP (profiler.trajectory)."""
         cfg = self.config
         tr = cfg.tracking
-        model = Model(self.actuator, self.body, neutral_mm, cfg.neutral_drift_mm_per_m)
+        model = Model(self.actuator, self.body, neutral_mm, self.drift_mm_per_m)
         lo, hi = cfg.actuator.travel_mm
         u_max = cfg.actuator.max_voltage_v
         reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
@@ -235,7 +242,8 @@ class TrackingController:
             k_z = self._track[0] + f * (self._hold[0] - self._track[0])
             k_w = self._track[1] + f * (self._hold[1] - self._track[1])
         plan_n, drift = self._plan_neutral
-        neutral_here = neutral_mm + drift * z
+        # the neutral here with the drift known now; the plan's offset with the plan's own
+        neutral_here = neutral_mm + self.drift_mm_per_m * z
         p = k_z * (z - z_p)
         d = k_w * (w - w_p)
         lo, hi = self._travel_mm

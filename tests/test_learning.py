@@ -62,3 +62,30 @@ def test_nothing_is_learnt_at_the_surface_at_full_buoyancy_or_against_a_stop():
     for k in range(5000):
         stop.update(2.0, 25.0 + rng.normal(0, 0.3), 25.0, 14.0, controlling=True)
     assert stop.model.actuator_gain_mm_per_s_per_v is None
+
+
+DEPTHS = """name: depths
+segments:
+  - dive: {depth_m: 1.0}
+  - hold: {duration_s: 90}
+  - dive: {depth_m: 3.0}
+  - hold: {duration_s: 90}
+  - dive: {depth_m: 2.0}
+  - hold: {duration_s: 90}
+  - dive: {depth_m: 4.0}
+  - hold: {duration_s: 90}
+"""
+
+
+def test_the_neutral_positions_drift_with_depth_is_learnt_from_hovers_at_several_depths():
+    # a hull 1 mm/m more compressible than configured: at every new depth the neutral position
+    # the brain starts from is off by the drift times the depth change
+    outcome, brain, depths = fly_mission(DEPTHS, {"neutral_drift_mm_per_m": 1.0})
+    assert outcome.completed and brain.drift_updates >= 1
+    assert brain._drift_mm_per_m == pytest.approx(1.0, abs=0.2)
+    assert brain._tracking.drift_mm_per_m == brain._drift_mm_per_m
+    last = depths[7] - 4.0
+    assert np.sqrt(np.mean(last ** 2)) < 0.004
+    config = FloatConfig.model_validate({"learning": {"learn_drift": False}})
+    outcome, brain, depths = fly_mission(DEPTHS, {"neutral_drift_mm_per_m": 1.0}, config=config)
+    assert np.sqrt(np.mean((depths[7] - 4.0) ** 2)) > 0.008
