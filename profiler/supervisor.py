@@ -123,7 +123,7 @@ class FrozenReading:
             self._seen += 1
             w = max(1.0 - self._keep, 1.0 / (self._prior_weight + self._seen))
             self._rate += w * ((0.0 if same else 1.0) - self._rate)
-        if not self.frozen and self.run >= self.limit_ticks():
+        if not self.frozen and self.run >= self._min_ticks and self.run >= self.limit_ticks():
             self.frozen = True
             return True
         return False
@@ -160,13 +160,17 @@ class PistonStall:
         self._v_model = v = self._lag * self._v_model + self._speed_per_v * voltage_v
         step = v * self._dt
         if piston_est_mm is not None:
-            # a stop holds the piston whatever the voltage
+            # a stop holds the piston whatever the voltage (from beyond a stop: no further out)
             x = piston_est_mm
-            step = min(max(x + step, min(x, self._lo)), max(x, self._hi)) - x
+            to = x + step
+            if step > 0.0 and to > self._hi:
+                step = self._hi - x if x < self._hi else 0.0
+            elif step < 0.0 and to < self._lo:
+                step = self._lo - x if x > self._lo else 0.0
         self._x_model += step
         self._samples.append((piston_mm, self._x_model, rejected))
         steps = self._steps
-        size = abs(step)
+        size = step if step >= 0.0 else -step
         self._path_mm += size - steps[0] if len(steps) == self.window - 1 else size
         steps.append(size)
         # A window with rejected piston readings is a noisy sensor, not a stalled piston; the
