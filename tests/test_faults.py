@@ -37,7 +37,11 @@ def test_fault(tmp_path, kind, params, scenario):
     if kind == "leak":
         aborts = params["rate_mm_per_min"] > 2.0
     assert r["aborted"] == aborts, r
-    assert r["exit_status"] == (3 if aborts else 0)
+    # A depth reading that is frozen or drifting cannot confirm the surfacing it asks for: the
+    # weight goes at the ascent time-out, and the run ends "surfacing not confirmed" (exit 5),
+    # though the float (the simulator's truth) is up.
+    unconfirmed = kind in ("depth_frozen", "depth_drift")
+    assert r["exit_status"] == (5 if unconfirmed else 3 if aborts else 0)
     if within_s is not None and (aborts or kind != "leak"):
         assert r["detected_after_s"] is not None and r["detected_after_s"] <= within_s, r
     assert r["surfaced"], r
