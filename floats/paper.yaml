@@ -29,7 +29,7 @@ estimation:  # the Kalman filters (profiler.estimation): process noise is what t
   still_below_v: 0.5  # the piston counts as undriven under this voltage, V
   piston_load_psd_v2_s: 1.0e-7  # the load on the piston (the water pressure of eq. 7), as the voltage the motor spends on it: a random walk of this PSD, V²/s (README, the controller: holding on the physical plant 2.4 -> 1.0 mm RMS at 2 m, 4.4 -> 1.7 mm after a dive to 3 m); 0: no load state, eq. 9 as identified
   neutral_min_depth_m: 0.05  # the neutral position is learnt only deeper than this, m: at the surface the float is held up, not neutral
-  neutral_stop_margin_mm: 1.0  # the neutral position is learnt only with the piston further than this from an end stop, mm: a piston against a stop moves the float outside eq. 10's linear range
+  neutral_stop_margin_mm: 0.0  # the neutral position is learnt only with the piston further than this from an end stop, mm (0: also against a stop, under control)
   neutral_max_speed_m_s: 1.0  # ... and only while the estimated vertical speed is under this, m/s: eq. 10's linear drag holds near a hover
   gate_sigma: 6.0  # a reading this many innovation sigmas off is an outlier
   reacquire_after: 25  # ... unless this many in a row: then it is followed
@@ -76,7 +76,7 @@ safety:  # Thresholds of the safety supervisor (profiler.supervisor); README "Fa
   not_rising_after_s: 30.0  # at full buoyancy (surfacing, or after an abort), drop the weight if the depth readings do not show the float rising by then, s
   rising_speed_m_s: 0.01  # ... rising means faster upward than this, m/s
   rising_window_s: 10.0  # ... over this window of depth readings (the change of their median between its halves), s
-  ascent_timeout_s: 300.0  # at full buoyancy, drop the weight when no surfacing can be confirmed by then (readings missing or frozen), s; at most 0.8 surface_timeout_s, so that it goes before the run gives up
+  ascent_timeout_s: 90.0  # at full buoyancy, drop the weight when no surfacing can be confirmed by then (readings missing or frozen: a float that cannot be seen rising is let go in bounded time), s; at most 0.8 surface_timeout_s, so that it goes before the run gives up
 paper:  # the paper's cascade (Figure 9), Table 1's gains, its signs (e = z_t - z)
   inner_kp_v_per_mm: 15.44  # C_x proportional gain, V/mm (Table 1)
   kp_mm_per_m: -9.71  # C_z proportional gain, mm/m (Table 1)

@@ -184,9 +184,8 @@ class Brain:
             z, w = 0.0, max(w, 0.0)
         if z < self._neutral_min_depth_m or not self._neutral_informative(x_body, w):
             # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n. Nor at
-            # full buoyancy (surfacing, aborting) or with the piston against a stop: the climb
-            # is far outside the linear model's range (quadratic drag, a stop that holds the
-            # piston), and what eq. 10 would read from it is not the neutral position.
+            # full buoyancy (surfacing, aborting): the climb is far outside the linear model's
+            # range (quadratic drag), and what eq. 10 would read from it is not x_n.
             b = b_before
         df.x = [z, w, b]
         return z, w, b, x, v
@@ -200,8 +199,10 @@ class Brain:
             return False
         if x_body is None:
             return True
-        lo, hi = self._travel_mm
         margin = self._stop_margin_mm
+        if margin <= 0.0:
+            return True
+        lo, hi = self._travel_mm
         return lo + margin < x_body < hi - margin
 
     def tick(self, sample: Sample) -> Tick:

@@ -62,7 +62,7 @@ class Estimation(Params):
     neutral_min_depth_m: float = Field(
         0.05, ge=0, description="the neutral position is learnt only deeper than this, m: at the surface the float is held up, not neutral")
     neutral_stop_margin_mm: float = Field(
-        1.0, ge=0, description="the neutral position is learnt only with the piston further than this from an end stop, mm: a piston against a stop moves the float outside eq. 10's linear range")
+        0.0, ge=0, description="the neutral position is learnt only with the piston further than this from an end stop, mm (0: also against a stop, under control: a float too heavy for the piston pins it at the high stop, and the neutral estimate must then run to the stop for neutral_out_of_reach)")
     neutral_max_speed_m_s: float = Field(
         1.0, gt=0, description="... and only while the estimated vertical speed is under this, m/s: eq. 10's linear drag holds near a hover")
     gate_sigma: float = Field(6.0, gt=2, le=100, description="a reading this many innovation sigmas off is an outlier")
@@ -128,7 +128,7 @@ class Safety(Params):
     not_rising_after_s: float = Field(30.0, gt=0, le=600, description="at full buoyancy (surfacing, or after an abort), drop the weight if the depth readings do not show the float rising by then, s")
     rising_speed_m_s: float = Field(0.01, gt=0, le=1, description="... rising means faster upward than this, m/s")
     rising_window_s: float = Field(10.0, gt=0, le=600, description="... over this window of depth readings (the change of their median between its halves), s")
-    ascent_timeout_s: float = Field(300.0, gt=0, le=86400, description="at full buoyancy, drop the weight when no surfacing can be confirmed by then (readings missing or frozen), s; at most 0.8 surface_timeout_s, so that it goes before the run gives up")
+    ascent_timeout_s: float = Field(90.0, gt=0, le=86400, description="at full buoyancy, drop the weight when no surfacing can be confirmed by then (readings missing or frozen: a float that cannot be seen rising is let go in bounded time), s; at most 0.8 surface_timeout_s, so that it goes before the run gives up")
 
 
 class FloatConfig(Params):

@@ -297,6 +297,7 @@ class Supervisor:
         self._last_range_t = -1e9
         self._rejected = (0, 0)
         self._neutral_limit_mm = config.actuator.travel_mm[1] - s.neutral_margin_mm
+        self._high_stop_mm = config.actuator.travel_mm[1] - 1.0
         self._heavy = ""            # why the float cannot come up by itself, once known
         self.open_loop = False
         self.drop_weight = False
@@ -384,10 +385,14 @@ class Supervisor:
         if not self.drop_weight:
             if self._heavy and aborting and self.ascent.below_surface(t_s):
                 self.drop_weight = True
-            ascent = self.ascent.check(t_s, aborting or state == "surface")
+            # Full buoyancy: asked for (surfacing, aborting), or what the controller itself
+            # commands with the piston at its high stop: a float that does not rise then is
+            # heavier than the piston can correct.
+            pinned = x_est is not None and x_est > self._high_stop_mm and state in ("dive", "hold", "profile")
+            ascent = self.ascent.check(t_s, aborting or state == "surface" or pinned)
             if ascent is not None:
-                # a surface segment that cannot surface is an abort (already one after an abort)
-                out.append(Fault(ascent.kind, ascent.reason, state == "surface"))
+                # a segment that cannot surface is an abort (already one after an abort)
+                out.append(Fault(ascent.kind, ascent.reason, not aborting))
                 self.drop_weight = True
         if out:
             self.faults.extend(out)
