@@ -1,5 +1,5 @@
 """The fault matrix: each fault of the plant file at a few times and depths, through
-`profiler simulate`, and what the float did (README "Faults").
+`profiler simulate`, and what the float did (docs/faults.md).
 
 For each run: when the fault was first detected (the first `fault` or `abort` event after
 it started), what the float did (rode through or aborted, the drop weight), whether it was

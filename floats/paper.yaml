@@ -63,7 +63,7 @@ learning:  # what the brain learns of its float in flight (profiler.learning)
   max_rel_uncertainty: 0.08  # an estimate is used once its standard uncertainty is at most this share of it
   max_factor: 3.0  # learnt values are kept within this factor of the configuration's
   min_change: 0.05  # the brain switches to a new estimate only when it differs by more than this share from the one it flies with
-safety:  # Thresholds of the safety supervisor (profiler.supervisor); README "Faults".
+safety:  # Thresholds of the safety supervisor (profiler.supervisor); docs/faults.md.
   frozen_after_s: 0.5  # a noisy reading unchanged this long is frozen, s (2 mm noise on a 2 mm step: 25 equal samples happen about once in 1e10)
   depth_range_margin_m: 1.0  # a depth reading above the surface by more than this is out of range, m
   piston_range_margin_mm: 3.0  # a piston reading this far outside the travel is out of range, mm

@@ -114,7 +114,7 @@ class CalibrateParams(Params):
 
 
 class Safety(Params):
-    """Thresholds of the safety supervisor (profiler.supervisor); README "Faults"."""
+    """Thresholds of the safety supervisor (profiler.supervisor); docs/faults.md."""
 
     frozen_after_s: float = Field(0.5, gt=0, le=60, description="a noisy reading unchanged this long is frozen, s (2 mm noise on a 2 mm step: 25 equal samples happen about once in 1e10)")
     depth_range_margin_m: float = Field(1.0, gt=0, le=100, description="a depth reading above the surface by more than this is out of range, m")

@@ -1,4 +1,4 @@
-"""The safety supervisor: the float must come back (README "Faults").
+"""The safety supervisor: the float must come back (docs/faults.md).
 
 It watches what the float actually has (the readings, the estimates, the commands) once per
 tick and reports faults. Each fault either rides through (a single wild reading: the filter
@@ -31,7 +31,7 @@ class Fault:
     abort: bool        # False: rode through
 
 
-#: What the supervisor can report; README "Faults" lists how each is detected.
+#: What the supervisor can report; docs/faults.md lists how each is detected.
 FAULT_KINDS = ("reading_out_of_range", "depth_outlier", "depth_frozen", "piston_outlier",
                "piston_frozen", "piston_invalid", "piston_stall", "neutral_drift",
                "neutral_out_of_reach", "not_rising", "ascent_timeout")

@@ -1,5 +1,5 @@
 """The float always comes back: every fault of the plant file, while diving and while
-holding, detected as documented (README "Faults"), and the float at the surface at the end
+holding, detected as documented (docs/faults.md), and the float at the surface at the end
 with its log readable. The scenarios are benchmarks/faults.py's, which fills the README."""
 import importlib.util
 from pathlib import Path
