@@ -26,7 +26,7 @@ not the one configured, which is for `profiler identify` to say.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydantic import Field
@@ -362,8 +362,6 @@ def planning_body(body: BodyParams, time_constant_sd_s: float | None, params: Le
 
 
 def _replace(model: LearntModel, **changes: float) -> LearntModel:
-    from dataclasses import replace
-
     return replace(model, **changes)
 
 
