@@ -15,19 +15,16 @@ import time
 from typing import Any, Callable
 
 from hal.errors import InputError
-from profiler import log as runlog
+from profiler.log import topics
+from profiler.log.writer import RunLog
 
 DEFAULT_PORT = 8765  # the Foxglove app's default for a WebSocket connection
 
 # Each call's argument names, in the order RunLog takes them, and the topic's schema.
-_CALLS = {
-    "state": (runlog.FLOAT_STATE, "profiler.FloatState", runlog._STATE_FIELDS),
-    "truth": (runlog.SIM_TRUTH, "profiler.SimTruth", runlog._TRUTH_FIELDS),
-    "event": (runlog.MISSION_EVENT, "profiler.MissionEvent", runlog._EVENT_FIELDS),
-    "timing": (runlog.FLOAT_TIMING, "profiler.LoopTiming", runlog._TIMING_FIELDS),
-    "link": (runlog.FLOAT_LINK, "profiler.LinkStatus", runlog._LINK_FIELDS),
-}
-_NAMES = {call: tuple(inspect.signature(getattr(runlog.RunLog, call)).parameters)[1:]
+_CALLS = {call: (spec.topic, spec.title, spec.fields) for call, spec in (
+    ("state", topics.STATE), ("truth", topics.TRUTH), ("event", topics.EVENT),
+    ("timing", topics.TIMING), ("link", topics.LINK))}
+_NAMES = {call: tuple(inspect.signature(getattr(RunLog, call)).parameters)[1:]
           for call in ("state", "truth", "event", "timing")}
 TOPICS = tuple(topic for topic, _, _ in _CALLS.values())
 
@@ -64,7 +61,7 @@ class LiveView:
             # every topic advertised from the start: a layout finds its panels' topics at once
             self._channels[topic] = foxglove.Channel(
                 topic, schema=foxglove.Schema(name=title, encoding="jsonschema",
-                                              data=runlog._schema(title, title, fields)),
+                                              data=topics.schema(title, title, fields)),
                 message_encoding="json", context=self._context)
         try:
             self._server = foxglove.start_server(name=name, host=host, port=port, context=self._context)
@@ -142,7 +139,7 @@ class LiveLog:
     def link(self, t_s: float, status: Any) -> None:
         self._log.link(t_s, status)
         fields = dataclasses.asdict(status) if dataclasses.is_dataclass(status) else dict(status._asdict())
-        self._view.publish(runlog.FLOAT_LINK, {"t_s": t_s, **fields}, self._ns(t_s))
+        self._view.publish(topics.FLOAT_LINK, {"t_s": t_s, **fields}, self._ns(t_s))
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._log, name)  # attach, metadata, ...: the log's own

@@ -210,7 +210,7 @@ class MetricsRecorder:
     events come before their tick, as MissionMetrics wants.
 
     It has the methods of a log (runner.StateLog), so it can ride beside the log's writer in
-    another process (profiler.background_log).
+    another process (profiler.log.background).
     """
 
     def __init__(self, metrics: MissionMetrics):
