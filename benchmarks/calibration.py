@@ -202,7 +202,8 @@ def figure_11(model: str, seed: int, calibration: CalibrationFile | None, contro
             "final_error_mm": round(1000 * m.final_error_m, 2),
             # what the controller starts from at the target: the PI's integrator has no drift term
             "start_neutral_error_mm": round(brain.config.neutral_offset_mm
-                                            + (brain.config.neutral_drift_mm_per_m * 1.5 if controller == "tracking" else 0.0)
+                                            + (brain.config.neutral_drift_mm_per_m * 1.5
+                                               if controller == "tracking" else 0.0)
                                             - true_neutral_mm(plant, 1.5), 3),
             "final_integrator_error_mm": round(a[-1, 2] - a[-1, 3], 3)}
 
@@ -237,7 +238,8 @@ def main() -> int:
             row = two_depths(model, seed, rng)
             out["two_depths"].append(row)
             print(f"2 depths {model:10s} seed {seed}: " + ", ".join(f"{k} {v}" for k, v in row.items()
-                                                                     if k not in ("model", "seed", "file")), file=sys.stderr)
+                                                                     if k not in ("model", "seed", "file")),
+                  file=sys.stderr)
         # Figure 11: offset -4 mm, drift +0.3 mm/m, at rest at 3.7 m (piston at x_n(3.7 m))
         plant0 = plant_config(model, -4.0, 0.3)
         x_start = true_neutral_mm(plant0, 3.7)
@@ -281,7 +283,8 @@ def main() -> int:
     path.write_text(json.dumps(out, indent=1) + "\n")
     # Markdown for the README
     print("| plant | runs | ours: max / RMS error | within 2 u | hold to converge: median / max | "
-          "depth filter then: max / RMS | paper's PI integrator at the same time: max / RMS | PI at 180 s | PI at 420 s |")
+          "depth filter then: max / RMS | paper's PI integrator at the same time: max / RMS | "
+          "PI at 180 s | PI at 420 s |")
     print("|---|---|---|---|---|---|---|---|---|")
     for model in PLANTS:
         s = sm[model]
@@ -301,7 +304,8 @@ def main() -> int:
               f"{s['slope_error_mm_per_m']['rms']:.4f} mm/m | {s['neutral_error_mm']['max_abs']:.3f} / "
               f"{s['neutral_error_mm']['rms']:.3f} mm |")
     print()
-    print("| plant | controller | start | believed x_n(1.5 m) - truth at start | overshoot | 5 % settling | error after 300 s | integrator - truth after 300 s |")
+    print("| plant | controller | start | believed x_n(1.5 m) - truth at start | overshoot | 5 % settling | "
+          "error after 300 s | integrator - truth after 300 s |")
     print("|---|---|---|---|---|---|---|---|")
     for r in out["figure_11"]:
         print(f"| {r['model']} | {r['controller']} | {'calibrated' if r['calibrated'] else 'uncalibrated'} | "

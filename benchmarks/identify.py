@@ -155,8 +155,9 @@ def main(argv: list[str] | None = None) -> int:
                 out["seeds"] = {key: {"values": vals, "mean": float(np.mean(vals)),
                                       "std": float(np.std(vals, ddof=1)) if len(vals) > 1 else None,
                                       "mean_ci95": float(np.mean(cis[key])),
-                                      "mean_ci95_over_1.96_std": float(np.mean(cis[key]) / (1.96 * np.std(vals, ddof=1)))
-                                      if len(vals) > 2 else None}
+                                      "mean_ci95_over_1.96_std":
+                                          float(np.mean(cis[key]) / (1.96 * np.std(vals, ddof=1)))
+                                          if len(vals) > 2 else None}
                                 for key, vals in spread.items()}
         logs, statuses = fly(work, "phys", PHYSICAL, 0)
         phys = {"mission_exit": statuses, "position": numbers(identify(logs)),
@@ -197,20 +198,21 @@ def main(argv: list[str] | None = None) -> int:
     for name, p in out["plants"].items():
         truth, found, err = p["truth"], p["identified"], p["error_pct_or_abs"]
         print(f"| {name}: truth | " + " | ".join(f"{truth.get(k, 0):g}" for k, _ in keys) + " | |")
-        print(f"| identified | " + " | ".join(cell(found, k, d) for k, d in keys)
+        print("| identified | " + " | ".join(cell(found, k, d) for k, d in keys)
               + f" | {found.get('actuator_fit_pct', '-')} % / {found.get('body_fit_pct', '-')} % |")
         print("| error | " + " | ".join(
             (f"{err[k]:+.2f} %" if k not in ("x_n", "K_z") else f"{err[k]:+.3g}") if k in err else "-"
             for k, _ in keys) + " | |")
     v = out["identified_plant_velocity_output"]["identified"]
-    print(f"| identified plant, fitted on the velocity (the paper's way) | "
+    print("| identified plant, fitted on the velocity (the paper's way) | "
           + " | ".join(cell(v, k, d) for k, d in keys) + " | |")
     for label in ("position", "velocity"):
         print(f"| physical plant, fitted on the {label} | " + " | ".join(cell(phys[label], k, d) for k, d in keys)
               + f" | {phys[label].get('actuator_fit_pct', '-')} % / {phys[label].get('body_fit_pct', '-')} % |")
     print()
     print("Physical plant, the body fitted to each step size alone (the rising and the sinking trial): "
-          + "; ".join(f"{k}: K_b {v['K_b']:.4g}, tau_b {v['tau_b']:.3g} s" for k, v in phys["body_by_step_size"].items()))
+          + "; ".join(f"{k}: K_b {v['K_b']:.4g}, tau_b {v['tau_b']:.3g} s"
+                      for k, v in phys["body_by_step_size"].items()))
     print()
     print("Seeds on the identified plant: mean, standard deviation, mean 95 % interval")
     for key, s in out.get("seeds", {}).items():

@@ -98,7 +98,8 @@ def main() -> int:
         wall0 = time.monotonic()
         with hil.HilRig(seed=1, speed=args.speed, link=tmp / "ttyUNO", stderr_path=tmp / "hil.err") as rig:
             host = subprocess.run([sys.executable, "-m", "profiler.cli", "run", str(mission), "--port", rig.port,
-                                   "--config", str(config), "--log", str(log), "--quiet"], cwd=ROOT, capture_output=True, text=True)
+                                   "--config", str(config), "--log", str(log), "--quiet"],
+                                  cwd=ROOT, capture_output=True, text=True)
             avr_s = rig.t_s
         wall_s = time.monotonic() - wall0
         contents = read_log(log)

@@ -33,13 +33,16 @@ class BenchError(InputError):
 class BenchParams:
     """How the bench checks judge the hardware. Defaults with their reasons."""
 
-    surface_pressure_pa: tuple[float, float] = (70_000.0, 110_000.0)  # air pressure from about 3000 m altitude to a deep low and a high: anything else is not the surface
+    # air pressure from about 3000 m altitude to a deep low and a high: anything else is not the surface
+    surface_pressure_pa: tuple[float, float] = (70_000.0, 110_000.0)
     readings_s: float = 0.5            # read this long for the sanity check, s
     min_present: float = 0.8           # share of samples that must carry both readings
-    max_depth_noise_m: float = 0.05    # a still float's depth spread (std) beyond this is not a sensor in order, m (Bar30: 2 mm)
+    # a still float's depth spread (std) beyond this is not a sensor in order, m (Bar30: 2 mm)
+    max_depth_noise_m: float = 0.05
     max_piston_noise_mm: float = 2.0   # ... its piston reading's, mm (§4.2: about 0.3 mm)
     jog_voltage_v: float = 6.0         # the bench move's voltage, V
-    jog_s: float = 0.5                 # ... held this long each way, s: about 1.3 mm of travel at the paper's 0.444 mm/s/V
+    jog_s: float = 0.5                 # ... held this long each way, s: about 1.3 mm of travel at the
+                                       # paper's 0.444 mm/s/V
     settle_s: float = 0.2              # at 0 V before a position is read, s
     min_follow: float = 0.4            # the piston must move at least this share of what the model expects
     stop_still_mm: float = 0.2         # driven, the reading moved less than this in half a second: an end stop, mm
@@ -165,7 +168,8 @@ def check_board(hal: Hal, config: FloatConfig, where: str, params: BenchParams =
     return lines
 
 
-def check_moves(hal: Hal, config: FloatConfig, where: str, params: BenchParams = BenchParams()) -> tuple[list[str], Jog]:
+def check_moves(hal: Hal, config: FloatConfig, where: str,
+                params: BenchParams = BenchParams()) -> tuple[list[str], Jog]:
     """A short move away from the nearer end stop and back: the piston must follow."""
     position = _position(hal, params.settle_s)
     lo, hi = config.actuator.travel_mm
@@ -181,7 +185,8 @@ def check_moves(hal: Hal, config: FloatConfig, where: str, params: BenchParams =
                                            f"or the transmitter is reversed", where)
         if abs(j.moved_mm) < params.min_follow * abs(j.expected_mm):
             raise BenchError("bench move", f"{j.voltage_v:+g} V moved the piston only {j.moved_mm:+.2f} mm of the "
-                                           f"{j.expected_mm:+.2f} mm the model expects: a stalled or unpowered motor", where)
+                                           f"{j.expected_mm:+.2f} mm the model expects: a stalled or unpowered motor",
+                             where)
     return [line], out
 
 
@@ -272,7 +277,7 @@ def with_serial_keys(text: str, file: str, values: dict[str, float]) -> str:
     lines = text.splitlines()
     for key, value in values.items():
         text_value = f"{value:.2f}" if key.endswith("counts") else f"{value:.4f}"
-        doc = yamlfile.parse("\n".join(lines) + "\n", file) if any(l.strip() for l in lines) else None
+        doc = yamlfile.parse("\n".join(lines) + "\n", file) if any(s.strip() for s in lines) else None
         data = doc.data if doc is not None and isinstance(doc.data, dict) else {}
         serial = data.get("serial")
         if serial is not None and not isinstance(serial, dict):
@@ -291,9 +296,10 @@ def with_serial_keys(text: str, file: str, values: dict[str, float]) -> str:
             if "{" in body and body.rstrip().endswith("}"):
                 close = head.rindex("}", 0, column - 1 + len(body.rstrip()))
                 inside = head[head.index("{", column - 1) + 1:close].strip()
-                lines[line - 1] = head[:close].rstrip() + (", " if inside else "") + f"{key}: {text_value}" + head[close:]
+                lines[line - 1] = (head[:close].rstrip() + (", " if inside else "") + f"{key}: {text_value}"
+                                   + head[close:])
             elif body.rstrip().endswith(":"):
-                child = next((l for l in lines[line:] if l.strip() and not l.lstrip().startswith("#")), "")
+                child = next((s for s in lines[line:] if s.strip() and not s.lstrip().startswith("#")), "")
                 m = _KEY.match(child)
                 indent = m.group("indent") if m and len(m.group("indent")) > column - 1 else " " * (column + 1)
                 lines.insert(line, f"{indent}{key}: {text_value}")

@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Protocol, Sequence
 import numpy as np
 from pydantic import Field
 
-from hal.errors import InputError, Problem
+from hal.errors import InputError
 from hal.params import BodyParams, Params, SensorParams
 from profiler import outfile, yamlfile
 
@@ -80,7 +80,8 @@ class LearntParams(Params):
     uncertainty; a missing key was not learnt. `--calibration` starts the next mission from it."""
 
     actuator_gain_mm_per_s_per_v: float | None = Field(None, gt=0, le=100, description="K_x, mm/s per V (eq. 9)")
-    actuator_gain_uncertainty: float | None = Field(None, ge=0, le=100, description="its standard uncertainty, mm/s per V")
+    actuator_gain_uncertainty: float | None = Field(None, ge=0, le=100,
+                                                    description="its standard uncertainty, mm/s per V")
     body_gain_m_per_s_per_mm: float | None = Field(None, gt=0, le=1, description="K_b, m/s per mm (eq. 10)")
     body_gain_uncertainty: float | None = Field(None, ge=0, le=1, description="its standard uncertainty, m/s per mm")
     body_time_constant_s: float | None = Field(None, gt=0, le=1000, description="tau_b, s (eq. 10)")
@@ -415,7 +416,8 @@ class Calibrator:
                 self._dive, self._dive_t0 = seg, tick.t_s
             elif tick.t_s - self._dive_t0 >= p.dive_timeout_s:
                 depth = tick.depth_est_m
-                self._fail(tick, f"could not reach {self.depths_m[self._depth_of[seg + 1]]:g} m within {p.dive_timeout_s:g} s"
+                target_m = self.depths_m[self._depth_of[seg + 1]]
+                self._fail(tick, f"could not reach {target_m:g} m within {p.dive_timeout_s:g} s"
                                  + (f" (at {depth:.2f} m)" if depth is not None else "")
                                  + ": a neutral position outside the piston's travel, or a fault?")
                 return

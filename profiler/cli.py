@@ -61,6 +61,7 @@ if TYPE_CHECKING:
     from profiler.brain import Brain, Tick
     from profiler.calibration import CalibrationFile
     from profiler.log import LogContents
+    from profiler.runner import Outcome
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_ABORTED, EXIT_NO_RESULT, EXIT_NOT_SURFACED = 0, 1, 2, 3, 4, 5
 
@@ -102,7 +103,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("mission", metavar="MISSION.yaml")
     r.add_argument("--hal", choices=("serial", "sim"),
                    help="serial: the Arduino I/O board (default); sim: the simulator in real time (--plant implies it)")
-    r.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL")
+    r.add_argument("--port", metavar="DEVICE",
+                   help=f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL")
     r.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
     r.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
     r.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
@@ -344,7 +346,8 @@ def _simulate(args: argparse.Namespace) -> int:
 # -- profiler run: real time, on the float or on the simulator paced like it ----------------
 
 @contextmanager
-def _live_status(mission: Mission, enabled: bool, extra: Callable[[], str]) -> Iterator[Callable[["Tick"], None] | None]:
+def _live_status(mission: Mission, enabled: bool,
+                 extra: Callable[[], str]) -> Iterator[Callable[["Tick"], None] | None]:
     """On stderr: a line for each event (a transition, a fault, the drop weight), and on a
     terminal a status line rewritten in place: state, depth, piston, `extra()` (the link, the
     loop's timing), with the values that are estimates marked and the age of the last
@@ -372,8 +375,8 @@ def _live_status(mission: Mission, enabled: bool, extra: Callable[[], str]) -> I
                 width[0] = 0
             for ev in tick.events:
                 seg = f" segment {ev.segment + 1}/{total}" if ev.segment is not None else ""
-                sys.stderr.write(f"t {ev.t_s:7.1f} s  {ev.kind.upper() if ev.kind in ('fault', 'abort', 'drop_weight') else ev.kind}"
-                                 f"{seg}: {ev.reason}\n")
+                kind = ev.kind.upper() if ev.kind in ('fault', 'abort', 'drop_weight') else ev.kind
+                sys.stderr.write(f"t {ev.t_s:7.1f} s  {kind}{seg}: {ev.reason}\n")
             next_wall_s = 0.0
         if not tty:
             return
@@ -822,7 +825,8 @@ def _calibrate_parser(sub: "argparse._SubParsersAction") -> None:
     c.add_argument("--hal", choices=("serial", "sim"),
                    help="serial: the float (default); sim: the simulator, as fast as the CPU allows "
                         "(--plant implies it)")
-    c.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL")
+    c.add_argument("--port", metavar="DEVICE",
+                   help=f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL")
     c.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
     c.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float); "
                                                           "its calibrate: section tunes the routine")
@@ -880,7 +884,13 @@ def _writable(path: Path, what: str) -> None:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from profiler import yamlfile
-    from profiler.calibration import Calibrator, calibration_mission_text, calibration_text, window_mean, write_atomically
+    from profiler.calibration import (
+        Calibrator,
+        calibration_mission_text,
+        calibration_text,
+        window_mean,
+        write_atomically,
+    )
     from profiler.log import RunLog
     from profiler.mission import parse_mission
     from profiler.runner import fly

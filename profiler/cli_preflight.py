@@ -32,7 +32,8 @@ def add_parsers(sub: "argparse._SubParsersAction", calibration_help: str, defaul
 
     b = sub.add_parser("bench", help="the float on the bench: the board, raw readings, a motor jog with a "
                                      "direction check, and the piston transmitter's calibration")
-    b.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {default_port}) or a pyserial URL")
+    b.add_argument("--port", metavar="DEVICE",
+                   help=f"the board's serial port (default {default_port}) or a pyserial URL")
     b.add_argument("--config", metavar="FLOAT.yaml",
                    help="the float configuration (default: the paper's float); --calibrate-piston writes into it")
     b.add_argument("--calibrate-piston", action="store_true",

@@ -31,8 +31,10 @@ DEFAULT_CONTROLLER = "tracking"  # profiler.brain's: a mission that names none f
 class Margins:
     """How much room the checks ask for. Defaults with their reasons."""
 
-    neutral_reserve_mm: float = 5.0     # neutral this far inside each end stop, mm: a fifth of half the travel (±25 mm) to sink and to rise on
-    paper_time_factor: float = 3.0      # the paper's PI/PID take about 2.8 times the minimum time for a step (Carneiro et al. 2023, §4.2)
+    # neutral this far inside each end stop, mm: a fifth of half the travel (±25 mm) to sink and to rise on
+    neutral_reserve_mm: float = 5.0
+    # the paper's PI/PID take about 2.8 times the minimum time for a step (Carneiro et al. 2023, §4.2)
+    paper_time_factor: float = 3.0
     tracking_time_factor: float = 1.3   # ours: within 1.3 times the planned move (the project's target)
     bottom_clearance_m: float = 0.05    # a target this close to the bottom cannot be held off it, m
 
@@ -242,7 +244,8 @@ def check(inp: Inputs, margins: Margins = Margins()) -> FlightPlan:
                                             f"of it; it would rest on the bottom and time out"))
             elif isinstance(s, Hold) and s.depth_m is not None and s.depth_m > bottom - margins.bottom_clearance_m:
                 seen.add(seg.line)
-                problems.append(at(seg, f"{s.depth_m:g} m is at or below the bottom at {bottom:g} m ({inp.water_source})"))
+                problems.append(at(seg, f"{s.depth_m:g} m is at or below the bottom at {bottom:g} m "
+                                        f"({inp.water_source})"))
             elif isinstance(s, PistonStep) and s.stop_depth_m >= bottom:
                 seen.add(seg.line)
                 problems.append(at(seg, f"stop_depth_m {s.stop_depth_m:g} m is at or below the bottom at "

@@ -37,7 +37,8 @@ def test_bench_reads_the_board_and_jogs_the_motor(tmp_path, capsys):
     assert re.search(r"readings: depth [+-]0\.00\d m .* counts\), 25 of 25 samples", out), out
     # away from the nearer end stop (the board's watchdog drove the piston out before the
     # host came), about the model's 1.3 mm, and back
-    assert re.search(r"bench move: (?P<s>[+-])6 V for 0.5 s moved the piston (?P=s)[01]\.\d\d mm \(model (?P=s)1\.33 mm\)", out), out
+    assert re.search(r"bench move: (?P<s>[+-])6 V for 0.5 s moved the piston (?P=s)[01]\.\d\d mm "
+                     r"\(model (?P=s)1\.33 mm\)", out), out
 
 
 def test_a_reversed_motor_is_caught_by_the_direction_check(tmp_path, capsys):
@@ -77,13 +78,16 @@ def test_with_serial_keys_keeps_the_file_and_refuses_flow_style(tmp_path):
 
     block = "# c\nserial:\n    baud_rate: 115200  # the UART\nlimits: {max_depth_m: 4}\n"
     out = with_serial_keys(block, "f.yaml", {"piston_zero_counts": 500.0})
-    assert out == "# c\nserial:\n    piston_zero_counts: 500.00\n    baud_rate: 115200  # the UART\nlimits: {max_depth_m: 4}\n"
+    assert out == ("# c\nserial:\n    piston_zero_counts: 500.00\n    baud_rate: 115200  # the UART\n"
+                   "limits: {max_depth_m: 4}\n")
     out = with_serial_keys(out, "f.yaml", {"piston_zero_counts": 501.5})
     assert "piston_zero_counts: 501.50\n" in out and out.count("piston_zero_counts") == 1
-    assert with_serial_keys("", "f.yaml", {"piston_counts_per_mm": 16.0}) == "serial:\n  piston_counts_per_mm: 16.0000\n"
+    assert with_serial_keys("", "f.yaml", {"piston_counts_per_mm": 16.0}) == \
+        "serial:\n  piston_counts_per_mm: 16.0000\n"
     assert with_serial_keys("serial: {baud_rate: 9600}  # x\n", "f.yaml", {"piston_zero_counts": 500.0}) == \
         "serial: {baud_rate: 9600, piston_zero_counts: 500.00}  # x\n"
-    assert with_serial_keys("serial: {}\n", "f.yaml", {"piston_zero_counts": 5.0}) == "serial: {piston_zero_counts: 5.00}\n"
+    assert with_serial_keys("serial: {}\n", "f.yaml", {"piston_zero_counts": 5.0}) == \
+        "serial: {piston_zero_counts: 5.00}\n"
     with pytest.raises(InputError, match="f.yaml:1:1: serial: must be a mapping"):
         with_serial_keys("serial: 3\n", "f.yaml", {"piston_zero_counts": 500.0})
 
@@ -92,8 +96,8 @@ def test_preflight_on_the_float_checks_the_board_and_moves_the_piston(tmp_path, 
     cfg = tmp_path / "f.yaml"
     cfg.write_text(FLOAT)
     with board(tmp_path) as dev:
-        code, out, err = cli(capsys, "preflight", ROOT / "missions/pool-steps.yaml", "--port", dev.port, "--config", cfg,
-                             "--water-depth", "5")
+        code, out, err = cli(capsys, "preflight", ROOT / "missions/pool-steps.yaml", "--port", dev.port,
+                             "--config", cfg, "--water-depth", "5")
     assert code == 0, out + err
     for want in (f"float configuration: {cfg}", "water depth: 5 m (--water-depth)", "board: firmware 1.0",
                  "bench move:", f"ready to fly on the float on {dev.port}"):

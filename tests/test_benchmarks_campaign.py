@@ -43,7 +43,8 @@ def test_campaign_one_short_run(campaign, monkeypatch):
     assert row["drop_weight"] is False and row["faults"] == [] and row["abort_reason"] is None
     (dive,) = row["dives"]
     assert dive["start_m"] == 0.0 and dive["target_m"] == 1.0
-    assert 5.0 < dive["bound_s"] < 30.0 and dive["ratio"] == pytest.approx(dive["settling_s"] / dive["bound_s"], rel=1e-2)
+    assert 5.0 < dive["bound_s"] < 30.0
+    assert dive["ratio"] == pytest.approx(dive["settling_s"] / dive["bound_s"], rel=1e-2)
     (hold,) = row["holds"]
     assert hold["rms_error_m"] is not None and hold["steady_offset_m"] is not None
     assert campaign.mission_text("short", "pi").splitlines()[1] == "controller: pi"

@@ -16,7 +16,7 @@ def fly_hold(plant: dict, seconds: float = 300.0, seed: int = 1):
     cfg = FloatConfig()
     brain = Brain(parse_mission(parse(f"name: h\nsegments:\n  - hold: {{depth_m: 2.0, duration_s: {seconds}}}\n"),
                                 cfg), cfg)
-    innovations, truths, ticks = [], [], []
+    truths, ticks = [], []
     with SimHal(PlantConfig.model_validate({"initial": {"depth_m": 2.0}, **plant}), seed=seed) as hal:
         while not brain.finished:
             tick = brain.tick(hal.read())

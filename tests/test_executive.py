@@ -39,7 +39,9 @@ def test_dive_settles_after_ten_seconds_in_band_then_hold_then_surface():
                 "  - surface: {}\n")
     ex = Executive(m, FloatConfig())
     # Reaches 2.0 m (inside ±0.1 m) at t = 20 s, surfaces when the reference goes.
-    depth = lambda t: min(2.0, 0.1 * t) if ex.state != State.SURFACE else 0.1
+    def depth(t):
+        return min(2.0, 0.1 * t) if ex.state != State.SURFACE else 0.1
+
     events, decisions = run(ex, depth, 200)
     kinds = [(e.kind, e.from_state, e.to_state, e.segment) for e in events]
     assert kinds == [("start", "idle", "dive", 0), ("segment_done", "dive", "hold", 0),

@@ -18,7 +18,8 @@ EXPECTED = {
     "depth_spike": (False, 0.02),
     "depth_drift": (True, None),        # undetectable while holding; the surface times out
     "piston_frozen": (True, 0.6),
-    "piston_stall": (True, 240.0),      # detected once the piston is asked to move 2 mm: at the latest when the hold ends
+    # detected once the piston is asked to move 2 mm: at the latest when the hold ends
+    "piston_stall": (True, 240.0),
     "leak": (None, 180.0),              # 3 mm/min aborts; 0.5 mm/min is followed
     "link_silence": (True, 0.3),
     "piston_noise_burst": (False, 0.1),

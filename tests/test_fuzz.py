@@ -121,7 +121,8 @@ def _shaped(model, depth=0):
     """Mappings with the model's keys (and a stray one now and then), hostile values."""
     fields = {}
     for name, f in model.model_fields.items():
-        subs = [k for k in (get_args(f.annotation) or (f.annotation,)) if isinstance(k, type) and issubclass(k, BaseModel)]
+        subs = [k for k in (get_args(f.annotation) or (f.annotation,))
+                if isinstance(k, type) and issubclass(k, BaseModel)]
         fields[name] = _shaped(subs[0], depth + 1) if subs and depth < 3 else _values
     keys = st.sampled_from(sorted(fields) + ["stray"])
     return keys.flatmap(lambda _: st.fixed_dictionaries({}, optional={**fields, "stray": _values}))
@@ -141,21 +142,24 @@ def _models():
 _segment = st.one_of(
     st.fixed_dictionaries({"dive": st.fixed_dictionaries({}, optional={"depth_m": _numbers, "timeout_s": _numbers})}),
     st.fixed_dictionaries({"hold": st.fixed_dictionaries({}, optional={"depth_m": _numbers, "duration_s": _numbers})}),
-    st.fixed_dictionaries({"profile": st.fixed_dictionaries({}, optional={"to_depth_m": _numbers, "speed_m_s": _numbers})}),
+    st.fixed_dictionaries({"profile": st.fixed_dictionaries({}, optional={"to_depth_m": _numbers,
+                                                                          "speed_m_s": _numbers})}),
     st.fixed_dictionaries({"surface": st.fixed_dictionaries({}, optional={"timeout_s": _numbers, "hold_s": _numbers})}),
     st.fixed_dictionaries({"repeat": st.integers(-5, 10**12), "segments": st.just([{"hold": {"duration_s": 1}}])}),
     _values)
+_limits = st.dictionaries(st.sampled_from(["max_depth_m", "max_duration_s"]), _numbers)
 _missions = st.fixed_dictionaries({"name": st.one_of(st.just("fuzz"), _scalars)},
                                   optional={"controller": _scalars, "segments": st.lists(_segment, max_size=4),
-                                            "limits": st.dictionaries(st.sampled_from(["max_depth_m", "max_duration_s"]), _numbers)})
+                                            "limits": _limits})
 _faults = st.lists(st.fixed_dictionaries({"kind": st.sampled_from(["depth_dropout", "depth_frozen", "depth_spike",
-                                                                   "depth_drift", "piston_frozen", "piston_stall", "leak",
-                                                                   "link_silence", "nosuch"])},
+                                                                   "depth_drift", "piston_frozen", "piston_stall",
+                                                                   "leak", "link_silence", "nosuch"])},
                                          optional={"at_s": _numbers, "duration_s": _numbers, "magnitude_m": _numbers,
                                                    "rate_m_per_s": _numbers, "rate_mm_per_min": _numbers}), max_size=3)
 _distribution = st.one_of(st.fixed_dictionaries({"uniform": st.lists(_numbers, max_size=3)}),
                           st.fixed_dictionaries({"log_uniform": st.lists(_numbers, max_size=3)}),
-                          st.fixed_dictionaries({"normal": st.dictionaries(st.sampled_from(["mean", "std", "min", "max"]), _numbers)}),
+                          st.fixed_dictionaries({"normal": st.dictionaries(
+                              st.sampled_from(["mean", "std", "min", "max"]), _numbers)}),
                           st.fixed_dictionaries({"choice": st.lists(_values, max_size=3)}), _values)
 _specs = st.dictionaries(st.sampled_from(["body.time_constant_s", "actuator.gain_mm_per_s_per_v", "water.bottom_m",
                                           "neutral_offset_mm", "sensors.rate_hz", "model", "nosuch.key"]),

@@ -55,7 +55,8 @@ def write(path, source, messages=None, attachments=None, raw=None):
 
 def run_tools(tmp_path, log):
     codes = {}
-    for args in (["report", str(log)], ["report", str(log), "--json"], ["export", str(log), "--csv", str(tmp_path / "csv")],
+    for args in (["report", str(log)], ["report", str(log), "--json"],
+                 ["export", str(log), "--csv", str(tmp_path / "csv")],
                  ["replay", str(log), "--log", str(tmp_path / "replay.mcap"), "--quiet"],
                  ["plot", str(log), "--out", str(tmp_path / "p.png")]):
         codes[args[0] + ("-json" if "--json" in args else "")] = main(args)
@@ -136,7 +137,8 @@ def test_hostile_yaml_embedded_in_a_log_is_refused(tmp_path, capsys, source, nam
 
 _json = st.recursive(st.one_of(st.none(), st.booleans(), st.integers(-(2**70), 2**70),
                                st.floats(allow_nan=False), st.text(max_size=20)),
-                     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=5), inner, max_size=3),
+                     lambda inner: (st.lists(inner, max_size=3)
+                                    | st.dictionaries(st.text(max_size=5), inner, max_size=3)),
                      max_leaves=5)
 _FIELDS = ["t_s", "depth_m", "depth_est_m", "velocity_est_m_s", "piston_mm", "voltage_v", "target_depth_m",
            "reference_depth_m", "integrator_mm", "state", "segment", "saturated", "kind", "reason"]

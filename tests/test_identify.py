@@ -297,9 +297,10 @@ segments:
     status, out, err = identify_cli(capsys, log)
     assert status == 0, err
     lines = err.splitlines()
-    assert any(f"{log}: trial 2 (u = +10 V from -20 mm, segment 2)" in l and
-               ("saturated" in l or "aborted: piston_stall" in l) for l in lines), err
-    assert any(f"{log}: trial 1 (u = -5 V from +10 mm, segment 1)" in l and "too short" in l for l in lines), err
+    assert any(f"{log}: trial 2 (u = +10 V from -20 mm, segment 2)" in line and
+               ("saturated" in line or "aborted: piston_stall" in line) for line in lines), err
+    assert any(f"{log}: trial 1 (u = -5 V from +10 mm, segment 1)" in line and "too short" in line
+               for line in lines), err
     assert "1 trials" in out and "the body is not identified" in err
     # A body trial that reaches the surface a few seconds after its step: left out; it was the
     # only one, so there is nothing to fit: exit 2.

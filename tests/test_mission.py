@@ -74,11 +74,13 @@ def test_limits_default_from_the_float_configuration():
     ("name: a\nsegments:\n  - repeat: 0\n    segments: [{surface: {}}]\n",
      ["m.yaml:3:5: repeat must be a whole number >= 1, got 0"]),
     ("name: a\nsegments:\n  - dive: {depth_m: 1}\n    hold: {duration_s: 3}\n",
-     ["m.yaml:3:5: a segment has exactly one kind (dive, hold, profile, surface, actuator_step, piston_step), got dive, hold"]),
+     ["m.yaml:3:5: a segment has exactly one kind (dive, hold, profile, surface, actuator_step, piston_step), "
+      "got dive, hold"]),
     ("name: a\nsegments: []\n",
      ["m.yaml:2:1: segments must be a non-empty list"]),
     ("segments:\n  - surface: {}\n", ["m.yaml:1:1: missing key 'name'"]),
-    ("name: a\nsegments:\n  - [1, 2\n", ["m.yaml:4:1: YAML syntax error: while parsing a flow sequence expected ',' or ']', but got '<stream end>'"]),
+    ("name: a\nsegments:\n  - [1, 2\n", ["m.yaml:4:1: YAML syntax error: while parsing a flow sequence expected "
+                                         "',' or ']', but got '<stream end>'"]),
     ("- 1\n- 2\n", ["m.yaml:1:1: a mission must be a mapping with name and segments"]),
 ])
 def test_bad_missions_name_the_place(text, expected):

@@ -90,10 +90,11 @@ def test_the_water_depth_comes_from_the_plant(tmp_path, capsys):
 
 def test_preflight_prints_what_the_float_flies_with(tmp_path, capsys):
     cal = write(tmp_path, "cal.yaml", CAL.format(x="1.5"))
-    code, out, _ = cli(capsys, "preflight", ROOT / "missions/pool-steps.yaml", "--plant", ROOT / "plants/heavy-3mm.yaml",
-                       "--calibration", cal)
+    code, out, _ = cli(capsys, "preflight", ROOT / "missions/pool-steps.yaml",
+                       "--plant", ROOT / "plants/heavy-3mm.yaml", "--calibration", cal)
     assert code == 0
-    for want in ("controller pi", "float configuration: defaults", "max depth 4.5 m", f"calibration: {cal}: neutral +1.50 mm",
+    for want in ("controller pi", "float configuration: defaults", "max depth 4.5 m",
+                 f"calibration: {cal}: neutral +1.50 mm",
                  "water depth: 5 m", "expected duration:", "preflight passed"):
         assert want in out, out
 
@@ -177,7 +178,8 @@ def test_validate_takes_a_calibration(tmp_path, capsys):
 
 
 def test_run_on_the_float_without_a_terminal_needs_yes(tmp_path, capsys):
-    code, _, err = cli(capsys, "run", ROOT / "missions/cycle.yaml", "--port", tmp_path / "tty", "--log", tmp_path / "x.mcap")
+    code, _, err = cli(capsys, "run", ROOT / "missions/cycle.yaml", "--port", tmp_path / "tty",
+                       "--log", tmp_path / "x.mcap")
     assert code == 2 and "confirm with --yes" in err and not (tmp_path / "x.mcap").exists()
 
 

@@ -3,7 +3,6 @@ mission and float-configuration files (InputError), plant files (InputError), an
 on the serial wire (bad frames are counted, never raised)."""
 import string
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

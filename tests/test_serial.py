@@ -474,5 +474,6 @@ def test_the_stand_in_boards_name_the_place_of_a_bad_plant_file(tmp_path):
         load_plant(str(bad))
     assert e.value.problems[0].line == 2 and e.value.problems[0].file == str(bad)
     bad.write_text("actuator: {gain_mm_per_s_per_v: -1}\n")
-    with pytest.raises(InputError, match=r"actuator\.gain_mm_per_s_per_v: input should be greater than or equal to 0\.001 \(got -1\)"):
+    with pytest.raises(InputError, match=r"actuator\.gain_mm_per_s_per_v: input should be greater than or equal "
+                                         r"to 0\.001 \(got -1\)"):
         load_plant(str(bad))

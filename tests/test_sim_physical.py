@@ -352,7 +352,9 @@ def test_density_layers_shift_the_neutral_position():
     q = p.config.physical
     shift_mm = -1e3 * G_M_S2 * q.displaced_volume_m3 * 1.0 / (1e3 * q.volume_gain_n_per_mm)
     assert shift_mm == pytest.approx(-2.37, abs=0.01)   # 1 kg/m³ denser: 2.4 mm less piston
-    at = lambda z: p.neutral_piston_mm(free(0.0, 0.0, 0.0, 0.0, z))
+    def at(z):
+        return p.neutral_piston_mm(free(0.0, 0.0, 0.0, 0.0, z))
+
     assert at(0.0) == at(2.0) == 0.0
     assert at(2.5) == pytest.approx(shift_mm / 2) and at(3.0) == pytest.approx(shift_mm) == at(4.0)
     # A float slightly heavy at the surface sinks into the denser layer and stays in it.

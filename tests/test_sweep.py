@@ -183,7 +183,8 @@ def test_a_sweep_is_reproducible_and_the_same_on_processes_in_process_and_dask(t
     assert summary["outcomes"]["completed"] == 4 and summary["outcomes"]["failed"] == 0
     dive = summary["segments"][0]
     assert dive["done"] == 4 and dive["settling_s"]["n"] == 4
-    assert dive["settling_s"]["p5"] <= dive["settling_s"]["p50"] <= dive["settling_s"]["p95"] <= dive["settling_s"]["max"]
+    settling = dive["settling_s"]
+    assert settling["p5"] <= settling["p50"] <= settling["p95"] <= settling["max"]
     assert "rms_error_m" in summary["segments"][1] and "overshoot_pct" not in summary["segments"][1]
     assert set(summary["parameters"]) == {"body.time_constant_s", "body.gain_m_per_s_per_mm",
                                           "neutral_offset_mm", "sensors.depth_noise_m"}
