@@ -52,6 +52,9 @@ from profiler.identify.models import (
 )
 from profiler.identify.trials import ACTUATOR, BODY, Trial
 
+#: a simulated (position, velocity)
+_Response = tuple[np.ndarray, np.ndarray]
+
 __all__ = ["ACTUATOR_TAU_BOUNDS_S", "BODY_TAU_BOUNDS_S", "PRESSURE_MIN_DEPTH_SPAN_M",
            "depth_span_m", "fit_model"]
 
@@ -110,7 +113,7 @@ class _Separable:
         self.ys = [y[m] for y, m in zip(self.outputs, self.masks)]
         self.n = int(sum(len(y) for y in self.ys))
 
-    def responses(self, i: int, tau_s: float) -> tuple[list[tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, np.ndarray]]:
+    def responses(self, i: int, tau_s: float) -> tuple[list[_Response], _Response]:
         """([(position, velocity) per unit global parameter], (position, velocity) per unit
         initial velocity) of trial i at tau."""
         u, h = self.inputs[i], self.h[i]

@@ -44,13 +44,15 @@ def model_yaml(ident: Identification, command: str = "profiler identify") -> str
         lines += ["  # K_x, tau_x not identified (no usable actuator_step trials): the experiments' configuration",
                   f"  gain_mm_per_s_per_v: {base.actuator.gain_mm_per_s_per_v!r}",
                   f"  time_constant_s: {base.actuator.time_constant_s!r}"]
-    lines += [f"  max_voltage_v: {float(base.actuator.max_voltage_v)!r}   # not identified: the experiments' configuration",
+    lines += [f"  max_voltage_v: {float(base.actuator.max_voltage_v)!r}   # not identified: "
+              "the experiments' configuration",
               f"  travel_mm: [{float(lo)!r}, {float(hi)!r}]   # idem",
               "body:"]
     if body is not None:
         assert body.neutral is not None
         lines += [f"  gain_m_per_s_per_mm: {_g(body.gain.value, 5)}   # K_b {_pm(body.gain)}; "
-                  f"{len(body.trials)} trials, fit {body.fit_pct:.2f} % on the {'depth' if body.output == 'position' else 'velocity'}",
+                  f"{len(body.trials)} trials, fit {body.fit_pct:.2f} % on the "
+                  f"{'depth' if body.output == 'position' else 'velocity'}",
                   f"  time_constant_s: {_g(body.time_constant.value, 4)}   # tau_b {_pm(body.time_constant)}",
                   f"neutral_offset_mm: {body.neutral.value:.4f}   # x_n +-{body.neutral.ci95_max:.2g}, taken "
                   "constant over the trials' depths"]
@@ -68,7 +70,8 @@ def model_yaml(ident: Identification, command: str = "profiler identify") -> str
               f"  rate_hz: {float(round(rate, 6))!r}   # the logs' sample rate",
               f"  depth_noise_m: {_g(dn, 3)}   # from the depth's second differences" if dn is not None
               else f"  depth_noise_m: {float(s.depth_noise_m)!r}   # not measured: the experiments' configuration",
-              f"  depth_resolution_m: {float(s.depth_resolution_m)!r}   # not identified: the experiments' configuration",
+              f"  depth_resolution_m: {float(s.depth_resolution_m)!r}   # not identified: "
+              "the experiments' configuration",
               f"  piston_noise_mm: {_g(pn, 3)}   # from the piston's second differences" if pn is not None
               else f"  piston_noise_mm: {float(s.piston_noise_mm)!r}   # not measured: the experiments' configuration"]
     return "\n".join(lines) + "\n"
