@@ -97,7 +97,7 @@ def code_fingerprint() -> str:
     import sim.plant  # only the CLI may import the simulator
 
     h = hashlib.sha256()
-    for module in (hal.errors, profiler.sweep, sim.plant):
+    for module in (hal.errors, profiler, sim.plant):
         root = Path(module.__file__).parent
         for p in sorted(root.rglob("*.py")):
             h.update(str(p.relative_to(root.parent)).encode())
