@@ -1,4 +1,4 @@
-"""Neutral-buoyancy calibration against the simulator's truth (issue 4; DESIGN.md §6: within
+"""Neutral-buoyancy calibration against the simulator's truth (docs/design.md#targets: within
 0.1 mm of the truth after at most 120 s of hold; the drift within 0.05 mm/m from two depths).
 
 Every run is the composition `profiler calibrate` makes (cli.build_brain, the calibration
@@ -281,7 +281,7 @@ def main() -> int:
     out["wall_s"] = round(time.perf_counter() - t0, 1)
     path = Path(__file__).parent / "results" / "calibration.json"
     path.write_text(json.dumps(out, indent=1) + "\n")
-    # Markdown for the README
+    # Markdown for docs/calibrate.md
     print("| plant | runs | ours: max / RMS error | within 2 u | hold to converge: median / max | "
           "depth filter then: max / RMS | paper's PI integrator at the same time: max / RMS | "
           "PI at 180 s | PI at 420 s |")

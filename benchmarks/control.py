@@ -1,6 +1,6 @@
 """Depth control against the physical limit: ours against the paper's PI and PID, same runs.
 
-Cases (issue 3, DESIGN.md §6), all with the default sensor noise and measured on the
+Cases (docs/design.md#targets), all with the default sensor noise and measured on the
 simulator's truth:
 - depth steps of 0.5, 1, 2 and 10 m from rest (the 10 m one in 30 m of water): settling time
   (last time outside ±5 % of the target) divided by the minimum rest-to-rest time on that
@@ -60,7 +60,7 @@ def fly(plant: PlantConfig, mission_text: str, seed: int = 0, config: FloatConfi
 
 
 def bound_s(plant: PlantConfig, start_m: float, target_m: float) -> float:
-    """Minimum rest-to-rest time on the plant's linear model (DESIGN.md §2)."""
+    """Minimum rest-to-rest time on the plant's linear model (docs/design.md#measuring-a-step)."""
     if plant.model == "identified":
         act, body = plant.actuator, plant.body
     else:  # the physical plant's identified equivalent (eq. 9, 10 by construction)

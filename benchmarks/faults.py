@@ -4,7 +4,7 @@
 For each run: when the fault was first detected (the first `fault` or `abort` event after
 it started), what the float did (rode through or aborted, the drop weight), whether it was
 at the surface at the end (the simulator's truth) and whether the log passes the log
-checker. Writes benchmarks/results/faults.json and prints the README table.
+checker. Writes benchmarks/results/faults.json and prints docs/faults.md's table.
 
     python benchmarks/faults.py
 """
@@ -70,7 +70,7 @@ def run(workdir: Path, kind: str, params: dict, at_s: float, depth_m: float) -> 
     if CHECK_LOG.exists():
         r = subprocess.run([sys.executable, str(CHECK_LOG), str(log), "--sim"], capture_output=True, text=True)
         problems = [line for line in r.stdout.splitlines() if not line.startswith(str(log))]
-        # The checker does not yet accept DESIGN.md §4's null for a missing reading.
+        # The checker does not yet accept docs/log.md's null for a missing reading.
         known = all("=None has the wrong type" in line and ("depth_m" in line or "piston_mm" in line)
                     for line in problems)
         checked = "ok" if r.returncode == 0 else "ok (null readings)" if known else "; ".join(problems)

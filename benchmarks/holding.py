@@ -1,4 +1,4 @@
-"""Holding a depth with and without the piston filter's load state (README, the controller).
+"""Holding a depth with and without the piston filter's load state (docs/controller.md).
 
 On the identified and the physical plant, our controller, default noise, seeds 0-3:
 

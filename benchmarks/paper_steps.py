@@ -1,4 +1,4 @@
-"""The paper's step responses, reproduced through the whole pipeline (DESIGN.md §2).
+"""The paper's step responses, reproduced through the whole pipeline (docs/design.md#measuring-a-step).
 
 For each trial: a plant file (the identified float, no noise, at rest at the start depth), a
 mission holding the target, `profiler simulate` on them, then overshoot and settling time
@@ -20,7 +20,7 @@ from profiler.cli import main as profiler
 from profiler.log import read_log
 from profiler.metrics import step_metrics
 
-TRIALS = [  # (controller, start m, target m, hold s, what the paper/DESIGN.md §2 says)
+TRIALS = [  # (controller, start m, target m, hold s, what the paper or docs/design.md says)
     ("pi", 0.5, 1.5, 300, "about 34 % / 45 s"),
     ("pid", 0.5, 1.5, 300, "about 17 % / 52 s"),
     ("pi", 1.5, 3.5, 300, "Figure 10: overshoot up to about 30 %"),
@@ -60,7 +60,7 @@ def main() -> int:
     out.write_text(json.dumps({"command": "python benchmarks/paper_steps.py",
                                "plant": "identified (eq. 9, 10), no sensor noise, from rest",
                                "trials": rows}, indent=2) + "\n")
-    print("| controller | step | overshoot | 5 % settling | error after hold | paper / DESIGN.md §2 |")
+    print("| controller | step | overshoot | 5 % settling | error after hold | paper / docs/design.md |")
     print("|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['controller'].upper()} | {r['start_m']:g} m -> {r['target_m']:g} m | "

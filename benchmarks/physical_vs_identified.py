@@ -119,9 +119,10 @@ CASCADE_TRIALS = [("PI", 0.5, 1.5, 300.0), ("PID", 0.5, 1.5, 300.0), ("PI", 3.7,
 
 
 def cascade(config: PlantConfig, controller: str, start_m: float, target_m: float, duration_s: float) -> dict:
-    """The paper's cascade (DESIGN §2, Table 1) from rest, noise-free: C_z PI (PID) with the
+    """The paper's cascade (docs/controller.md, Table 1) from rest, noise-free: C_z PI (PID) with the
     trapezoidal integral and a backward-difference derivative, C_x P 15.44 V/mm, |x_ref| <= 25 mm,
-    |u| <= 14 V. Overshoot and 5 % settling time as DESIGN §2 defines them."""
+    |u| <= 14 V. Overshoot and 5 % settling time as
+    docs/design.md#measuring-a-step defines them."""
     cfg = config.model_copy(update={"initial": config.initial.model_copy(update={"depth_m": start_m})})
     plant = make_plant(cfg)
     k_p, k_i, k_d = -9.71, -0.06475, (-32.27 if controller == "PID" else 0.0)
@@ -252,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| eq. 10 | {ident['eq10']['gain_m_per_s_per_mm']:.5f} m/s/mm | "
           f"{ident['eq10']['time_constant_s']:.3f} s | 0.0156, 10.1 |")
     print()
-    print("The paper's cascade (DESIGN §2) on both plants, noise-free, from rest:")
+    print("The paper's cascade (docs/controller.md) on both plants, noise-free, from rest:")
     print()
     print("| plant | controller | step | overshoot | 5 % settling | half swing, last 100 s |")
     print("|---|---|---|---|---|---|")

@@ -1,4 +1,4 @@
-"""Speed (DESIGN.md §6, issue 9): the cost of one tick of the brain and the speed of a whole
+"""Speed (docs/design.md#targets, docs/speed.md): the cost of one tick of the brain and the speed of a whole
 simulated mission with full logging.
 
 - tick: `Brain.tick` (estimate, decide, control) timed alone, every tick of the one-hour

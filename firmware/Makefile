@@ -1,5 +1,5 @@
 # Profiler I/O firmware for the Arduino Uno, built with Debian's avr toolchain against the
-# Arduino core, without the IDE (DESIGN.md 7):
+# Arduino core, without the IDE (docs/on-the-float.md, docs/design.md#facts-found-by-trying):
 #   apt-get install gcc-avr avr-libc arduino-core-avr      firmware
 #   apt-get install simavr libsimavr-dev                    the hardware-in-the-loop harness
 #
@@ -28,7 +28,7 @@ HOST_CC ?= gcc
 AVR_FLAGS := -mmcu=$(MCU) -DF_CPU=$(F_CPU) -DARDUINO=10807 -DARDUINO_AVR_UNO -DARDUINO_ARCH_AVR \
 	-Os -g -ffunction-sections -fdata-sections -flto -fno-fat-lto-objects \
 	-I$(CORE) -I$(VARIANT) -I$(WIRE) -Iprofiler_io
-# gcc-avr 5.4 lacks DECIMAL_DIG for the core's WString.cpp (DESIGN.md 7)
+# gcc-avr 5.4 lacks DECIMAL_DIG for the core's WString.cpp (docs/design.md#facts-found-by-trying)
 AVR_CFLAGS := $(AVR_FLAGS) -std=gnu11 -Wall
 AVR_CXXFLAGS := $(AVR_FLAGS) -std=gnu++11 -fno-exceptions -fno-threadsafe-statics \
 	-fpermissive -DDECIMAL_DIG=__DECIMAL_DIG__ -Wall

@@ -1,5 +1,5 @@
 """PacedHal: any Hal paced in real time, so that `profiler run --hal sim` runs as on the float
-(DESIGN.md §4): sample k is handed out no earlier than its time t_s after the first sample on
+(docs/commands.md): sample k is handed out no earlier than its time t_s after the first sample on
 the host's monotonic clock. The inner HAL computes the sample at once; the wait is here."""
 from __future__ import annotations
 

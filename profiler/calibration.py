@@ -1,10 +1,10 @@
-"""Neutral-buoyancy calibration (`profiler calibrate`, DESIGN.md §4, the paper's §4.2).
+"""Neutral-buoyancy calibration (`profiler calibrate`, docs/calibrate.md, the paper's §4.2).
 
 The paper's finding: with zero steady depth error the integrator of the depth PI equals the
 piston position of neutral buoyancy x_n. Waiting for an integrator is slow (minutes) and, with
-the pressure load on the piston, not exact (DESIGN.md §1). This module estimates x_n directly
-from what the float measures while it holds a depth, with an uncertainty that says when the
-estimate is good enough.
+the pressure load on the piston, not exact (docs/design.md#two-caveats-of-the-model). This
+module estimates x_n directly from what the float measures while it holds a depth, with an
+uncertainty that says when the estimate is good enough.
 
 The estimator: eq. 10, tau_b dw/dt + w = -K_b (x - x_n(z)), multiplied by a smooth window
 phi(t) that vanishes with its slope at both ends of the hold [t0, t1] and integrated by parts
@@ -17,7 +17,8 @@ the phi-weighted mean depth. It is exact for any motion of the float in the wind
 state needed): the mean piston position carries x_n, the two integrals correct for the
 float's acceleration (inertia term) and speed (damping term) over the window. The piston term
 uses the measured (or estimated) piston position, never the reference or an integrator: under
-the pressure load the piston stops short of its reference (DESIGN.md §1).
+the pressure load the piston stops short of its reference
+(docs/design.md#two-caveats-of-the-model).
 
 Uncertainty (standard, mm), recomputed from the data at every evaluation, so it shrinks as
 the window grows and as the float holds more quietly:
@@ -25,11 +26,12 @@ the window grows and as the float holds more quietly:
   is the configured one or the one measured from the readings' tick-to-tick differences,
   whichever is larger);
 - the body model: the inertia term is counted with a relative uncertainty
-  `body_model_uncertainty` (DESIGN.md §6 works with ±30 % model error); eq. 10's linear
-  damping is a linearisation at the sinking speed of the identification (eq. 8), and a
-  hovering float with quadratic drag has almost none (DESIGN.md §1, first caveat), so the
-  damping term is counted at `hover_damping_fraction` of its eq.-10 value with the rest of the
-  range [0, 1] of it as its uncertainty.
+  `body_model_uncertainty` (the targets of docs/design.md#targets allow ±30 % model error);
+  eq. 10's linear damping is a linearisation at the sinking speed of the identification
+  (eq. 8), and a hovering float with quadratic drag has almost none
+  (docs/design.md#two-caveats-of-the-model), so the damping term is counted at
+  `hover_damping_fraction` of its eq.-10 value with the rest of the range [0, 1] of it as its
+  uncertainty.
 Several windows ending now are tried (starting every `window_step_s` from the hold's start,
 at least `min_window_s` long); the one with the smallest uncertainty is the estimate, so the
 transient after the dive is left out once it costs more than it brings.
@@ -62,7 +64,7 @@ __all__ = ["CalibrationFile", "CalibrationPoint", "Calibrator", "HoldEstimator",
            "write_atomically"]
 
 
-# -- the calibration file (DESIGN.md §4) ----------------------------------------------------
+# -- the calibration file (docs/calibrate.md) ------------------------------------------------
 
 class CalibrationPoint(Params):
     """One depth of a calibration run: what the hold there gave."""

@@ -1,4 +1,4 @@
-"""The `profiler` command (DESIGN.md §4). The only place that builds concrete objects.
+"""The `profiler` command (docs/commands.md). The only place that builds concrete objects.
 
 Exit status: 0 completed; 2 bad input (FILE:LINE:COLUMN: message on stderr, nothing
 started); 3 aborted (safety, SIGINT/SIGTERM) and surfaced; 4 finished without a result;
@@ -457,7 +457,7 @@ def _serial_hal(args: argparse.Namespace, config: FloatConfig):
 
 
 def _hal_kind(args: argparse.Namespace) -> str:
-    """"sim" or "serial" for run and calibrate (DESIGN.md §4: --plant implies --hal sim)."""
+    """"sim" or "serial" for run and calibrate (docs/commands.md: --plant implies --hal sim)."""
     kind = args.hal or ("sim" if args.plant else "serial")
     if args.plant and kind != "sim":
         raise InputError("--plant is the simulated float: it needs --hal sim (or no --hal)")

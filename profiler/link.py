@@ -1,5 +1,5 @@
 """When the serial link cannot be trusted: a supervisor over the HAL's LinkStatus counters,
-polled by the runner every tick; a reason it gives aborts the mission (DESIGN.md §5).
+polled by the runner every tick; a reason it gives aborts the mission (docs/design.md#safety).
 
 The executive already aborts after `link_timeout_s` without a depth reading (silence). On
 top of that the mission is aborted when the port goes away, when the firmware's own

@@ -1,4 +1,4 @@
-"""How each segment went, with DESIGN.md §2's definitions.
+"""How each segment went, with the definitions of docs/design.md#measuring-a-step.
 
 Settling band: ±5 % of the target depth. Settling time: the last time the depth is outside
 the band, counted from the start of the step. Overshoot: the largest excursion past the
@@ -147,8 +147,8 @@ class MissionMetrics:
                     true_depth_m: float | None = None, true_piston_mm: float | None = None) -> None:
         """One /float/state tick and, in simulation, its /sim/truth depth and piston.
 
-        Measured on the truth when there is one, else on the estimates (DESIGN.md §2: never
-        on the noisy readings). Ticks outside a segment, or after an abort (rising, then
+        Measured on the truth when there is one, else on the estimates (docs/design.md#measuring-a-step:
+        never on the noisy readings). Ticks outside a segment, or after an abort (rising, then
         "aborted"), are not the segment's.
         """
         if segment is None or state == "abort" or state == "aborted":

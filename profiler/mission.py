@@ -1,4 +1,4 @@
-"""Mission files (DESIGN.md §4): a name, an optional controller, limits and segments.
+"""Mission files (docs/missions.md): a name, an optional controller, limits and segments.
 
 Loading validates everything before anything moves: unknown or duplicate keys, wrong types,
 negative, infinite or impossible values (a depth beyond max_depth_m), each reported with the

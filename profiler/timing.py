@@ -1,5 +1,5 @@
 """Real-time timing of the tick loop (`profiler run`): measured by the runner on the host's
-monotonic clock, never by the brain (which reads no clock, DESIGN.md §3).
+monotonic clock, never by the brain (which reads no clock, docs/design.md#the-tick).
 
 Per tick: `period_s` between successive samples handed to the brain and its `jitter_s`
 against the sample period; `compute_s` from read() returning to command() returning;

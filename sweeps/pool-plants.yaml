@@ -1,4 +1,4 @@
-# A plant spec for `profiler sweep`: the paper's identified float (DESIGN.md §1) with the
+# A plant spec for `profiler sweep`: the paper's identified float (docs/model.md) with the
 # model error a deployment must survive: the actuator's and the body's gains and time
 # constants within ±30 % of eq. 9 and 10, an unknown neutral offset within ±3 mm, sensor noise
 # between half and twice the paper's figures. The float configuration (what the brain

@@ -1,6 +1,6 @@
 """The float always comes back: every fault of the plant file, while diving and while
 holding, detected as documented (docs/faults.md), and the float at the surface at the end
-with its log readable. The scenarios are benchmarks/faults.py's, which fills the README."""
+with its log readable. The scenarios are benchmarks/faults.py's, which fills docs/faults.md's table."""
 import importlib.util
 from pathlib import Path
 
@@ -11,7 +11,7 @@ spec = importlib.util.spec_from_file_location(
 matrix = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(matrix)
 
-# kind -> (aborts?, detected within s (None: not claimed)) as the README documents.
+# kind -> (aborts?, detected within s (None: not claimed)) as docs/faults.md documents.
 EXPECTED = {
     "depth_dropout": (True, 0.3),
     "depth_frozen": (True, 2.5),      # judged against how often the readings change (profiler.supervisor.FrozenReading)

@@ -97,7 +97,7 @@ def test_a_mission_completes_against_the_firmware_in_the_emulator(tmp_path, rig,
     if CHECK_LOG.exists():
         r = subprocess.run([sys.executable, str(CHECK_LOG), str(log)], capture_output=True, text=True)
         # a real-time run may miss a sample on a busy machine: its readings are null, as
-        # DESIGN §4 prescribes and check_log does not accept yet (README, "The log")
+        # docs/log.md prescribes and check_log does not accept yet
         problems = [line for line in r.stdout.splitlines()[:-1]
                     if not (" depth_m=None has the wrong type" in line or " piston_mm=None has the wrong type" in line)]
         assert not problems, r.stdout

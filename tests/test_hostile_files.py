@@ -205,7 +205,7 @@ def test_every_numeric_key_of_every_file_kind_is_bounded():
 
 
 def test_the_readmes_example_config_is_accepted(tmp_path, capsys):
-    """README: `estimation.piston_load_psd_v2_s: 1e-8` (a YAML 1.2 float, a string in 1.1)."""
+    """docs/controller.md: `estimation.piston_load_psd_v2_s: 1e-8` (a YAML 1.2 float, a string in 1.1)."""
     f = tmp_path / "f.yaml"
     f.write_text("estimation: {piston_load_psd_v2_s: 1e-8}\n")
     m = tmp_path / "m.yaml"

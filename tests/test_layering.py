@@ -1,4 +1,4 @@
-"""DESIGN.md §3's import rule, checked by import-linter's contracts in pyproject.toml."""
+"""The import rule of docs/design.md#architecture, checked by import-linter's contracts in pyproject.toml."""
 import shutil
 import subprocess
 import sys

@@ -357,7 +357,7 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, writer: str, tick
     assert contents.truncated and contents.error and "truncated" in contents.error
     last_written_s = (ticks - 1) * TICK_S
     times = [s["t_s"] for s in contents.topic(FLOAT_STATE)]
-    assert last_written_s - 1.0 <= times[-1] <= last_written_s  # DESIGN §5
+    assert last_written_s - 1.0 <= times[-1] <= last_written_s  # docs/log.md
     assert times[-1] >= last_written_s - lost_s  # and so is the flush or hand-over period
     assert times == [k * TICK_S for k in range(len(times))]
     assert len(contents.topic(SIM_TRUTH)) == len(times)

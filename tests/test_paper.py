@@ -1,5 +1,5 @@
 """The paper's cascade reproduces its step responses on the identified plant without noise
-(DESIGN.md §2: PI 1 m step about 34 % / 45 s, PID about 17 % / 52 s, PI 3.7 -> 1.5 m about 100 s)."""
+(docs/design.md#measuring-a-step: PI 1 m step about 34 % / 45 s, PID about 17 % / 52 s, PI 3.7 -> 1.5 m about 100 s)."""
 import numpy as np
 import pytest
 

@@ -72,8 +72,8 @@ def check_log(path, *flags):
     if not CHECK_LOG.exists():
         pytest.skip(f"{CHECK_LOG} not found")
     r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), *flags], capture_output=True, text=True)
-    # a real-time run may miss a sample on a busy machine: its readings are null, as DESIGN §4
-    # prescribes and check_log does not accept yet (README, "The log")
+    # a real-time run may miss a sample on a busy machine: its readings are null, as
+    # docs/log.md prescribes and check_log does not accept yet
     problems = [line for line in r.stdout.splitlines()[:-1]
                 if not (" depth_m=None has the wrong type" in line or " piston_mm=None has the wrong type" in line)]
     assert not problems, r.stdout + r.stderr
@@ -97,7 +97,7 @@ def test_conversions():
     assert counts_from_piston_mm(-25, 512, 16.4) == 102 and counts_from_piston_mm(25, 512, 16.4) == 922
     assert counts_from_piston_mm(100, 512, 16.4) == 1023
     assert piston_mm_from_counts(922, 512, 16.4) == pytest.approx(25.0)
-    assert duty_from_voltage(10.0, 14.0) == 7143  # DESIGN §1: 10 V = 71.4 % PWM
+    assert duty_from_voltage(10.0, 14.0) == 7143  # docs/design.md#signs-and-units: 10 V = 71.4 % PWM
     assert duty_from_voltage(-20.0, 14.0) == -10000
     assert voltage_from_duty(-5000, 14.0) == -7.0
 

@@ -252,8 +252,9 @@ def test_terminal_velocity_and_the_quadratic_drag_response():
 
 
 def test_coasting_at_neutral_has_almost_no_damping():
-    # DESIGN §1: hovering near w = 0 the quadratic drag is nearly zero: at neutral, with the
-    # piston held, w = w0 / (1 + k_d w0 t / m_p), against exp(-t / 10.1 s) on eq. 10.
+    # docs/design.md#two-caveats-of-the-model: hovering near w = 0 the quadratic drag is
+    # nearly zero: at neutral, with the piston held, w = w0 / (1 + k_d w0 t / m_p), against
+    # exp(-t / 10.1 s) on eq. 10.
     p = plant(**DEEP, physical={"self_locking": True})
     q = p.config.physical
     s0 = PlantState(0.0, 0.0, 0.0, 0.01, 20.0, 0.0, ("held", "free"))

@@ -1,5 +1,5 @@
 """Planned moves: never beyond the limits, at rest on the target at the end, and as short as
-DESIGN.md §2's physical limit."""
+the physical limit of docs/design.md#measuring-a-step."""
 import numpy as np
 import pytest
 
@@ -32,7 +32,7 @@ def test_plans_respect_the_limits_and_end_at_rest(start, target, limits):
 
 @pytest.mark.parametrize("step_m, minimum_s", [(0.5, 12.5), (1.0, 16.0), (2.0, 20.5)])
 def test_the_physical_limit_matches_design(step_m, minimum_s):
-    """DESIGN.md §2 (LP with bisection): 0.5 m in 12.5 s, 1 m in 16 s, 2 m in 20.5 s; a finer
+    """docs/design.md#measuring-a-step (LP with bisection): 0.5 m in 12.5 s, 1 m in 16 s, 2 m in 20.5 s; a finer
     time grid finds slightly shorter moves."""
     plan = fastest(MODEL, (0, 0, 0, 1.0), 1.0 + step_m, Limits(14.0, (-25, 25), no_overshoot=False),
                    dt_s=0.1)

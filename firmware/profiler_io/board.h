@@ -21,7 +21,7 @@
 
 #define DEFAULT_LIMIT_LOW_COUNTS 102u
 #define DEFAULT_LIMIT_HIGH_COUNTS 922u
-#define DEFAULT_WATCHDOG_MS 500u       /* DESIGN.md 5: no valid command for 0.5 s */
+#define DEFAULT_WATCHDOG_MS 500u       /* docs/protocol.md: no valid command for 0.5 s */
 #define DEFAULT_FAILSAFE_DUTY_BP 10000 /* full speed out: full buoyancy */
 #define DEFAULT_FULL_TRAVEL_MS 12000u  /* 50 mm at 6.2 mm/s is 8 s; with margin */
 
