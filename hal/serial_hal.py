@@ -5,23 +5,19 @@ the firmware's clock, and when none arrives within `missing_after_periods` sampl
 the previous one it returns a Sample marked missing instead, one per period, so silence is
 seen by the brain and `read()` never blocks much longer than a period.
 
-What it does at the edges (SI inside):
-- pressure -> depth: (p - p_surface) / (rho g), rho the water density of the float
-  configuration (fresh water in the pool, sea water at sea), p_surface measured at start,
-  before the dive, as the median of the first `surface_samples` readings (or a setting);
-- piston ADC counts -> mm: (counts - piston_zero_counts) / piston_counts_per_mm;
-- voltage -> PWM duty: u / supply_voltage_v, in basis points.
+What it does at the edges (SI inside): hal.serial_params (pressure to depth, ADC counts to
+mm, voltage to PWM duty). Bytes to frames and back: hal.wire.
 
 Link faults are counted and survived, never raised into the loop: corrupted frames, lost
 frames (sequence gaps), late frames, write failures, firmware restarts (re-configured at
 once), a port that goes away (reopened every `reconnect_interval_s`). The sequence number
-and the board's clock decide what is a sample: a duplicate, a replayed or stale frame and a
-frame of the host's own types are dropped (`frames_rejected`), a frame that arrives behind a
-newer one fills its gap (not lost, not a restart), and a clock that jumps ahead is a fault
-(`clock_jumps`), followed only once the next frame confirms it. Each Sample carries a
-LinkStatus so that the executive can decide when the link cannot be trusted. Only when
-nothing valid has arrived for `link_lost_s` does `read()` raise LinkLost: the firmware's
-own watchdog has then long since driven the float to full buoyancy.
+and the board's clock decide what is a sample (hal.link_book): a duplicate, a replayed or
+stale frame and a frame of the host's own types are dropped (`frames_rejected`), a frame
+that arrives behind a newer one fills its gap (not lost, not a restart), and a clock that
+jumps ahead is a fault (`clock_jumps`), followed only once the next frame confirms it. Each
+Sample carries a LinkStatus so that the executive can decide when the link cannot be
+trusted. Only when nothing valid has arrived for `link_lost_s` does `read()` raise LinkLost:
+the firmware's own watchdog has then long since driven the float to full buoyancy.
 
 Imports nothing of ours but hal; pyserial is the transport.
 """
@@ -35,73 +31,26 @@ from collections import deque
 from typing import Callable
 
 import serial
-from pydantic import Field
 
 from hal.errors import LinkError, LinkLost
-from hal.params import Params
+from hal.link_book import LinkBook, Unwrap
+from hal.serial_params import (
+    STANDARD_GRAVITY_M_S2,
+    SerialParams,
+    counts_from_piston_mm,
+    depth_from_pressure,
+    duty_from_voltage,
+    piston_mm_from_counts,
+    voltage_from_duty,
+)
 from hal.types import LinkStatus, Sample, Truth
 from hal.wire import DUTY_FULL_SCALE, Config, Decoder, Info, Motor, Release, Status, Telemetry, encode
 
-#: skipped sequence numbers remembered, so that a frame arriving late fills its gap
-_GAP_MEMORY = 64
-
-STANDARD_GRAVITY_M_S2 = 9.80665
-
-
-class SerialParams(Params):
-    """The serial link and the I/O board's calibration: float configuration key `serial:`."""
-
-    baud_rate: int = Field(115200, gt=0, description="UART speed, baud (firmware/profiler_io/board.h)")
-    connect_timeout_s: float = Field(
-        5.0, gt=0, le=120, description="wait this long for the firmware at open, s: the Uno resets when its port "
-                               "opens and its bootloader takes 1-2 s")
-    missing_after_periods: float = Field(
-        2.0, gt=1, le=10, description="a sample is missing when no telemetry came this many periods after the "
-                                      "last (2: one period overdue; USB serial bridges deliver in bursts)")
-    surface_samples: int = Field(25, ge=1, le=1000, description="readings averaged (median) at start for the surface pressure")
-    surface_pressure_pa: float | None = Field(
-        None, gt=30000, lt=300000, description="absolute pressure at the surface, Pa; null: measured at start")
-    gravity_m_s2: float = Field(STANDARD_GRAVITY_M_S2, gt=9.7, lt=9.9, description="g, m/s² (standard gravity)")
-    piston_zero_counts: float = Field(512.0, ge=0, le=1023, description="ADC counts at piston 0 mm (nominal: 0.5-4.5 V over the travel)")
-    piston_counts_per_mm: float = Field(16.4, gt=0, description="ADC counts per mm, + = out (nominal: 820 counts over 50 mm)")
-    supply_voltage_v: float = Field(14.0, gt=0, description="motor supply, V: duty = voltage / supply (DESIGN §1: 14 V)")
-    watchdog_s: float = Field(0.5, ge=0.1, le=10, description="the firmware's watchdog, s (DESIGN §5: 0.5 s)")
-    full_travel_s: float = Field(12.0, gt=0, le=60, description="open-loop failsafe drive time when the position sensor fails, s")
-    reconnect_interval_s: float = Field(0.5, gt=0, le=60, description="try to reopen a lost port this often, s")
-    link_lost_s: float = Field(30.0, gt=0, le=600, description="raise LinkLost after no valid telemetry for this long, s")
-    write_timeout_s: float = Field(0.05, gt=0, le=10, description="give up a write after this long, s (counted, not raised)")
-    max_backlog_frames: int = Field(25, ge=1, description="queued telemetry beyond this is dropped as late (the loop fell behind)")
-    clock_slack_s: float = Field(
-        1.0, gt=0, le=60, description="the board's clock may run this far ahead of what the host's clock and the "
-                                      "sequence numbers explain before a frame is a clock jump (a fault), s")
-    max_clock_rate: float = Field(
-        10.0, ge=1, le=100, description="the board's clock may run at most this many times faster than the host's "
-                                        "(a board that runs on alone while the host is stalled)")
-
-
-# --------------------------------------------------------------------------- conversions
-
-def depth_from_pressure(pressure_pa: float, surface_pa: float, density_kg_m3: float,
-                        gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> float:
-    """Depth, m (positive down), of an absolute pressure reading."""
-    return (pressure_pa - surface_pa) / (density_kg_m3 * gravity_m_s2)
-
-
-def piston_mm_from_counts(counts: float, zero_counts: float, counts_per_mm: float) -> float:
-    return (counts - zero_counts) / counts_per_mm
-
-
-def counts_from_piston_mm(piston_mm: float, zero_counts: float, counts_per_mm: float) -> int:
-    return min(1023, max(0, round(zero_counts + piston_mm * counts_per_mm)))
-
-
-def duty_from_voltage(voltage_v: float, supply_v: float) -> int:
-    """PWM duty in basis points (±10000) for a motor voltage, V."""
-    return max(-DUTY_FULL_SCALE, min(DUTY_FULL_SCALE, round(voltage_v / supply_v * DUTY_FULL_SCALE)))
-
-
-def voltage_from_duty(duty_bp: int, supply_v: float) -> float:
-    return duty_bp / DUTY_FULL_SCALE * supply_v
+# SerialParams and the conversions are hal.serial_params' (no pyserial there); imported from
+# here too by the code written before the split.
+__all__ = ["STANDARD_GRAVITY_M_S2", "SerialHal", "SerialParams", "counts_from_piston_mm",
+           "depth_from_pressure", "duty_from_voltage", "open_serial", "piston_mm_from_counts",
+           "voltage_from_duty"]
 
 
 def open_serial(port: str, params: SerialParams) -> serial.Serial:
@@ -145,30 +94,23 @@ class SerialHal:
         self.drop_weight_requested = False
         self._closed = False
         self._opened = False
-        # time
-        self._t_ms_raw: int | None = None   # last raw device clock
-        self._t_ms_offset = 0               # unwrapping and restarts
-        self._t_ms_host: float = 0.0         # host time the last accepted telemetry arrived
-        self._jump: tuple[int, int] | None = None  # (seq, t_ms) of a frame whose clock jumped
-        self._gaps: deque[int] = deque(maxlen=_GAP_MEMORY)  # skipped sequence numbers
+        # time: which frames are samples, and when (sequence numbers, the board's clock)
+        self._book = LinkBook(sample_period_s, p.clock_slack_s, p.max_clock_rate)
         self._last_t_s: float | None = None  # last t_s returned by read()
         self._deadline: float | None = None  # when the next sample is declared missing
         self._last_valid_s = 0.0             # host time of the last valid telemetry
         self._last_attempt_s = 0.0
         self.received_s: float | None = None  # host time the last returned sample arrived
         # what the device told us
-        self._dev_seq: int | None = None
         self._telemetry_seq = 0
         self._last: Telemetry | None = None
         self._info: Info | None = None
         self._pending_info: Info | None = None  # an INFO not yet seen by _wait_for
-        self._remote_bad = _Unwrap(16)
-        self._remote_ok = _Unwrap(16)
-        self._trips = _Unwrap(8)
-        # counters
-        self._lost = self._late = self._missing = self._sent = self._write_errors = 0
-        self._resets = self._reconnects = 0
-        self._rejected = self._clock_jumps = 0
+        self._remote_bad = Unwrap(16)
+        self._remote_ok = Unwrap(16)
+        self._trips = Unwrap(8)
+        # counters (the frames' own are the book's)
+        self._missing = self._sent = self._write_errors = self._reconnects = 0
         self._ok_base = self._bad_base = 0  # decoder counts of decoders before a reconnect
 
     # -- the Hal protocol ------------------------------------------------------------------
@@ -218,7 +160,7 @@ class SerialHal:
             while self._queue:
                 frame, t_s, arrived = self._queue.popleft()
                 if self._last_t_s is not None and t_s <= self._last_t_s + 1e-9:
-                    self._late += 1  # its instant was already reported missing
+                    self._book.late += 1  # its instant was already reported missing
                     continue
                 self._deadline = arrived + self.params.missing_after_periods * self._period_s
                 return self._sample(frame, t_s, arrived)
@@ -277,26 +219,27 @@ class SerialHal:
     def link_status(self) -> LinkStatus:
         t = self._last
         status = t.status if t is not None else 0
+        book = self._book
         return LinkStatus(
             connected=self._ser is not None,
             frames_ok=self._ok_base + self._decoder.good,
             frames_bad=self._bad_base + self._decoder.bad,
-            frames_lost=self._lost,
-            frames_late=self._late,
+            frames_lost=book.lost,
+            frames_late=book.late,
             samples_missing=self._missing,
             remote_bad=self._remote_bad.total,
             remote_ok=self._remote_ok.total,
             commands_sent=self._sent,
             write_errors=self._write_errors,
-            device_resets=self._resets,
+            device_resets=book.resets,
             reconnects=self._reconnects,
             failsafe=bool(status & Status.FAILSAFE),
             watchdog_trips=self._trips.total,
             device_status=status,
             loop_latency_s=None if t is None or t.latency_us == 0xFFFF else t.latency_us * 1e-6,
             temperature_c=None if t is None or status & Status.PRESSURE_FAULT else t.temperature_centi_c / 100.0,
-            frames_rejected=self._rejected,
-            clock_jumps=self._clock_jumps,
+            frames_rejected=book.rejected,
+            clock_jumps=book.clock_jumps,
         )
 
     # -- connecting ------------------------------------------------------------------------
@@ -439,16 +382,16 @@ class SerialHal:
 
     def _receive(self, frame, now: float) -> None:
         if not isinstance(frame, (Telemetry, Info)):
-            self._rejected += 1  # the host's own types: an echo, a loop-back or a forgery
+            self._book.rejected += 1  # the host's own types: an echo, a loop-back or a forgery
             return
         if isinstance(frame, Info):
-            if not self._admit_seq(frame.seq):
+            if not self._book.admit_seq(frame.seq):
                 return
             self._last_valid_s = now
             self._info = frame
             self._pending_info = frame
             return
-        t_s = self._admit_telemetry(frame, now)
+        t_s = self._book.admit_telemetry(frame, now, self._last_t_s)
         if t_s is None:
             return
         self._last_valid_s = now
@@ -462,7 +405,7 @@ class SerialHal:
         self._queue.append((frame, t_s, now))
         while len(self._queue) > self.params.max_backlog_frames:
             self._queue.popleft()
-            self._late += 1
+            self._book.late += 1
 
     def _send_config(self) -> None:
         # after a lone delimiter, so that a firmware decoder that starts (or restarted) in the
@@ -497,96 +440,6 @@ class SerialHal:
 
     # -- samples ---------------------------------------------------------------------------
 
-    def _admit_seq(self, seq: int) -> bool:
-        """Sequence bookkeeping for a frame without a clock (INFO): False to drop it."""
-        last = self._dev_seq
-        if last is None:
-            self._dev_seq = seq
-            return True
-        step = (seq - last) & 0xFF
-        if step == 0:
-            self._rejected += 1  # a duplicate
-            return False
-        if step >= 0x80:  # behind the newest: a late arrival fills its gap, else it is stale
-            if seq in self._gaps:
-                self._gaps.remove(seq)
-                self._lost -= 1
-                return True
-            self._rejected += 1
-            return False
-        self._skip(last, step)
-        self._dev_seq = seq
-        return True
-
-    def _skip(self, last: int, step: int) -> None:
-        self._lost += step - 1
-        for k in range(1, min(step, _GAP_MEMORY + 1)):
-            self._gaps.append((last + k) & 0xFF)
-
-    def _admit_telemetry(self, f: Telemetry, now: float) -> float | None:
-        """The sample time of a telemetry frame, s, or None when it is not a new sample:
-        a duplicate, stale or replayed frame, one that arrived behind a newer one, or one
-        whose clock jumped ahead. The device clock is unwrapped (u32 ms) and kept going
-        across firmware restarts."""
-        raw, last = f.t_ms, self._t_ms_raw
-        if last is None:
-            self._dev_seq = f.seq
-            return self._accept(f, now)
-        if raw == last:
-            self._rejected += 1  # a duplicate (the clock never stands still between samples)
-            return None
-        wrapped = raw < last and last - raw > 0x80000000
-        if raw < last and not wrapped:
-            if not f.status & Status.CONFIGURED:
-                # restarted: continue one period after the last sample, a new sequence
-                self._resets += 1
-                prev_s = self._last_t_s if self._last_t_s is not None else (last + self._t_ms_offset) / 1000
-                self._t_ms_offset = round((prev_s + self._period_s) * 1000) - raw
-                self._gaps.clear()
-                self._jump = None
-                self._dev_seq = f.seq
-                return self._accept(f, now)
-            if f.seq in self._gaps:  # it came behind a newer frame: not lost, not a sample
-                self._gaps.remove(f.seq)
-                self._lost -= 1
-                self._late += 1
-            else:
-                self._rejected += 1  # stale or replayed: its instant is past
-            return None
-        step = (f.seq - self._dev_seq) & 0xFF if self._dev_seq is not None else 1
-        if step == 0:
-            self._rejected += 1  # a sequence number already taken, with another clock
-            return None
-        dt_ms = raw - last + ((1 << 32) if wrapped else 0)
-        if dt_ms > self._allowed_ms(step, now - self._t_ms_host):
-            jump = self._jump
-            if jump is not None and 0 < (f.seq - jump[0]) & 0xFF <= 4 \
-                    and 0 < raw - jump[1] <= self._allowed_ms((f.seq - jump[0]) & 0xFF, 0.0):
-                # the next frame confirms the new clock: follow it, time goes on continuously
-                self._jump = None
-                self._t_ms_offset = last + self._t_ms_offset + round(step * self._period_s * 1000) - raw
-                self._skip(self._dev_seq, step)
-                self._dev_seq = f.seq
-                return self._accept(f, now)
-            self._jump = (f.seq, raw)
-            self._clock_jumps += 1
-            return None
-        self._jump = None
-        if wrapped:
-            self._t_ms_offset += 1 << 32  # wrapped after 49.7 days
-        self._skip(self._dev_seq, step)
-        self._dev_seq = f.seq
-        return self._accept(f, now)
-
-    def _allowed_ms(self, step: int, host_dt_s: float) -> float:
-        p = self.params
-        return 1000.0 * (p.clock_slack_s + p.max_clock_rate * max(0.0, host_dt_s) + 2 * step * self._period_s)
-
-    def _accept(self, f: Telemetry, now: float) -> float:
-        self._t_ms_raw = f.t_ms
-        self._t_ms_host = now
-        return (f.t_ms + self._t_ms_offset) / 1000.0
-
     def _sample(self, f: Telemetry, t_s: float, arrived: float) -> Sample:
         p = self.params
         self._last_t_s = t_s
@@ -615,21 +468,3 @@ class SerialHal:
         dt = t - self._clock()
         if dt > 0:
             time.sleep(dt)
-
-
-class _Unwrap:
-    """Totals of a device counter that wraps at 2**bits (and restarts when the device does)."""
-
-    def __init__(self, bits: int):
-        self._mod = 1 << bits
-        self._last: int | None = None
-        self.total = 0
-
-    def update(self, value: int) -> None:
-        if self._last is not None:
-            step = (value - self._last) % self._mod
-            # a big jump backwards is a device restart, not a wrap: count from its new value
-            self.total += value if step > self._mod // 2 else step
-        else:
-            self.total = 0
-        self._last = value
