@@ -1,9 +1,9 @@
 """SerialHal: the Hal protocol over the serial link to the Arduino I/O board (pyserial).
 
-The HAL is the clock (DESIGN.md §3): `read()` returns the next telemetry frame, stamped with
-the firmware's clock, and when none arrives within `missing_after_periods` sample periods of
-the previous one it returns a Sample marked missing instead, one per period, so silence is
-seen by the brain and `read()` never blocks much longer than a period.
+The HAL is the clock (docs/design.md, The tick): `read()` returns the next telemetry frame,
+stamped with the firmware's clock, and when none arrives within `missing_after_periods`
+sample periods of the previous one it returns a Sample marked missing instead, one per
+period, so silence is seen by the brain and `read()` never blocks much longer than a period.
 
 What it does at the edges (SI inside): hal.serial_params (pressure to depth, ADC counts to
 mm, voltage to PWM duty). Bytes to frames and back: hal.wire.

@@ -42,8 +42,9 @@ class SerialParams(Params):
     piston_counts_per_mm: float = Field(
         16.4, gt=0, description="ADC counts per mm, + = out (nominal: 820 counts over 50 mm)")
     supply_voltage_v: float = Field(
-        14.0, gt=0, description="motor supply, V: duty = voltage / supply (DESIGN §1: 14 V)")
-    watchdog_s: float = Field(0.5, ge=0.1, le=10, description="the firmware's watchdog, s (DESIGN §5: 0.5 s)")
+        14.0, gt=0, description="motor supply, V: duty = voltage / supply (§2: 14 V)")
+    watchdog_s: float = Field(
+        0.5, ge=0.1, le=10, description="the firmware's watchdog, s (docs/design.md, Safety: 0.5 s)")
     full_travel_s: float = Field(
         12.0, gt=0, le=60, description="open-loop failsafe drive time when the position sensor fails, s")
     reconnect_interval_s: float = Field(0.5, gt=0, le=60, description="try to reopen a lost port this often, s")

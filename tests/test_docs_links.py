@@ -14,14 +14,11 @@ SKIPPED_PARTS = {"__pycache__", "build", ".pytest_cache", ".hypothesis"}
 # instead (the replacement for each line is listed where the change was handed over). Empty
 # this set as they are fixed: the test fails on an entry that no longer cites them.
 KNOWN_REMAINDER = {
-    "hal/serial_hal.py",
     "profiler/brain.py",
     "profiler/config.py",
     "profiler/estimation.py",
     "profiler/executive.py",
-    "profiler/log/background.py",
     "profiler/runner.py",
-    "profiler/sweep/spec.py",
     "profiler/tracking.py",
     "profiler/trajectory.py",
     "sim/faults.py",

@@ -7,10 +7,10 @@ byte for byte the one the RunLog would have written in the loop's own process. T
 appends each call to a list and hands the list over once every `handover_s` of log time (a
 second), and at once for an event, an attachment or metadata, so:
 
-- a SIGKILL of the loop loses at most the last second of log (DESIGN.md §5): the child sees
-  the pipe close, hands everything it has to the OS and leaves the file without its summary
-  (a truncated log, `read_log` reads every complete chunk), as a killed in-process RunLog
-  would; a hand-over costs a pipe write, tens of µs on this machine, so not every tick;
+- a SIGKILL of the loop loses at most the last second of log (docs/design.md, Safety): the
+  child sees the pipe close, hands everything it has to the OS and leaves the file without
+  its summary (a truncated log, `read_log` reads every complete chunk), as a killed
+  in-process RunLog would; a hand-over costs a pipe write, so it is not made every tick;
 - SIGINT and SIGTERM are the loop's to handle (profiler.cli stops the mission and closes
   the log): the child ignores them and writes until it is told to close;
 - an error in the child (a full disk, a value the log refuses) is raised in the loop as a

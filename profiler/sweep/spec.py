@@ -1,6 +1,6 @@
 """The plant spec of a sweep, and the runs planned from it.
 
-The plant spec (`--plants SPEC.yaml`) is a plant file (DESIGN.md §4) in which any value may
+The plant spec (`--plants SPEC.yaml`) is a plant file (docs/model.md) in which any value may
 be a distribution instead of a number:
 
     body.time_constant_s: {uniform: [7.07, 13.13]}       # low, high
@@ -119,7 +119,7 @@ def parse_spec(doc: yamlfile.Document) -> PlantSpec:
     data = {} if doc.data is None else doc.data
     if not isinstance(data, dict):
         raise InputError(doc.problem((), "a plant spec must be a mapping of plant-file keys "
-                                         "(DESIGN.md §4), with distributions as values"))
+                                         "(docs/model.md), with distributions as values"))
     problems: list[Problem] = []
     places: dict[Path_, tuple[int, int]] = {}
     draws: list[Draw] = []
