@@ -1,40 +1,13 @@
-"""The project's exceptions: one root, subclasses that carry their data.
+"""The boundary's exceptions: a link that cannot be opened or is lost, a frame that is not valid.
 
-They live in `hal`, the bottom layer, so that `profiler` and `sim` raise the same types.
+The project's root error and the input errors are common.errors'; they are imported from
+here too by the code written before they moved.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from common.errors import InputError, Problem, ProfilerError
 
-
-class ProfilerError(Exception):
-    """Root of every error the project raises on purpose."""
-
-
-@dataclass(frozen=True)
-class Problem:
-    """One thing wrong with an input file, where it is known (1-based line and column)."""
-
-    message: str
-    file: str | None = None
-    line: int | None = None
-    column: int | None = None
-
-    def __str__(self) -> str:
-        where = [str(p) for p in (self.file, self.line, self.column) if p is not None]
-        return ":".join(where) + ": " + self.message if where else self.message
-
-
-class InputError(ProfilerError):
-    """Bad input from a user: a file, an option, a value. Exit status 2, no traceback."""
-
-    def __init__(self, problems: list[Problem] | Problem | str):
-        if isinstance(problems, str):
-            problems = [Problem(problems)]
-        elif isinstance(problems, Problem):
-            problems = [problems]
-        self.problems: list[Problem] = list(problems)
-        super().__init__("\n".join(str(p) for p in self.problems))
+__all__ = ["FrameError", "HalError", "InputError", "LinkError", "LinkLost", "Problem", "ProfilerError"]
 
 
 class HalError(ProfilerError):

@@ -1,0 +1,7 @@
+"""What every package of ours shares, and that is no one package's job: the project's errors
+(errors), the strict base of every file model (params), YAML files that place every error
+at FILE:LINE:COLUMN (yamlfile), and the float's hardware parameters that the float
+configuration and the plant file both use (model_params).
+
+Imports nothing of ours; profiler, hal and sim all import it.
+"""
