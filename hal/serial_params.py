@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from hal.params import Params
+from common.params import Params
 from hal.wire import DUTY_FULL_SCALE
 
 __all__ = ["STANDARD_GRAVITY_M_S2", "SerialParams", "counts_from_piston_mm", "depth_from_pressure",

@@ -13,9 +13,9 @@ import re
 import statistics
 from dataclasses import dataclass
 
-from hal.errors import InputError, Problem
+from common import yamlfile
+from common.errors import InputError, Problem
 from hal.types import Hal, Sample
-from profiler import yamlfile
 from profiler.config import FloatConfig, parse_config
 
 SUPPORTED_FIRMWARE_MAJOR = 1   # firmware/profiler_io's major version this host speaks to

@@ -50,8 +50,9 @@ from typing import TYPE_CHECKING, Protocol, Sequence
 import numpy as np
 from pydantic import Field
 
-from hal.errors import InputError
-from hal.params import BodyParams, Params, SensorParams
+from common.errors import InputError
+from common.model_params import BodyParams, SensorParams
+from common.params import Params
 from profiler import outfile, yamlfile
 
 if TYPE_CHECKING:

@@ -10,7 +10,7 @@ import csv
 import os
 from pathlib import Path
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.log import LogContents
 
 __all__ = ["csv_name", "write_csv"]

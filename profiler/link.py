@@ -16,7 +16,7 @@ from collections import deque
 
 from pydantic import Field
 
-from hal.params import Params
+from common.params import Params
 from hal.types import LinkStatus
 from hal.wire import Status
 

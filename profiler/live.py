@@ -14,7 +14,7 @@ import math
 import time
 from typing import Any, Callable
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler.log import topics
 from profiler.log.writer import RunLog
 

@@ -16,9 +16,9 @@ from typing import Any, Literal, Union
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from hal.errors import InputError, Problem
-from hal.params import Params
-from profiler import yamlfile
+from common import yamlfile
+from common.errors import InputError, Problem
+from common.params import Params
 from profiler.config import FloatConfig, Limits
 
 

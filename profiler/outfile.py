@@ -11,7 +11,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 
 
 def output_target(path: str | Path, what: str) -> Path:

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.transforms import blended_transform_factory
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.config import FloatConfig
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, LogContents
 from profiler.report import require_topics

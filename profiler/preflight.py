@@ -16,9 +16,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from hal.errors import InputError, Problem
-from hal.params import ActuatorParams, BodyParams
-from profiler import yamlfile
+from common import yamlfile
+from common.errors import InputError, Problem
+from common.model_params import ActuatorParams, BodyParams
 from profiler.calibration import CalibrationFile, apply_calibration
 from profiler.config import FloatConfig, Tracking
 from profiler.mission import ActuatorStep, Dive, Hold, Mission, PistonStep, Profile, Surface

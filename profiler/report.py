@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from hal.errors import InputError, Problem
-from profiler import yamlfile
+from common import yamlfile
+from common.errors import InputError, Problem
 from profiler.config import FloatConfig, parse_config
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, LogContents
 from profiler.metrics import MissionMetrics, SegmentReport

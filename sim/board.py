@@ -219,7 +219,7 @@ def rig_main(argv: list[str] | None, prog: str, description: str, open_rig: Call
     import threading
     from pathlib import Path
 
-    from hal.errors import InputError
+    from common.errors import InputError
     from sim.virtual_arduino import load_plant
 
     ap = argparse.ArgumentParser(prog=prog, description=description)

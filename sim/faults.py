@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import Field
 
-from hal.params import Params
+from common.params import Params
 
 #: Tolerance, s, when comparing a fault time with a sample time: sample times are k / rate,
 #: which is not exact in binary, and a fault at 100 s must start at the tick of 100 s.

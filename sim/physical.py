@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING
 
 from pydantic import Field, model_validator
 
-from hal.params import Params
+from common.params import Params
 from sim.faults import TIME_TOLERANCE_S, PlantFaultSchedule
 from sim.state import (BODY_BOTTOM, BODY_FREE, BODY_SURFACE, PISTON_FREE, PISTON_HELD,
                        PISTON_HIGH, PISTON_LOW, PISTON_STALLED, PlantState)

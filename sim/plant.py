@@ -24,7 +24,8 @@ import numpy as np
 from pydantic import Field, ValidationInfo, field_validator
 from scipy.linalg import expm
 
-from hal.params import ActuatorParams, BodyParams, Params, SensorParams
+from common.model_params import ActuatorParams, BodyParams, SensorParams
+from common.params import Params
 from hal.types import make_record
 from sim.faults import TIME_TOLERANCE_S, AnyFault, PlantFaultSchedule
 from sim.physical import PhysicalParams, PhysicalPlant

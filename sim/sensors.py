@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hal.params import SensorParams
+from common.model_params import SensorParams
 from hal.types import Sample, make_record
 from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, Fault, LinkSilence, PistonFrozen, PistonNoiseBurst, SampleCorrupt)
 

@@ -29,7 +29,7 @@ from typing import Callable
 import numpy as np
 from pydantic import Field
 
-from hal.params import Params
+from common.params import Params
 from hal.wire import DUTY_FULL_SCALE
 from sim.board import FirmwareModel, Rig, rig_main
 from sim.plant import PlantConfig, PlantState, make_plant
@@ -339,7 +339,7 @@ def load_plant(path: str | None) -> PlantConfig:
     import yaml
     from pydantic import ValidationError
 
-    from hal.errors import InputError, Problem
+    from common.errors import InputError, Problem
     try:
         text = Path(path).read_text()
         data = yaml.safe_load(text) or {}

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hal.errors import Problem
+from common.errors import Problem
 from profiler.config import FloatConfig
 from profiler.identify.fit import depth_span_m, fit_model
 from profiler.identify.models import ModelFit

@@ -15,8 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import Field
 
-from hal.errors import Problem
-from hal.params import Params
+from common.errors import Problem
+from common.params import Params
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, LogContents
 
 __all__ = ["ACTUATOR", "BODY", "Found", "IdentifyLimits", "Trial", "find_trials", "parse_reason"]

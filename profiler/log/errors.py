@@ -5,7 +5,7 @@ A write that fails raises LogError; the caller decides what a lost log means
 """
 from __future__ import annotations
 
-from hal.errors import ProfilerError
+from common.errors import ProfilerError
 
 __all__ = ["LogError", "os_cause"]
 

@@ -14,7 +14,7 @@ from mcap.exceptions import InvalidMagic
 from mcap.records import Attachment, Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.log.mcap_file import MAGIC
 from profiler.log.topics import FLOAT_STATE, REQUIRED, SIM_TRUTH, TOPICS
 

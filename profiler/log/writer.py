@@ -27,7 +27,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.log.errors import LogError, os_cause
 from profiler.log.mcap_file import McapFile
 from profiler.log.topics import EVENT, LINK, STATE, TIMING, TRUTH, TopicSpec, schema

@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field, model_validator
 
-from hal.params import Params
+from common.params import Params
 
 __all__ = ["DISTRIBUTIONS", "Choice", "Distribution", "LogUniform", "Normal", "Uniform"]
 

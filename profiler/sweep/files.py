@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.sweep.runs import RunResult
 from profiler.sweep.spec import PlantSpec, RunPlan, plant_yaml
 

@@ -31,8 +31,8 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from hal.errors import InputError, Problem
-from profiler import yamlfile
+from common import yamlfile
+from common.errors import InputError, Problem
 from profiler.sweep.distributions import DISTRIBUTIONS
 
 __all__ = ["Draw", "PlantSpec", "RunPlan", "check_plants", "dotted", "load_spec", "parse_spec",
