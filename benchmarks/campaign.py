@@ -351,7 +351,8 @@ def fly_case(case: dict) -> dict:
             row["holds"].append({"segment": s.index, "target_m": target, "outcome": s.outcome,
                                  "duration_s": _r(s.duration_s, 2), "rms_error_m": _r(m["rms_error_m"]),
                                  "final_error_m": _r(m["final_error_m"]),
-                                 "steady_offset_m": _r(steady)})
+                                 "steady_offset_m": _r(steady),
+                                 "travel_mm_per_min": _r(m["piston_travel_mm_per_min"], 2)})
         if s.kind == "surface":
             previous_target = 0.0
         elif target is not None:

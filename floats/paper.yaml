@@ -30,7 +30,7 @@ estimation:  # the Kalman filters (profiler.estimation): process noise is what t
   piston_load_psd_v2_s: 1.0e-7  # the load on the piston (the water pressure of eq. 7), as the voltage the motor spends on it: a random walk of this PSD, V²/s (README, the controller: holding on the physical plant 2.4 -> 1.0 mm RMS at 2 m, 4.4 -> 1.7 mm after a dive to 3 m); 0: no load state, eq. 9 as identified
   neutral_min_depth_m: 0.05  # the neutral position is learnt only deeper than this, m: at the surface the float is held up, not neutral
   neutral_stop_margin_mm: 0.0  # the neutral position is learnt only with the piston further than this from an end stop, mm (0: also against a stop, under control)
-  neutral_max_speed_m_s: 1.0  # ... and only while the estimated vertical speed is under this, m/s: eq. 10's linear drag holds near a hover
+  neutral_max_speed_m_s: 0.02  # ... and only while the estimated vertical speed is under this, m/s, until the float's own moves confirm the body model
   gate_sigma: 6.0  # a reading this many innovation sigmas off is an outlier
   reacquire_after: 25  # ... unless this many in a row: then it is followed
 tracking:  # the project's controller (profiler.tracking): a planned move plus feedback
@@ -42,10 +42,10 @@ tracking:  # the project's controller (profiler.tracking): a planned move plus f
   plan_step_s: 0.2  # the plan's voltage is held at least this long, s
   plan_steps: 40  # longer moves hold each voltage longer, to keep about this many steps (the LP's size)
   track_bandwidth_rad_s: 0.2  # depth loop natural frequency while moving, rad/s
-  hold_bandwidth_rad_s: 0.1  # depth loop natural frequency while holding, rad/s
+  hold_bandwidth_rad_s: 0.5  # depth loop natural frequency while holding, rad/s
   damping: 0.9  # depth loop damping ratio
   inner_kp_v_per_mm: 15.44  # piston loop gain, V/mm (Table 1's C_x)
-  hold_smoothing_s: 2.0  # while holding, the piston command is low-passed with this time constant, s
+  hold_smoothing_s: 1.0  # while holding, the piston command is low-passed with this time constant, s (0.1 rad/s and 2 s: an energy-saving hold)
 learning:  # what the brain learns of its float in flight (profiler.learning)
   enabled: true  # learn the actuator's and the body's gains in flight and plan with them
   learn_drift: true  # ... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.learning.DriftFit)

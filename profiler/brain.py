@@ -195,7 +195,7 @@ class Brain:
         control)? Not while the brain asks for full buoyancy, not faster than
         `estimation.neutral_max_speed_m_s` (drag grows with the square of the speed, eq. 10
         is linear), nor with the piston within `estimation.neutral_stop_margin_mm` of a stop."""
-        if self._full_buoyancy or abs(w_m_s) > self._neutral_max_speed_m_s:
+        if self._full_buoyancy or (abs(w_m_s) > self._neutral_max_speed_m_s and not self._body_confirmed()):
             return False
         if x_body is None:
             return True
@@ -204,6 +204,20 @@ class Brain:
             return True
         lo, hi = self._travel_mm
         return lo + margin < x_body < hi - margin
+
+    def _body_confirmed(self) -> bool:
+        """Is the body the filter flies with (eq. 10's acceleration per mm, K_b / tau_b) what
+        this float's own moves show? Until then a move's acceleration that the model misses
+        may be the body's gain, not the neutral position, and is not learnt as one."""
+        learner = self.learner
+        if learner is None:
+            return True
+        known = learner.plan_model
+        if known.body_gain_m_per_s_per_mm is None or known.body_time_constant_s is None:
+            return False
+        a_known = known.body_gain_m_per_s_per_mm / known.body_time_constant_s
+        a_flown = self.body.gain_m_per_s_per_mm / self.body.time_constant_s
+        return abs(a_known / a_flown - 1.0) < self.config.learning.min_change
 
     def tick(self, sample: Sample) -> Tick:
         cfg = self.config
@@ -284,6 +298,8 @@ class Brain:
             piston_ref = travel[1]
             full_buoyancy = ref is None
             self._pid = PidState(self._pid.integral_mm, None)
+            if self._tracking is not None:
+                self._tracking.interrupt()
             voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
             integrator = self._pid.integral_mm if self._tracking is None else (
                 b_est + self._drift_mm_per_m * z_est if b_est is not None and z_est is not None
@@ -354,17 +370,22 @@ class Brain:
             self._tracking.set_drift(self._drift_mm_per_m)
 
     def _consider_plan(self, learnt) -> None:
-        """A first estimate of the body, good enough to replan the move under way with."""
+        """A first estimate of the actuator or the body, good enough to replan the move under
+        way with."""
         assert self._tracking is not None
         cfg = self.config
         actuator, body = learnt.apply(self.actuator, self.body)
-        planned = self._tracking.body
-        if not (differs(body.gain_m_per_s_per_mm, planned.gain_m_per_s_per_mm, cfg.learning.min_change)
-                or differs(body.time_constant_s, planned.time_constant_s, cfg.learning.min_change)):
+        tracking, share = self._tracking, cfg.learning.min_change
+        new_actuator = differs(actuator.gain_mm_per_s_per_v, tracking.actuator.gain_mm_per_s_per_v, share)
+        new_body = (differs(body.gain_m_per_s_per_mm, tracking.body.gain_m_per_s_per_mm, share)
+                    or differs(body.time_constant_s, tracking.body.time_constant_s, share))
+        if not (new_actuator or new_body):
             return
         self.model_update_times_s.append(self._last_t)
-        self._tracking.set_model(actuator, planning_body(body, learnt.body_time_constant_uncertainty,
-                                                         cfg.learning, cfg.body))
+        # only what changed: the rest stays what the brain flies with
+        tracking.set_model(actuator if new_actuator else tracking.actuator,
+                           planning_body(body, learnt.body_time_constant_uncertainty, cfg.learning, cfg.body)
+                           if new_body else tracking.body)
 
     def _consider(self, learnt) -> None:
         """Fly with what has been learnt once it differs enough from the model flown with:
@@ -375,6 +396,12 @@ class Brain:
         if not (differs(actuator.gain_mm_per_s_per_v, self.actuator.gain_mm_per_s_per_v, share)
                 or differs(body.gain_m_per_s_per_mm, self.body.gain_m_per_s_per_mm, share)
                 or differs(body.time_constant_s, self.body.time_constant_s, share)):
+            # What the brain flies with stands; a move planned on a first estimate (a
+            # provisional body that this one did not confirm) goes back to it.
+            tracking, cfg = self._tracking, self.config
+            flown = planning_body(self.body, self._tau_sd, cfg.learning, cfg.body)
+            if tracking is not None and (tracking.body != flown or tracking.actuator != self.actuator):
+                tracking.set_model(self.actuator, flown)
             return
         self.actuator, self.body = actuator, body
         self.model_updates += 1

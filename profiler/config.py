@@ -64,7 +64,7 @@ class Estimation(Params):
     neutral_stop_margin_mm: float = Field(
         0.0, ge=0, description="the neutral position is learnt only with the piston further than this from an end stop, mm (0: also against a stop, under control: a float too heavy for the piston pins it at the high stop, and the neutral estimate must then run to the stop for neutral_out_of_reach)")
     neutral_max_speed_m_s: float = Field(
-        1.0, gt=0, description="... and only while the estimated vertical speed is under this, m/s: eq. 10's linear drag holds near a hover")
+        0.02, gt=0, description="... and only while the estimated vertical speed is under this, m/s, until the float's own moves confirm the body model (profiler.learning): a move's acceleration that the model misses may be the body's gain, not x_n")
     gate_sigma: float = Field(6.0, gt=2, le=100, description="a reading this many innovation sigmas off is an outlier")
     reacquire_after: int = Field(25, ge=1, le=10000, description="... unless this many in a row: then it is followed")
 
@@ -86,10 +86,10 @@ class Tracking(Params):
     plan_step_s: float = Field(0.2, gt=0, le=5, description="the plan's voltage is held at least this long, s")
     plan_steps: int = Field(40, ge=10, le=1000, description="longer moves hold each voltage longer, to keep about this many steps (the LP's size)")
     track_bandwidth_rad_s: float = Field(0.2, gt=0, le=10, description="depth loop natural frequency while moving, rad/s")
-    hold_bandwidth_rad_s: float = Field(0.1, gt=0, le=10, description="depth loop natural frequency while holding, rad/s")
+    hold_bandwidth_rad_s: float = Field(0.5, gt=0, le=10, description="depth loop natural frequency while holding, rad/s")
     damping: float = Field(0.9, gt=0, le=10, description="depth loop damping ratio")
     inner_kp_v_per_mm: float = Field(15.44, gt=0, description="piston loop gain, V/mm (Table 1's C_x)")
-    hold_smoothing_s: float = Field(2.0, ge=0, description="while holding, the piston command is low-passed with this time constant, s")
+    hold_smoothing_s: float = Field(1.0, ge=0, description="while holding, the piston command is low-passed with this time constant, s: the stiffer the hold loop, the more of the estimates noise reaches the piston (1 s: about 25 mm/min of piston travel while holding; 0.1 rad/s and 2 s: 3 mm/min, but centimetres off on a float unlike its configuration)")
 
 
 class CalibrateParams(Params):

@@ -243,13 +243,20 @@ class ModelLearner:
             return
         k = float(fit.theta[0])
         sd = math.sqrt(max(fit.p[0, 0], 0.0))
-        if k <= 0 or sd > self.params.max_rel_uncertainty * k:
+        if k <= 0 or sd > self.params.plan_rel_uncertainty * k:
             return
         k_b = self._bounded(k, self._actuator0.gain_mm_per_s_per_v)
         if k_b is None:
             return
-        self.model = _replace(self.model, actuator_gain_mm_per_s_per_v=k_b, actuator_gain_uncertainty=sd)
-        self.plan_model = _replace(self.plan_model, actuator_gain_mm_per_s_per_v=k_b, actuator_gain_uncertainty=sd)
+        learnt = dict(actuator_gain_mm_per_s_per_v=k_b, actuator_gain_uncertainty=sd)
+        if sd <= self.params.max_rel_uncertainty * k:
+            self.model = _replace(self.model, **learnt)
+            self.plan_model = _replace(self.plan_model, **learnt)
+        elif self.model.actuator_gain_mm_per_s_per_v is None:
+            # At one voltage the gain and the load's speed are one number, the speed at that
+            # voltage: what a move under way needs, known from its first blocks; the
+            # filters wait for the two apart (a change of voltage).
+            self.plan_model = _replace(self.plan_model, **learnt)
 
     def _offer_body(self) -> None:
         """What starts and stops a move is the acceleration per mm of piston, a = K_b / tau_b

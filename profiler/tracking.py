@@ -101,6 +101,11 @@ class TrackingController:
         # (Not a profile: its speed limit, not the model, sets its pace.)
         self._replan_now = self._plan_end_s > 0 and not self._predive and self._speed is None
 
+    def interrupt(self) -> None:
+        """The brain flew without this controller (full buoyancy, no readings): the next step
+        starts a new move, even to the target of the last one (a dive after a surface)."""
+        self._target = None
+
     def _plan(self, t_s: float, target_m: float, speed: float | None, z: float, w: float,
               neutral_mm: float, x: float, v: float) -> None:
         cfg = self.config
@@ -166,9 +171,13 @@ class TrackingController:
         lo, hi = cfg.actuator.travel_mm
         u_max = cfg.actuator.max_voltage_v
         reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
-        # The surface holds a rising float: it starts there at rest, not moving up.
+        # The surface holds a rising float: it starts there at rest, not moving up, and a
+        # piston still above neutral only keeps it there (the model knows no surface: from
+        # there it would rise, and no plan keeps z >= 0).
         if z < cfg.surface_threshold_m:
             w = max(w, 0.0)
+            if target_m > z:
+                x = min(x, model.neutral_at(max(z, 0.0)))
         start = np.array([v, clamp(x, lo, hi), w, max(z, 0.0)])
         # Small corrections may start moving away from the target: no overshoot constraint.
         # A float that is behind its plan may find no move within the plan's share of the
@@ -244,8 +253,14 @@ class TrackingController:
         plan_n, drift = self._plan_neutral
         # the neutral here with the drift known now; the plan's offset with the plan's own
         neutral_here = neutral_mm + self.drift_mm_per_m * z
-        p = k_z * (z - z_p)
-        d = k_w * (w - w_p)
+        if self._predive:
+            # At the surface, bringing the piston to neutral before the dive: the surface,
+            # not the feedback, holds the float up (a float a few cm down there, held by a
+            # stiff loop, would keep the piston from ever reaching neutral).
+            p = d = 0.0
+        else:
+            p = k_z * (z - z_p)
+            d = k_w * (w - w_p)
         lo, hi = self._travel_mm
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
         x_cmd = lo if raw < lo else hi if raw > hi else raw  # clamp, inline: every tick

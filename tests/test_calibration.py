@@ -196,12 +196,22 @@ def test_no_convergence_exits_4_and_leaves_the_old_file(tmp_path, capsys):
 
 
 def test_a_float_that_cannot_hold_the_depth_exits_4(tmp_path, capsys):
-    # a fast leak during the hold: the neutral position leaves the piston's travel and the
-    # float sinks away (to the bottom, where it stays: surfacing is not confirmed)
-    plant = "neutral_offset_mm: 3.2\nfaults:\n  - {kind: leak, at_s: 40, rate_mm_per_min: 60}\n"
-    assert calibrate(tmp_path, plant, config="surface_timeout_s: 60\n") == 4
+    # a float pushed about by a depth sensor much noisier than configured, against a
+    # tolerance tighter than that noise: the hold is lost, not aborted
+    plant = "neutral_offset_mm: 1.0\nsensors: {depth_noise_m: 0.02}\n"
+    assert calibrate(tmp_path, plant, config="calibrate: {hold_tolerance_m: 0.002, hold_lost_s: 1}\n") == 4
     err = capsys.readouterr().err
-    assert "FAILED: could not hold 2 m" in err and "surfacing not confirmed" in err
+    assert "FAILED: could not hold 2 m" in err
+    assert not (tmp_path / "cal.yaml").exists()
+
+
+def test_a_leak_beyond_the_pistons_reach_during_calibration_aborts(tmp_path, capsys):
+    # a fast leak during the hold: the loop follows it until the neutral position leaves the
+    # piston's travel, and the supervisor aborts: exit 3, nothing written
+    plant = "neutral_offset_mm: 3.2\nfaults:\n  - {kind: leak, at_s: 40, rate_mm_per_min: 60}\n"
+    status = calibrate(tmp_path, plant, config="surface_timeout_s: 60\n")
+    err = capsys.readouterr().err
+    assert status == 3 and "neutral_out_of_reach" in err, err
     assert not (tmp_path / "cal.yaml").exists()
 
 
