@@ -19,7 +19,7 @@ from profiler.runner import EndOfSamples
 
 __all__ = ["LogHal", "STOP_PREFIX"]
 
-# The reason the CLI gives a stop request (cli._stop_on_signals): such an abort came from
+# The reason the CLI gives a stop request (profiler.cli.common.stop_on_signals): such an abort came from
 # outside the brain, so it is an input to replay, not something the brain decides.
 STOP_PREFIX = "stopped by "
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import profiler
-from profiler import cli
+from profiler.cli import compose
 from profiler.brain import Brain, Tick
 from profiler.cli import build_brain, main
 from profiler.config import FloatConfig
@@ -285,7 +285,7 @@ def test_replay_shows_what_a_change_does(run, tmp_path, monkeypatch, capsys):
         other = "pi" if mission.controller != "pi" else "pid"
         return Brain(dataclasses.replace(mission, controller=other), config)
 
-    monkeypatch.setattr(cli, "build_brain", other_brain)
+    monkeypatch.setattr(compose, "build_brain", other_brain)
     main(["replay", str(log), "--log", str(tmp_path / "r.mcap")])
     assert "the voltage differs from the recording at" in capsys.readouterr().out
 

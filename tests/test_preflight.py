@@ -271,13 +271,13 @@ def test_a_link_loss_shows_estimates_not_a_surfacing():
 
 
 def test_run_prints_a_line_for_each_event(capsys):
-    from profiler import cli
+    from profiler.cli import terminal
     from profiler.executive import Event
     from profiler.mission import load_mission
     from profiler.config import FloatConfig
 
     mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())
-    with cli._live_status(mission, True, lambda: "") as on_tick:
+    with terminal.live_status(mission, True, lambda: "") as on_tick:
         on_tick(_tick(events=(Event(42.0, "fault", "dive", "dive", "piston_stall: stuck", 1),
                               Event(42.0, "abort", "dive", "abort", "piston_stall: stuck", 1))))
     err = capsys.readouterr().err
@@ -286,10 +286,10 @@ def test_run_prints_a_line_for_each_event(capsys):
 
 
 def test_the_first_stop_request_is_acknowledged_once(capsys):
-    from profiler import cli
+    from profiler.cli import common
 
     stops: list[str] = []
-    ask = cli._acknowledging(stops, "surfacing")
+    ask = common.acknowledging(stops, "surfacing")
     assert ask() is None and capsys.readouterr().err == ""
     stops.append("stopped by SIGINT")
     assert ask() == ask() == "stopped by SIGINT"

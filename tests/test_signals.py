@@ -52,11 +52,12 @@ def test_a_signal_while_loading_the_files_gives_a_message_and_exit_3(tmp_path):
     r = python(tmp_path, """
 import os, signal, sys
 import profiler.cli as cli
-real = cli.load_mission
+import profiler.cli.compose as compose
+real = compose.load_mission
 def load(*a, **k):
     os.kill(os.getpid(), signal.SIGTERM)
     return real(*a, **k)
-cli.load_mission = load
+compose.load_mission = load
 sys.exit(cli.main(["simulate", sys.argv[1], "--log", sys.argv[2]]))
 """)
     assert r.returncode == 3, r.stderr

@@ -9,7 +9,7 @@ import pytest
 from hal.errors import InputError
 from profiler import sweep
 from profiler.cli import main
-from profiler.cli_sweep import run_one
+from profiler.cli.sweep_worker import run_one
 from profiler.yamlfile import parse
 from sim.plant import PlantConfig
 
