@@ -220,7 +220,7 @@ def rig_main(argv: list[str] | None, prog: str, description: str, open_rig: Call
     from pathlib import Path
 
     from common.errors import InputError
-    from sim.virtual_arduino import load_plant
+    from sim.plant_file import load_plant
 
     ap = argparse.ArgumentParser(prog=prog, description=description)
     ap.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
@@ -231,7 +231,7 @@ def rig_main(argv: list[str] | None, prog: str, description: str, open_rig: Call
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     try:
-        plant = load_plant(args.plant)
+        plant, _ = load_plant(args.plant)
     except InputError as e:
         print(e, file=sys.stderr)
         return 2

@@ -217,7 +217,8 @@ class HilRig(Rig):
             sample = self._sensors.measure(t, s.depth_m, s.piston_mm)
             if sample.depth_m is not None:
                 self._last_depth_reading_m = sample.depth_m
-            pressure_pa = b.surface_pressure_pa + b.water_density_kg_m3 * STANDARD_GRAVITY_M_S2 * self._last_depth_reading_m
+            pressure_pa = (b.surface_pressure_pa
+                           + b.water_density_kg_m3 * STANDARD_GRAVITY_M_S2 * self._last_depth_reading_m)
             piston_mm = sample.piston_mm if sample.piston_mm is not None else s.piston_mm
             counts = b.piston_zero_counts + piston_mm * b.piston_counts_per_mm
             adc_mv = (counts + 0.5) * ADC_FULL_SCALE_MV / ADC_MAX_COUNTS

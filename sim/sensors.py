@@ -16,7 +16,8 @@ import numpy as np
 
 from common.model_params import SensorParams
 from hal.types import Sample, make_record
-from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, Fault, LinkSilence, PistonFrozen, PistonNoiseBurst, SampleCorrupt)
+from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, Fault, LinkSilence, PistonFrozen,
+                        PistonNoiseBurst, SampleCorrupt)
 
 _BATCH = 4096  # normals per draw; even, so that each sample's pair comes from one batch
 

@@ -33,6 +33,7 @@ from common.params import Params
 from hal.wire import DUTY_FULL_SCALE
 from sim.board import FirmwareModel, Rig, rig_main
 from sim.plant import PlantConfig, PlantState, make_plant
+from sim.plant_file import load_plant as load_plant  # the plant loader, where it was
 from sim.sensors import Sensors
 
 STANDARD_GRAVITY_M_S2 = 9.80665
@@ -329,30 +330,6 @@ def wait_for_port(path: str, timeout_s: float = 5.0) -> None:
         if time.monotonic() > deadline:
             raise TimeoutError(f"{path} did not appear within {timeout_s} s")
         time.sleep(0.01)
-
-
-
-def load_plant(path: str | None) -> PlantConfig:
-    """A plant file (InputError with the place when it is wrong), or the default plant."""
-    if path is None:
-        return PlantConfig()
-    import yaml
-    from pydantic import ValidationError
-
-    from common.errors import InputError, Problem
-    try:
-        text = Path(path).read_text()
-        data = yaml.safe_load(text) or {}
-        return PlantConfig.model_validate(data)
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark
-        raise InputError(Problem(f"{e.problem or e.context}", path, mark.line + 1 if mark else None,
-                                 mark.column + 1 if mark else None)) from None
-    except ValidationError as e:
-        raise InputError([Problem(f"{'.'.join(str(k) for k in err['loc'])}: {err['msg'].lower()} "
-                                  f"(got {err.get('input')!r})", path) for err in e.errors()]) from None
-    except (OSError, yaml.YAMLError, ValueError) as e:
-        raise InputError(Problem(str(e).splitlines()[0], path)) from None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,8 +22,6 @@ KNOWN_REMAINDER = {
     "profiler/tracking.py",
     "profiler/trajectory.py",
     "sim/faults.py",
-    "sim/physical.py",
-    "sim/plant.py",
     "sim/sensors.py",
     "sim/simhal.py",
 }
