@@ -113,12 +113,9 @@ def load_inputs(args: argparse.Namespace) -> Inputs:
 def load_plant(path: str | None) -> tuple[Any, str]:
     """The simulated float (sim.plant.PlantConfig) of a plant file, or the default one, and
     the file's text ("" for the default)."""
-    from sim.plant import PlantConfig  # only the composition imports the simulator
+    from sim.plant_file import load_plant as read_plant  # only the composition imports the simulator
 
-    if not path:
-        return PlantConfig(), ""
-    doc = yamlfile.load(path)
-    return yamlfile.validate(PlantConfig, doc, {} if doc.data is None else doc.data), doc.text
+    return read_plant(path)
 
 
 def plant_from_data(data: Any) -> Any:
