@@ -3,27 +3,20 @@ path rehearsed without hardware: sim.virtual_arduino)."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 
-from profiler.cli import main
 from profiler.config import load_config
 from sim.plant import PlantConfig
 from sim.virtual_arduino import BoardParams, VirtualArduino
 
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import ROOT, cli
+
 FLOAT = "# my float\nserial: {link_lost_s: 1.5, connect_timeout_s: 2.0}\n"
 
 
 def board(tmp_path, plant=PlantConfig(), speed=5.0, **board_params):
     return VirtualArduino(plant, BoardParams(**board_params), seed=3, speed=speed, link=tmp_path / "ttyFLOAT")
-
-
-def cli(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_bench_reads_the_board_and_jogs_the_motor(tmp_path, capsys):

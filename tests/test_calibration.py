@@ -2,9 +2,6 @@
 calibrate` on plants whose neutral position the brain is not told, and runs that start from a
 calibration."""
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,23 +19,9 @@ from profiler.mission import parse_mission
 from profiler.yamlfile import parse
 from sim.plant import IdentifiedPlant, PlantConfig
 
-ROOT = Path(__file__).resolve().parents[1]
-CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
+from conftest import check_log, write
+
 QUIET = SensorParams(depth_noise_m=0.0, depth_resolution_m=0.0, piston_noise_mm=0.0)
-
-
-def write(tmp_path: Path, name: str, text: str) -> Path:
-    p = tmp_path / name
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(text)
-    return p
-
-
-def check_log(path: Path) -> None:
-    if not CHECK_LOG.exists():
-        pytest.skip(f"{CHECK_LOG} not found (shared/ is beside the repository)")
-    r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), "--sim"], capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
 
 
 def eq10_flight(neutral_mm: float, drift_mm_per_m: float = 0.0, seconds: float = 60.0):
@@ -166,7 +149,7 @@ def test_calibrate_finds_an_offset_it_is_not_told(tmp_path, capsys):
     assert 0 < cal.uncertainty_mm <= FloatConfig().calibrate.target_uncertainty_mm
     assert cal.points[0].hold_s <= 120
     log = tmp_path / "cal.mcap"
-    check_log(log)
+    check_log(log, "--sim")
     contents = read_log(log)
     kinds = [e["kind"] for e in contents.topic("/mission/event")]
     assert "calibrated" in kinds and kinds[-1] == "segment_done"
@@ -275,7 +258,7 @@ def test_simulate_starts_at_the_calibrated_neutral_and_replay_uses_the_embedded_
     assert meta["from"] == "--calibration" and float(meta["surface_neutral_mm"]) == pytest.approx(3.2)
     # the default controller's neutral estimate at the surface: the calibrated one
     assert contents.topic("/float/state")[0]["integrator_mm"] == pytest.approx(3.2)
-    check_log(log)
+    check_log(log, "--sim")
     # the paper's PI starts its integrator there too
     pi = write(tmp_path, "pi.yaml", MISSION.replace("name: short\n", "name: short\ncontroller: pi\n"))
     assert main(["simulate", str(pi), "--plant", str(plant), "--calibration", str(cal), "--log",

@@ -1,7 +1,6 @@
 """`profiler simulate` end to end: summary, exit statuses, and the log it leaves."""
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +15,8 @@ from profiler.mission import parse_mission
 from profiler.runner import fly
 from profiler.yamlfile import parse
 
-ROOT = Path(__file__).resolve().parents[1]
-CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
+from conftest import ROOT, check_log, write
+
 
 SHORT = """\
 name: short
@@ -30,19 +29,6 @@ segments:
 """
 
 
-def write(tmp_path: Path, name: str, text: str) -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
-
-
-def check_log(path: Path) -> None:
-    if not CHECK_LOG.exists():
-        pytest.skip(f"{CHECK_LOG} not found (shared/ is beside the repository)")
-    r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), "--sim"], capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
-
-
 def test_simulate_completes_prints_a_summary_and_logs(tmp_path, capsys):
     mission = write(tmp_path, "m.yaml", SHORT)
     log = tmp_path / "run.mcap"
@@ -52,7 +38,7 @@ def test_simulate_completes_prints_a_summary_and_logs(tmp_path, capsys):
     assert lines[1].split()[:5] == ["0", "dive", "to", "1", "m"] and "reached" in lines[1]
     assert "surfaced" in lines[3]
     assert "mission short completed" in lines[-1] and "seed 3" in lines[-1]
-    check_log(log)
+    check_log(log, "--sim")
 
     contents = read_log(log)
     assert not contents.truncated
@@ -104,7 +90,7 @@ def test_abort_on_max_depth_surfaces_and_exits_3(tmp_path, capsys):
     log = tmp_path / "run.mcap"
     assert main(["simulate", str(mission), "--log", str(log)]) == 3
     assert "ABORTED (surfaced after abort: depth 2.3" in capsys.readouterr().out
-    check_log(log)
+    check_log(log, "--sim")
     contents = read_log(log)
     events = contents.topic("/mission/event")
     assert [(e["kind"], e["to_state"]) for e in events] == [

@@ -5,7 +5,6 @@ through the CLI; the default-plant logs are shared by the tests of this module."
 from __future__ import annotations
 
 import math
-import subprocess
 import sys
 from pathlib import Path
 
@@ -23,18 +22,12 @@ from profiler.report import embedded_config
 from profiler.yamlfile import parse
 from sim.plant import PlantConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import ROOT, check_log, write
+
 MISSIONS = ROOT / "missions"
 ACTUATOR_MISSION = MISSIONS / "experiment-actuator.yaml"
 BODY_MISSION = MISSIONS / "experiment-body.yaml"
-CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
 K_X, TAU_X, K_B, TAU_B = 0.444, 0.09, 0.0156, 10.1
-
-
-def write(tmp: Path, name: str, text: str) -> Path:
-    p = tmp / name
-    p.write_text(text)
-    return p
 
 
 def simulate(mission: Path, log: Path, plant: Path | None = None, seed: int = 0) -> int:
@@ -130,11 +123,8 @@ def test_an_abort_during_a_trial_ends_it_with_a_mark():
 # --------------------------------------------------------------------------- the runs
 
 def test_logs_mark_every_trial_and_stay_inside_the_limits(default_logs):
-    if not CHECK_LOG.exists():
-        pytest.skip(f"{CHECK_LOG} not found")
     for log in default_logs:
-        r = subprocess.run([sys.executable, str(CHECK_LOG), str(log), "--sim"], capture_output=True, text=True)
-        assert r.returncode == 0, r.stdout + r.stderr
+        check_log(log, "--sim")
     a, b = (read_log(p) for p in default_logs)
     for contents, n in ((a, 24), (b, 8)):
         events = contents.topic("/mission/event")

@@ -2,14 +2,13 @@
 and the small promises of the command line (seeds, --force, names)."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
-from profiler.cli import main
 from profiler.log import read_log
 
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import ROOT, cli, write
+
 # the two experiment missions fly to completion in tests/test_identify.py (default_logs)
 MISSIONS = sorted(p for p in (ROOT / "missions").glob("*.yaml") if not p.stem.startswith("experiment-"))
 FLOATS = sorted((ROOT / "floats").glob("*.yaml"))
@@ -23,18 +22,6 @@ segments:
   - hold: {duration_s: 20}
   - surface: {timeout_s: 300}
 """
-
-
-def write(tmp: Path, name: str, text: str) -> Path:
-    p = tmp / name
-    p.write_text(text)
-    return p
-
-
-def cli(capsys, *args) -> tuple[int, str, str]:
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 # -- refusals: exit 2, the file, the key, the value, nothing started -------------------------

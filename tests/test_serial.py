@@ -12,7 +12,6 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
@@ -29,8 +28,8 @@ from profiler.timing import TickTimer
 from sim.board import FirmwareModel
 from sim.virtual_arduino import VirtualArduino
 
-ROOT = Path(__file__).resolve().parents[1]
-CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
+from conftest import ROOT, check_log
+
 
 FLOAT = """\
 surface_duration_s: 2.0
@@ -66,17 +65,6 @@ def run(tmp_path, port, *extra, mission=MISSION, config=FLOAT):
     log = tmp_path / "run.mcap"
     code = main(["run", str(m), "--port", str(port), "--config", str(f), "--log", str(log), "--yes", *extra])
     return code, log
-
-
-def check_log(path, *flags):
-    if not CHECK_LOG.exists():
-        pytest.skip(f"{CHECK_LOG} not found")
-    r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), *flags], capture_output=True, text=True)
-    # a real-time run may miss a sample on a busy machine: its readings are null, as
-    # docs/log.md prescribes and check_log does not accept yet
-    problems = [line for line in r.stdout.splitlines()[:-1]
-                if not (" depth_m=None has the wrong type" in line or " piston_mm=None has the wrong type" in line)]
-    assert not problems, r.stdout + r.stderr
 
 
 def at_device_time(dev, t_s, action, timeout_s=30.0):
@@ -221,7 +209,7 @@ def test_a_mission_completes_over_the_link(tmp_path, board, capsys):
     out = capsys.readouterr().out
     assert code == 0, out
     assert "mission pool completed" in out and "timing:" in out and "link:" in out
-    check_log(log)
+    check_log(log, null_readings_ok=True)
     contents = read_log(log)
     assert not contents.truncated
     assert [e["kind"] for e in contents.topic("/mission/event")] == ["start"] + ["segment_done"] * 3
@@ -354,7 +342,7 @@ sys.exit(main(["run", {str(m)!r}, "--hal", "sim", "--config", {str(f)!r}, "--log
     states = contents.topic("/float/state")
     assert time.monotonic() - t0 >= states[-1]["t_s"]  # real time, not faster
     assert len(contents.topic("/float/timing")) == len(states) == len(contents.topic("/sim/truth"))
-    check_log(log, "--sim")
+    check_log(log, "--sim", null_readings_ok=True)
 
 
 # -- the pieces --------------------------------------------------------------------------------

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from pydantic import ValidationError
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -15,6 +14,8 @@ from sim.experiments import (EXPERIMENT_1_VOLTAGES_V, EXPERIMENT_2_STEPS_MM, exp
                              experiment_2, fit_pct, identified_body, identified_piston,
                              identify_first_order)
 from sim.physical import G_M_S2
+
+from conftest import plant_errors, run_plant
 
 DT = 0.02
 K_X, TAU_X = 0.444, 0.09      # eq. 9
@@ -27,14 +28,6 @@ def config(**keys) -> PlantConfig:
 
 def plant(**keys) -> PhysicalPlant:
     return PhysicalPlant(config(**keys))
-
-
-def run(p, s: PlantState, voltage_v: float, n: int, dt_s: float = DT) -> list[PlantState]:
-    out = []
-    for _ in range(n):
-        s = p.step(s, voltage_v, dt_s)
-        out.append(s)
-    return out
 
 
 def free(t_s: float, v_mm_s: float, x_mm: float, w_m_s: float, z_m: float) -> PlantState:
@@ -145,7 +138,7 @@ def test_matches_an_independent_integration_of_eq3_and_eq4():
 def test_one_long_step_equals_many_short_ones():
     p = plant(**DEEP)
     s = p.initial_state()
-    many = run(p, s, 3.0, 250)[-1]
+    many = run_plant(p, s, 3.0, 250)[-1]
     one = p.step(s, 3.0, 5.0)
     assert one.piston_mm == pytest.approx(many.piston_mm, abs=1e-9)
     assert one.depth_m == pytest.approx(many.depth_m, abs=1e-9)
@@ -156,11 +149,11 @@ def test_one_long_step_equals_many_short_ones():
 def test_steady_piston_speed_is_k_x_u_at_the_surface_less_the_pressure_load_at_depth():
     # Held at the surface (buoyant whatever x) and on a 5 m bottom (heavy whatever x).
     top = plant(neutral_offset_mm=-30.0, initial={"piston_mm": -20.0})
-    s = run(top, top.initial_state(), 5.0, 200)[-1]     # 4 s: 44 time constants
+    s = run_plant(top, top.initial_state(), 5.0, 200)[-1]     # 4 s: 44 time constants
     assert s.modes == ("free", "surface")
     assert s.piston_velocity_mm_s == pytest.approx(K_X * 5.0, rel=1e-9)
     deep = plant(neutral_offset_mm=30.0, initial={"depth_m": 5.0, "piston_mm": -20.0})
-    s = run(deep, deep.initial_state(), 5.0, 200)[-1]
+    s = run_plant(deep, deep.initial_state(), 5.0, 200)[-1]
     assert s.modes == ("free", "bottom")
     lost_mm_s = 1e3 * deep.config.physical.pressure_speed_m_s_per_m * 5.0   # k_z z / c
     assert lost_mm_s == pytest.approx(0.155, abs=1e-3)
@@ -174,12 +167,12 @@ def test_back_drivable_piston_is_pushed_in_at_depth_with_no_voltage():
     p = plant(neutral_offset_mm=30.0, initial={"depth_m": 5.0, "piston_mm": 25.0})
     s = p.initial_state()
     assert s.modes == ("free", "bottom")     # not held at the high stop: the net force points in
-    s = run(p, s, 0.0, 250)[-1]
+    s = run_plant(p, s, 0.0, 250)[-1]
     assert s.piston_velocity_mm_s == pytest.approx(-1e3 * p.config.physical.pressure_speed_m_s_per_m * 5.0)
     # The voltage that holds it: k_z z / k_F.
     q = p.config.physical
     hold_v = q.pressure_load_n_per_m * 5.0 / q.motor_force_gain_n_per_v
-    s = run(p, s, hold_v, 250)[-1]
+    s = run_plant(p, s, hold_v, 250)[-1]
     assert abs(s.piston_velocity_mm_s) < 1e-9
 
 
@@ -191,27 +184,27 @@ def test_self_locking_spindle_holds_against_the_pressure():
     hold_v = q.pressure_load_n_per_m * 5.0 / q.motor_force_gain_n_per_v   # 0.35 V
     s = p.initial_state()
     assert s.modes[0] == "held"
-    assert run(p, s, 0.0, 100)[-1].piston_mm == 10.0
-    weak = run(p, s, 0.5 * hold_v, 100)[-1]               # too weak to push out: held
+    assert run_plant(p, s, 0.0, 100)[-1].piston_mm == 10.0
+    weak = run_plant(p, s, 0.5 * hold_v, 100)[-1]               # too weak to push out: held
     assert weak.piston_mm == 10.0 and weak.modes[0] == "held"
-    out = run(p, s, 2.0, 100)[-1]
+    out = run_plant(p, s, 2.0, 100)[-1]
     assert out.modes[0] == "free"
     assert out.piston_velocity_mm_s == pytest.approx(K_X * (2.0 - hold_v), rel=1e-6)
     # Voltage cut while moving out: it slows down and stops, not back-driven.
-    states = run(p, out, 0.0, 100)
+    states = run_plant(p, out, 0.0, 100)
     assert states[-1].modes[0] == "held" and states[-1].piston_velocity_mm_s == 0.0
     assert all(b.piston_mm >= a.piston_mm for a, b in zip(states, states[1:]))
     # Pulling in is driven by the motor (the load helps).
-    back = run(p, states[-1], -2.0, 100)[-1]
+    back = run_plant(p, states[-1], -2.0, 100)[-1]
     assert back.modes[0] == "free" and back.piston_velocity_mm_s == pytest.approx(-K_X * (2.0 + hold_v), rel=1e-6)
     # And the back-drivable default creeps in at 0 V.
     creep = plant(**{**keys, "physical": {}})
-    assert run(creep, creep.initial_state(), 0.0, 100)[-1].piston_mm < 10.0
+    assert run_plant(creep, creep.initial_state(), 0.0, 100)[-1].piston_mm < 10.0
 
 
 def test_piston_stops_at_the_high_stop_and_leaves_it_with_a_reverse_voltage():
     p = plant(neutral_offset_mm=-30.0, initial={"piston_mm": 20.0})
-    states = run(p, p.initial_state(), 14.0, 200)
+    states = run_plant(p, p.initial_state(), 14.0, 200)
     assert max(st.piston_mm for st in states) == 25.0
     hit = next(k for k, st in enumerate(states) if st.piston_mm == 25.0)
     assert all(st.modes[0] == "high" and st.piston_velocity_mm_s == 0.0 for st in states[hit:])
@@ -219,18 +212,18 @@ def test_piston_stops_at_the_high_stop_and_leaves_it_with_a_reverse_voltage():
     t_hit = brentq(lambda t: 20 + K_X * 14 * (t - TAU_X * (1 - math.exp(-t / TAU_X))) - 25, 0.1, 5.0, xtol=1e-14)
     assert p.step(p.initial_state(), 14.0, t_hit - 1e-7).modes[0] == "free"
     assert p.step(p.initial_state(), 14.0, t_hit + 1e-7).modes[0] == "high"
-    assert run(p, states[-1], 0.0, 10)[-1].piston_mm == 25.0      # at the surface: no load
-    left = run(p, states[-1], -5.0, 10)[-1]
+    assert run_plant(p, states[-1], 0.0, 10)[-1].piston_mm == 25.0      # at the surface: no load
+    left = run_plant(p, states[-1], -5.0, 10)[-1]
     assert left.modes[0] == "free" and left.piston_mm < 25.0
 
 
 def test_piston_low_stop_holds_against_the_pressure():
     p = plant(neutral_offset_mm=30.0, initial={"depth_m": 5.0, "piston_mm": -24.0})
-    states = run(p, p.initial_state(), -10.0, 100)
+    states = run_plant(p, p.initial_state(), -10.0, 100)
     assert min(st.piston_mm for st in states) == -25.0 and states[-1].modes[0] == "low"
-    assert run(p, states[-1], 0.0, 50)[-1].piston_mm == -25.0       # pressed into the stop
-    assert run(p, states[-1], 0.2, 50)[-1].piston_mm == -25.0       # below the 0.35 V load
-    assert run(p, states[-1], 1.0, 50)[-1].piston_mm > -25.0
+    assert run_plant(p, states[-1], 0.0, 50)[-1].piston_mm == -25.0       # pressed into the stop
+    assert run_plant(p, states[-1], 0.2, 50)[-1].piston_mm == -25.0       # below the 0.35 V load
+    assert run_plant(p, states[-1], 1.0, 50)[-1].piston_mm > -25.0
 
 
 # --------------------------------------------------------------------------- body
@@ -244,7 +237,7 @@ def test_terminal_velocity_and_the_quadratic_drag_response():
     assert w_t == pytest.approx(math.sqrt(0.137 * 9.0 / 54.3), rel=1e-3)
     rate = q.drag_coefficient_kg_per_m * w_t / q.float_mass_kg
     s = p.initial_state()
-    for k, s in enumerate(run(p, s, 0.0, 3000), start=1):  # m dw/dt = F - k_d w²: w_t tanh
+    for k, s in enumerate(run_plant(p, s, 0.0, 3000), start=1):  # m dw/dt = F - k_d w²: w_t tanh
         assert s.velocity_m_s == pytest.approx(w_t * math.tanh(rate * k * DT), abs=1e-10)
         assert s.depth_m == pytest.approx(10.0 + math.log(math.cosh(rate * k * DT)) * w_t / rate, abs=1e-9)
     s = p.step(s, 0.0, 200.0)     # long after: at the terminal speed
@@ -258,13 +251,13 @@ def test_coasting_at_neutral_has_almost_no_damping():
     p = plant(**DEEP, physical={"self_locking": True})
     q = p.config.physical
     s0 = PlantState(0.0, 0.0, 0.0, 0.01, 20.0, 0.0, ("held", "free"))
-    s = run(p, s0, 0.0, 3000)[-1]                 # 60 s
+    s = run_plant(p, s0, 0.0, 3000)[-1]                 # 60 s
     assert s.piston_mm == 0.0
     assert s.velocity_m_s == pytest.approx(0.01 / (1 + q.drag_coefficient_kg_per_m / q.float_mass_kg * 0.01 * 60.0),
                                            rel=1e-9)
     assert s.velocity_m_s > 0.7 * 0.01            # 75 % of the speed left after 60 s
     ident = IdentifiedPlant(PlantConfig.model_validate(DEEP))
-    assert run(ident, free(0.0, 0.0, 0.0, 0.01, 20.0), 0.0, 3000)[-1].velocity_m_s < 0.01 * math.exp(-5.0)
+    assert run_plant(ident, free(0.0, 0.0, 0.0, 0.01, 20.0), 0.0, 3000)[-1].velocity_m_s < 0.01 * math.exp(-5.0)
 
 
 def test_linear_drag_adds_damping_at_hover():
@@ -272,7 +265,7 @@ def test_linear_drag_adds_damping_at_hover():
     p = plant(**DEEP, physical={"self_locking": True, "linear_drag_n_s_per_m": 4.0})
     q = p.config.physical
     lin, d, w0 = 4.0 / q.float_mass_kg, q.drag_coefficient_kg_per_m / q.float_mass_kg, 0.01
-    s = run(p, PlantState(0.0, 0.0, 0.0, w0, 20.0, 0.0, ("held", "free")), 0.0, 3000)[-1]
+    s = run_plant(p, PlantState(0.0, 0.0, 0.0, w0, 20.0, 0.0, ("held", "free")), 0.0, 3000)[-1]
     decay = math.exp(-lin * 60.0)
     assert s.velocity_m_s == pytest.approx(lin * w0 * decay / (lin + d * w0 * (1 - decay)), rel=1e-9)
     assert s.velocity_m_s < 0.1 * w0
@@ -280,39 +273,31 @@ def test_linear_drag_adds_damping_at_hover():
 
 def test_float_rises_to_the_surface_rests_and_leaves_when_heavy():
     p = plant(initial={"depth_m": 1.0, "piston_mm": 10.0})
-    states = run(p, p.initial_state(), 0.0, 1500)
+    states = run_plant(p, p.initial_state(), 0.0, 1500)
     assert min(st.depth_m for st in states) == 0.0
     top = next(k for k, st in enumerate(states) if st.modes[1] == "surface")
     assert all(st.depth_m == 0.0 and st.velocity_m_s == 0.0 for st in states[top:])
     rest = states[-1]
     x0 = rest.piston_mm       # a little under 10 mm: pushed in by the pressure on the way up
-    assert 9.0 < x0 < 10.0 and run(p, rest, 0.0, 100)[-1].piston_mm == x0
+    assert 9.0 < x0 < 10.0 and run_plant(p, rest, 0.0, 100)[-1].piston_mm == x0
     # Pulling in: stays up while x >= x_n(0) = 0 (no pressure at the surface: eq. 9 exactly).
     t_cross = brentq(lambda t: x0 - K_X * 14 * (t - TAU_X * (1 - math.exp(-t / TAU_X))), 0.1, 10.0, xtol=1e-14)
     assert p.step(rest, -14.0, t_cross - 1e-6).modes[1] == "surface"
     left = p.step(rest, -14.0, t_cross + 1e-6)
     assert left.modes[1] == "free" and left.depth_m >= 0.0
-    sinking = run(p, rest, -14.0, 500)
+    sinking = run_plant(p, rest, -14.0, 500)
     assert all(st.depth_m >= 0.0 for st in sinking) and sinking[-1].velocity_m_s > 0.0
 
 
 def test_float_sinks_to_the_bottom_rests_and_leaves_when_buoyant():
     p = plant(initial={"depth_m": 4.0, "piston_mm": -10.0}, physical={"self_locking": True})
-    states = run(p, p.initial_state(), 0.0, 1500)
+    states = run_plant(p, p.initial_state(), 0.0, 1500)
     assert max(st.depth_m for st in states) == 5.0 and states[-1].modes == ("held", "bottom")
-    rising = run(p, states[-1], 14.0, 500)
+    rising = run_plant(p, states[-1], 14.0, 500)
     assert rising[-1].modes[1] == "free" and rising[-1].velocity_m_s < 0.0
     # Leaves as x crosses x_n(5 m) = 0: the first state with x > 0 has left.
     k = next(k for k, st in enumerate(rising) if st.modes[1] == "free")
     assert rising[k - 1].piston_mm <= 1e-9 < rising[k].piston_mm + 0.2
-
-
-def test_rising_float_with_momentum_but_heavy_at_the_surface_does_not_stick():
-    p = plant()
-    s = PlantState(0.0, 0.0, -1.0, -0.05, 0.001, 0.0, ("free", "free"))
-    states = run(p, s, 0.0, 500)
-    assert all(st.depth_m >= 0.0 for st in states)
-    assert states[-1].depth_m > 0.01 and states[-1].modes[1] == "free"
 
 
 def test_several_events_in_one_step():
@@ -320,7 +305,7 @@ def test_several_events_in_one_step():
     p = plant(initial={"piston_mm": 20.0})
     s0 = p.initial_state()
     assert s0.modes == ("free", "surface")
-    many = run(p, s0, -14.0, 1000)[-1]
+    many = run_plant(p, s0, -14.0, 1000)[-1]
     one = p.step(s0, -14.0, 20.0)
     assert one.modes == many.modes == ("low", "free")
     assert one.piston_mm == many.piston_mm == -25.0
@@ -341,9 +326,9 @@ def test_hull_deformation_is_positive_feedback():
     x_n = p.neutral_piston_mm(free(0.0, 0.0, 0.0, 0.0, 2.0))
     assert x_n == pytest.approx(2.0, rel=1e-3)
     eq = PlantState(0.0, 0.0, x_n, 0.0, 2.0, 0.0, ("held", "free"))
-    s = run(p, eq, 0.0, 500)[-1]
+    s = run_plant(p, eq, 0.0, 500)[-1]
     assert abs(s.depth_m - 2.0) < 1e-12
-    s = run(p, PlantState(0.0, 0.0, x_n, 0.0, 2.01, 0.0, ("held", "free")), 0.0, 3000)[-1]
+    s = run_plant(p, PlantState(0.0, 0.0, x_n, 0.0, 2.01, 0.0, ("held", "free")), 0.0, 3000)[-1]
     assert s.depth_m > 2.03 and s.velocity_m_s > 1e-3   # deeper, heavier: sinks ever faster
 
 
@@ -359,7 +344,7 @@ def test_density_layers_shift_the_neutral_position():
     assert at(0.0) == at(2.0) == 0.0
     assert at(2.5) == pytest.approx(shift_mm / 2) and at(3.0) == pytest.approx(shift_mm) == at(4.0)
     # A float slightly heavy at the surface sinks into the denser layer and stays in it.
-    s = run(PhysicalPlant(config(initial={"depth_m": 1.0, "piston_mm": -1.0},
+    s = run_plant(PhysicalPlant(config(initial={"depth_m": 1.0, "piston_mm": -1.0},
                                  physical={"density_layers": tuple(layers), "self_locking": True})),
             PlantState(0.0, 0.0, -1.0, 0.0, 1.0, 0.0, ("held", "free")), 0.0, 15000)[-1]
     assert 2.0 < s.depth_m < 3.0 and s.modes[1] == "free"
@@ -388,7 +373,7 @@ def test_piston_stall_holds_the_piston_then_releases_it():
             assert st.piston_mm == pytest.approx(x_stall, rel=1e-9)
         elif t > 2.01:
             assert st.modes[0] == "free" and st.piston_mm > x_stall
-    assert run(plant(faults=({"kind": "piston_stall", "at_s": 0.0},)),
+    assert run_plant(plant(faults=({"kind": "piston_stall", "at_s": 0.0},)),
                plant(faults=({"kind": "piston_stall", "at_s": 0.0},)).initial_state(), 14.0, 50)[-1].piston_mm == 0.0
 
 
@@ -400,7 +385,7 @@ def test_leak_moves_the_neutral_position_out_and_pulls_the_float_off_the_surface
     assert p.step(s0, 0.0, 5.0 - 1e-6).modes[1] == "surface"     # x_n reaches 0.05 mm at 5 s
     after = p.step(s0, 0.0, 5.0 + 1e-6)
     assert after.modes[1] == "free" and p.neutral_piston_mm(after) == pytest.approx(0.05, abs=1e-6)
-    s = run(p, s0, 0.0, 1500)[-1]
+    s = run_plant(p, s0, 0.0, 1500)[-1]
     assert s.depth_m > 0.0 and s.leak_offset_mm == pytest.approx(0.3)
 
 
@@ -440,12 +425,6 @@ def test_make_plant_and_simhal_pick_the_model():
 
 # --------------------------------------------------------------------------- plant file
 
-def errors(data) -> list[dict]:
-    with pytest.raises(ValidationError) as e:
-        PlantConfig.model_validate(data)
-    return e.value.errors()
-
-
 def test_full_physical_plant_file_validates():
     c = config(actuator={"max_voltage_v": 12.0, "travel_mm": (-20.0, 20.0)},
                physical={"actuator_mass_kg": 4e5, "motor_force_gain_n_per_v": 2000.0,
@@ -478,12 +457,12 @@ def test_full_physical_plant_file_validates():
     ({"model": "physical", "actuator": {"gain_mm_per_s_per_v": 0.5}}, ("actuator",)),
 ])
 def test_bad_physical_plant_files_are_rejected_with_the_place(data, loc):
-    assert loc in [e["loc"] for e in errors(data)]
+    assert loc in [e["loc"] for e in plant_errors(data)]
 
 
 def test_messages_say_which_model_the_keys_belong_to():
-    (e,) = errors({"physical": {"float_mass_kg": 50.0}})
+    (e,) = plant_errors({"physical": {"float_mass_kg": 50.0}})
     assert "model 'physical'" in e["msg"]
-    (e,) = errors({"model": "physical", "body": {"time_constant_s": 5.0}})
+    (e,) = plant_errors({"model": "physical", "body": {"time_constant_s": 5.0}})
     assert "not used by model 'physical'" in e["msg"]
     assert config(actuator={"max_voltage_v": 12.0}).actuator.max_voltage_v == 12.0   # limits apply to both

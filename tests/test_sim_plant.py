@@ -10,7 +10,9 @@ from pydantic import ValidationError
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from sim import IdentifiedPlant, PlantConfig, PlantState
+from sim import IdentifiedPlant, PlantConfig, PlantState, make_plant
+
+from conftest import plant_errors, run_plant
 
 K_X, TAU_X = 0.444, 0.09      # eq. 9
 K_B, TAU_B = 0.0156, 10.1     # eq. 10
@@ -19,14 +21,6 @@ DT = 0.02
 
 def plant(**keys) -> IdentifiedPlant:
     return IdentifiedPlant(PlantConfig.model_validate(keys))
-
-
-def run(p: IdentifiedPlant, s: PlantState, voltage_v: float, n: int, dt_s: float = DT) -> list[PlantState]:
-    out = []
-    for _ in range(n):
-        s = p.step(s, voltage_v, dt_s)
-        out.append(s)
-    return out
 
 
 def piston_x(t, x0, u):
@@ -68,7 +62,7 @@ def test_defaults_are_the_papers_float():
 def test_piston_voltage_step_matches_eq9():
     p = plant(initial={"depth_m": 2.5, "piston_mm": -10.0})
     s = p.initial_state()
-    for k, s in enumerate(run(p, s, 5.0, 100), start=1):
+    for k, s in enumerate(run_plant(p, s, 5.0, 100), start=1):
         t = k * DT
         assert close(s.piston_mm, piston_x(t, -10.0, 5.0), scale=1.0)
         assert close(s.piston_velocity_mm_s, piston_v(t, 5.0), scale=1.0)
@@ -79,7 +73,7 @@ def test_body_response_to_held_piston_offset_matches_eq10():
     # x held at 3 mm (at rest with 0 V the piston does not move), x_n = 1 mm: dx = 2 mm.
     p = plant(neutral_offset_mm=1.0, initial={"depth_m": 2.5, "piston_mm": 3.0})
     s = p.initial_state()
-    for k, s in enumerate(run(p, s, 0.0, 500), start=1):
+    for k, s in enumerate(run_plant(p, s, 0.0, 500), start=1):
         t = k * DT
         assert s.piston_mm == 3.0
         assert close(s.depth_m, body_z(t, 2.5, 2.0))
@@ -105,7 +99,7 @@ def test_exact_integration_independent_of_step():
 def test_one_long_step_equals_many_short_ones():
     p = plant(initial={"depth_m": 2.0, "piston_mm": 0.0})
     s = p.initial_state()
-    many = run(p, s, 3.0, 250)[-1]
+    many = run_plant(p, s, 3.0, 250)[-1]
     one = p.step(s, 3.0, 5.0)
     assert close(one.piston_mm, many.piston_mm) and close(one.depth_m, many.depth_m)
     assert close(one.velocity_m_s, many.velocity_m_s, scale=0.01)
@@ -116,7 +110,7 @@ def test_several_events_in_one_step():
     p = plant(initial={"depth_m": 0.0, "piston_mm": 20.0})
     s0 = p.initial_state()
     assert s0.modes == ("free", "surface")
-    many = run(p, s0, -14.0, 1000)[-1]
+    many = run_plant(p, s0, -14.0, 1000)[-1]
     one = p.step(s0, -14.0, 20.0)
     assert one.modes == many.modes == ("low", "free")
     assert one.piston_mm == many.piston_mm == -25.0
@@ -146,17 +140,17 @@ def test_piston_stops_exactly_at_high_stop_at_the_analytic_time():
     assert before.modes[0] == "free" and before.piston_mm < 25.0
     assert after.modes[0] == "high" and after.piston_mm == 25.0 and after.piston_velocity_mm_s == 0.0
     # Stepping at 50 Hz: at the stop from the step containing t_hit on, and it stays.
-    states = run(p, s0, 14.0, 400)
+    states = run_plant(p, s0, 14.0, 400)
     k_hit = math.ceil(t_hit / DT)
     assert states[k_hit - 2].modes[0] == "free" and states[k_hit - 2].piston_mm < 25.0
     assert all(st.piston_mm == 25.0 and st.piston_velocity_mm_s == 0.0 and st.modes[0] == "high"
                for st in states[k_hit - 1:])
     assert max(st.piston_mm for st in states) == 25.0
     # Zero volts holds it; a reverse voltage leaves the stop from rest (eq. 9 again).
-    held = run(p, states[-1], 0.0, 10)[-1]
+    held = run_plant(p, states[-1], 0.0, 10)[-1]
     assert held.piston_mm == 25.0 and held.modes[0] == "high"
     t0 = held.t_s
-    for st in run(p, held, -5.0, 50):
+    for st in run_plant(p, held, -5.0, 50):
         assert st.modes[0] == "free"
         assert close(st.piston_mm, piston_x(st.t_s - t0, 25.0, -5.0))
 
@@ -168,7 +162,7 @@ def test_piston_low_stop():
     assert p.step(s0, -10.0, t_hit - 1e-7).modes[0] == "free"
     after = p.step(s0, -10.0, t_hit + 1e-7)
     assert after.modes[0] == "low" and after.piston_mm == -25.0
-    states = run(p, s0, -10.0, 100)
+    states = run_plant(p, s0, -10.0, 100)
     assert min(st.piston_mm for st in states) == -25.0
     assert p.step(states[-1], 1.0, DT).piston_mm > -25.0
 
@@ -198,7 +192,7 @@ def test_float_rises_to_the_surface_and_stays_then_leaves_when_heavy():
     assert p.step(s0, 0.0, t_hit - 1e-6).modes[1] == "free"
     top = p.step(s0, 0.0, t_hit + 1e-6)
     assert top.modes[1] == "surface" and top.depth_m == 0.0 and top.velocity_m_s == 0.0
-    states = run(p, s0, 0.0, 3000)   # 60 s
+    states = run_plant(p, s0, 0.0, 3000)   # 60 s
     assert min(st.depth_m for st in states) == 0.0
     assert all(st.depth_m == 0.0 and st.velocity_m_s == 0.0 for st in states if st.t_s > t_hit + DT)
     rest = states[-1]
@@ -208,7 +202,7 @@ def test_float_rises_to_the_surface_and_stays_then_leaves_when_heavy():
     assert p.step(rest, -14.0, t_cross - 1e-7).modes[1] == "surface"
     left = p.step(rest, -14.0, t_cross + 1e-6)
     assert left.modes[1] == "free" and left.depth_m >= 0.0
-    sinking = run(p, rest, -14.0, 1000)
+    sinking = run_plant(p, rest, -14.0, 1000)
     assert all(st.depth_m >= 0.0 for st in sinking)
     assert sinking[-1].depth_m > 0.1 and sinking[-1].velocity_m_s > 0.0
 
@@ -220,12 +214,12 @@ def test_float_sinks_to_the_bottom_and_rests_then_leaves_when_buoyant():
     assert p.step(s0, 0.0, t_hit - 1e-6).modes[1] == "free"
     down = p.step(s0, 0.0, t_hit + 1e-6)
     assert down.modes[1] == "bottom" and down.depth_m == 5.0 and down.velocity_m_s == 0.0
-    states = run(p, s0, 0.0, 2000)
+    states = run_plant(p, s0, 0.0, 2000)
     assert max(st.depth_m for st in states) == 5.0 and states[-1].modes[1] == "bottom"
     t_cross = brentq(lambda t: piston_x(t, -10.0, 14.0), 0.01, 10.0, xtol=1e-14)
     assert p.step(states[-1], 14.0, t_cross - 1e-7).modes[1] == "bottom"
     assert p.step(states[-1], 14.0, t_cross + 1e-6).modes[1] == "free"
-    rising = run(p, states[-1], 14.0, 500)
+    rising = run_plant(p, states[-1], 14.0, 500)
     assert rising[-1].depth_m < 5.0 and rising[-1].velocity_m_s < 0.0
 
 
@@ -233,14 +227,15 @@ def test_heavy_at_the_surface_starts_free_and_sinks():
     p = plant(neutral_offset_mm=2.0, initial={"depth_m": 0.0, "piston_mm": 1.0})
     s = p.initial_state()
     assert s.modes[1] == "free"
-    s = run(p, s, 0.0, 500)[-1]
+    s = run_plant(p, s, 0.0, 500)[-1]
     assert close(s.depth_m, body_z(10.0, 0.0, -1.0))
 
 
-def test_rising_float_with_momentum_but_heavy_at_the_surface_does_not_stick():
-    p = plant()
+@pytest.mark.parametrize("model", ["identified", "physical"])
+def test_rising_float_with_momentum_but_heavy_at_the_surface_does_not_stick(model):
+    p = make_plant(PlantConfig.model_validate({"model": model}))
     s = PlantState(0.0, 0.0, -1.0, -0.05, 0.001, 0.0, ("free", "free"))
-    states = run(p, s, 0.0, 500)
+    states = run_plant(p, s, 0.0, 500)
     assert all(st.depth_m >= 0.0 for st in states)
     assert states[-1].depth_m > 0.01 and states[-1].modes[1] == "free"
 
@@ -253,10 +248,10 @@ def test_neutral_offset_and_drift():
     assert p.neutral_piston_mm(s) == pytest.approx(1.5 + 0.8 + 0.25)
     # Exactly neutral at 2 m: stays put.
     eq = PlantState(0.0, 0.0, 2.3, 0.0, 2.0, 0.0, ("free", "free"))
-    s = run(p, eq, 0.0, 500)[-1]
+    s = run_plant(p, eq, 0.0, 500)[-1]
     assert abs(s.depth_m - 2.0) < 1e-12 and abs(s.velocity_m_s) < 1e-14
     # Positive feedback (a sinking float loses buoyancy): 1 cm deeper, it keeps sinking.
-    s = run(p, PlantState(0.0, 0.0, 2.3, 0.0, 2.01, 0.0, ("free", "free")), 0.0, 1500)[-1]
+    s = run_plant(p, PlantState(0.0, 0.0, 2.3, 0.0, 2.01, 0.0, ("free", "free")), 0.0, 1500)[-1]
     assert s.depth_m > 2.011 and s.velocity_m_s > 5e-5
 
 
@@ -264,7 +259,7 @@ def test_drift_matches_an_independent_integration():
     d, off, x = 0.5, 0.3, 1.0
     p = plant(neutral_offset_mm=off, neutral_drift_mm_per_m=d,
               initial={"depth_m": 2.0, "piston_mm": x})
-    s = run(p, p.initial_state(), 0.0, 1000)[-1]
+    s = run_plant(p, p.initial_state(), 0.0, 1000)[-1]
     sol = solve_ivp(lambda t, y: [(-y[0] - K_B * (x - off - d * y[1])) / TAU_B, y[0]],
                     (0.0, 20.0), [0.0, 2.0], rtol=1e-12, atol=1e-14, method="DOP853")
     assert close(s.depth_m, sol.y[1, -1], rel=1e-8)
@@ -322,7 +317,7 @@ def test_permanent_stall_from_the_start():
     p = plant(faults=({"kind": "piston_stall", "at_s": 0.0},))
     s = p.initial_state()
     assert s.modes[0] == "stalled"
-    assert run(p, s, 14.0, 100)[-1].piston_mm == 0.0
+    assert run_plant(p, s, 14.0, 100)[-1].piston_mm == 0.0
 
 
 def test_leak_makes_the_neutral_position_creep_out_and_the_float_sink():
@@ -350,12 +345,6 @@ def test_leak_pulls_a_floating_float_off_the_surface():
 
 
 # --------------------------------------------------------------------------- validation
-
-def errors(data) -> list[dict]:
-    with pytest.raises(ValidationError) as e:
-        PlantConfig.model_validate(data)
-    return e.value.errors()
-
 
 def test_full_plant_file_validates():
     c = PlantConfig.model_validate({
@@ -410,17 +399,17 @@ def test_full_plant_file_validates():
      ("faults", 0, "depth_spike", "size")),
 ])
 def test_bad_plant_files_are_rejected_with_the_place(data, loc):
-    assert loc in [e["loc"] for e in errors(data)]
+    assert loc in [e["loc"] for e in plant_errors(data)]
 
 
 def test_unknown_model_names_the_known_ones():
     assert PlantConfig.model_validate({"model": "physical"}).model == "physical"  # tests/test_sim_physical.py
-    (e,) = errors({"model": "magic"})
+    (e,) = plant_errors({"model": "magic"})
     assert "'identified'" in e["msg"] and "'physical'" in e["msg"] and e["loc"] == ("model",)
 
 
 def test_initial_depth_message_names_the_bottom():
-    (e,) = errors({"initial": {"depth_m": 6.0}})
+    (e,) = plant_errors({"initial": {"depth_m": 6.0}})
     assert "bottom" in e["msg"]
 
 

@@ -13,7 +13,8 @@ from profiler.cli.sweep_worker import run_one
 from profiler.yamlfile import parse
 from sim.plant import PlantConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import ROOT, write
+
 
 MISSION = """\
 name: sweep-test
@@ -34,12 +35,6 @@ sensors:
   depth_noise_m: {choice: [0.001, 0.002]}
   piston_noise_mm: 0.3
 """
-
-
-def write(tmp_path: Path, name: str, text: str) -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
 
 
 def spec_of(text: str, file: str = "spec.yaml") -> sweep.PlantSpec:

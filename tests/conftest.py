@@ -1,0 +1,69 @@
+"""What the test modules share.
+
+The helpers are plain functions that the modules import (`from conftest import write`): they
+take the test's own tmp_path or capsys, as the copies they replace did.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+# The log checker of the design notes, beside the repository when it is there.
+CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
+DT = 0.02  # the plant's sample period at 50 Hz, s
+
+
+def write(folder: Path, name: str, text: str) -> Path:
+    """folder/name with text (its folder created), for a test's input files."""
+    p = folder / name
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(text)
+    return p
+
+
+def cli(capsys, *args) -> tuple[int, str, str]:
+    """`profiler ARGS...` in this process: the exit status, stdout and stderr."""
+    from profiler.cli import main
+
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def check_log(path: Path, *flags: str, null_readings_ok: bool = False) -> None:
+    """The log checker passes the log (skipped when the checker is not beside the repository).
+    null_readings_ok: a real-time run may miss a sample on a busy machine; its readings are
+    null, as docs/log.md prescribes and the checker does not accept yet."""
+    if not CHECK_LOG.exists():
+        pytest.skip(f"{CHECK_LOG} not found (shared/ is beside the repository)")
+    r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), *flags], capture_output=True, text=True)
+    if not null_readings_ok:
+        assert r.returncode == 0, r.stdout + r.stderr
+        return
+    problems = [line for line in r.stdout.splitlines()[:-1]
+                if not (" depth_m=None has the wrong type" in line or " piston_mm=None has the wrong type" in line)]
+    assert not problems, r.stdout + r.stderr
+
+
+def run_plant(p, s, voltage_v: float, n: int, dt_s: float = DT) -> list:
+    """n steps of a plant model from state s at a held voltage: the states after each."""
+    out = []
+    for _ in range(n):
+        s = p.step(s, voltage_v, dt_s)
+        out.append(s)
+    return out
+
+
+def plant_errors(data) -> list[dict]:
+    """pydantic's errors for plant-file data that must not validate."""
+    from pydantic import ValidationError
+
+    from sim import PlantConfig
+
+    with pytest.raises(ValidationError) as e:
+        PlantConfig.model_validate(data)
+    return e.value.errors()
