@@ -22,6 +22,11 @@ from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, Fault
 _BATCH = 4096  # normals per draw; even, so that each sample's pair comes from one batch
 
 
+def _of_kind(faults: Sequence[Fault], kind: type) -> list:
+    """The faults of one kind, in their order."""
+    return [f for f in faults if isinstance(f, kind)]
+
+
 class Sensors:
     """Turns the true depth (m) and piston position (mm) into a Sample."""
 
@@ -33,18 +38,18 @@ class Sensors:
         self._piston_noise_mm = params.piston_noise_mm
         self._normals: list[float] = []
         self._next = 0
-        self._dropouts = [f for f in faults if isinstance(f, DepthDropout)]
-        self._depth_frozen = [f for f in faults if isinstance(f, DepthFrozen)]
-        self._spikes = [f for f in faults if isinstance(f, DepthSpike)]
-        self._drifts = [f for f in faults if isinstance(f, DepthDrift)]
-        self._piston_frozen = [f for f in faults if isinstance(f, PistonFrozen)]
-        self._silences = [f for f in faults if isinstance(f, LinkSilence)]
-        self._bursts = [f for f in faults if isinstance(f, PistonNoiseBurst)]
-        self._corrupt = [f for f in faults if isinstance(f, SampleCorrupt)]
+        self._dropouts = _of_kind(faults, DepthDropout)
+        self._depth_frozen = _of_kind(faults, DepthFrozen)
+        self._spikes = _of_kind(faults, DepthSpike)
+        self._drifts = _of_kind(faults, DepthDrift)
+        self._piston_frozen = _of_kind(faults, PistonFrozen)
+        self._silences = _of_kind(faults, LinkSilence)
+        self._bursts = _of_kind(faults, PistonNoiseBurst)
+        self._corrupt = _of_kind(faults, SampleCorrupt)
         # A burst's noise comes from a stream of its own, so the other noise stays the same.
         self._burst_rng = fault_rng if fault_rng is not None else np.random.default_rng(1)
-        self._faulty = bool(self._dropouts or self._depth_frozen or self._spikes or self._drifts
-                            or self._piston_frozen or self._silences or self._bursts or self._corrupt)
+        self._faulty = any((self._dropouts, self._depth_frozen, self._spikes, self._drifts,
+                            self._piston_frozen, self._silences, self._bursts, self._corrupt))
         self._spent_spikes: set[int] = set()
         self._held: dict[int, float] = {}          # id(fault) -> frozen reading
         self._last_depth_m: float | None = None    # last depth reading that was not None
