@@ -20,6 +20,7 @@ from profiler.cli.common import (
     EXIT_NO_RESULT,
     EXIT_OK,
     PORT_HELP,
+    add_sim_plant,
     check_seed,
     default_log_path,
     first_request,
@@ -44,7 +45,7 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
                    help="serial: the float (default); sim: the simulator, as fast as the CPU allows "
                         "(--plant implies it)")
     c.add_argument("--port", metavar="DEVICE", help=PORT_HELP)
-    c.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
+    add_sim_plant(c)
     c.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float); "
                                                           "its calibrate: section tunes the routine")
     c.add_argument("--depth", type=float, action="extend", nargs="+", metavar="M",

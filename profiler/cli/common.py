@@ -27,6 +27,24 @@ CALIBRATION_HELP = ("start at the neutral position of this calibration file (pro
 PORT_HELP = f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL"
 
 
+# -- the options several commands take, with the same help -----------------------------------
+
+def add_sim_plant(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
+
+
+def add_config(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
+
+
+def add_calibration(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
+
+
+def add_log(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
+
+
 def package_version() -> str:
     try:
         return version("profiler")

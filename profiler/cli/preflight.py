@@ -7,7 +7,16 @@ import sys
 from profiler import preflight
 from profiler.cli import compose
 from profiler.cli.checks import add_water_depth, hardware, plan
-from profiler.cli.common import CALIBRATION_HELP, DEFAULT_PORT, EXIT_OK, hal_kind, opened, print_lines
+from profiler.cli.common import (
+    DEFAULT_PORT,
+    EXIT_OK,
+    add_calibration,
+    add_config,
+    add_sim_plant,
+    hal_kind,
+    opened,
+    print_lines,
+)
 
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
@@ -17,9 +26,9 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
     p.add_argument("--hal", choices=("serial", "sim"),
                    help="serial: also check the float's board (default); sim: the simulator (--plant implies it)")
     p.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {DEFAULT_PORT})")
-    p.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
-    p.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
-    p.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
+    add_sim_plant(p)
+    add_config(p)
+    add_calibration(p)
     add_water_depth(p)
     p.set_defaults(command_fn=command)
 

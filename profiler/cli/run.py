@@ -10,10 +10,13 @@ from typing import Iterator
 from profiler.cli import compose
 from profiler.cli.checks import add_water_depth, confirm, require_confirmation
 from profiler.cli.common import (
-    CALIBRATION_HELP,
     EXIT_ABORTED,
     PORT_HELP,
     acknowledging,
+    add_calibration,
+    add_config,
+    add_log,
+    add_sim_plant,
     flight_status,
     hal_kind,
     opened,
@@ -35,11 +38,11 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
     r.add_argument("--hal", choices=("serial", "sim"),
                    help="serial: the Arduino I/O board (default); sim: the simulator in real time (--plant implies it)")
     r.add_argument("--port", metavar="DEVICE", help=PORT_HELP)
-    r.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float, with --hal sim (default: the paper's)")
-    r.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
-    r.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
+    add_sim_plant(r)
+    add_config(r)
+    add_calibration(r)
     r.add_argument("--seed", type=int, default=0, help="with --hal sim: random seed of the sensor noise (default 0)")
-    r.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
+    add_log(r)
     r.add_argument("--quiet", action="store_true", help="no live status line, no summary on success")
     r.add_argument("--yes", action="store_true",
                    help="fly without asking (with --hal serial the run asks for confirmation on a terminal, "

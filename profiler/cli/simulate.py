@@ -8,7 +8,9 @@ import time
 
 from profiler.cli import compose
 from profiler.cli.common import (
-    CALIBRATION_HELP,
+    add_calibration,
+    add_config,
+    add_log,
     first_request,
     flight_status,
     print_ending,
@@ -22,10 +24,10 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
     s = sub.add_parser("simulate", help="fly a mission on the simulator, as fast as the CPU allows")
     s.add_argument("mission", metavar="MISSION.yaml")
     s.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
-    s.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
-    s.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
+    add_config(s)
+    add_calibration(s)
     s.add_argument("--seed", type=int, default=0, help="random seed of the sensor noise (default 0)")
-    s.add_argument("--log", metavar="OUT.mcap", help="log file (default logs/<mission>-<UTC time>.mcap)")
+    add_log(s)
     s.add_argument("--quiet", action="store_true", help="print nothing on success")
     s.set_defaults(command_fn=command)
 

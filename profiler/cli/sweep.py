@@ -15,10 +15,11 @@ from typing import Any
 from hal.errors import InputError
 from profiler.cli import compose
 from profiler.cli.common import (
-    CALIBRATION_HELP,
     EXIT_ABORTED,
     EXIT_INTERNAL,
     EXIT_OK,
+    add_calibration,
+    add_config,
     package_version,
     utc_stamp,
 )
@@ -43,8 +44,8 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
                    help="run on this Dask cluster (tcp://HOST:8786) instead of local processes "
                         "(the dask extra; profiler installed on the workers)")
     w.add_argument("--out", metavar="DIR", help="results folder (default sweeps/<mission>-<UTC time>)")
-    w.add_argument("--config", metavar="FLOAT.yaml", help="what the brain believes (default: the paper's float)")
-    w.add_argument("--calibration", metavar="CAL.yaml", help=CALIBRATION_HELP)
+    add_config(w)
+    add_calibration(w)
     w.add_argument("--logs", action="store_true", help="keep an MCAP log per run in DIR (default: none, faster)")
     w.add_argument("--worst", type=int, default=3, metavar="N",
                    help="plant files for the N worst completed runs per criterion, besides every aborted "
