@@ -1,8 +1,9 @@
 """Neutral-buoyancy calibration against the simulator's truth (docs/design.md#targets: within
 0.1 mm of the truth after at most 120 s of hold; the drift within 0.05 mm/m from two depths).
 
-Every run is the composition `profiler calibrate` makes (cli.build_brain, the calibration
-mission, profiler.calibration.Calibrator, runner.fly on a SimHal), without writing a log.
+Every run is the composition `profiler calibrate` makes (profiler.cli.compose's brain and
+simulator, the calibration mission, profiler.calibration.Calibrator, runner.fly), without
+writing a log.
 The float configuration is the default one: the brain believes x_n = 0 and no drift, and is
 never told the plant's offset or drift.
 
@@ -34,14 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from profiler.calibration import CalibrationFile, Calibrator, calibration_mission_text, window_mean
-from profiler.cli import build_brain
+from profiler.cli import compose
 from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
 from profiler.mission import parse_mission
 from profiler.runner import fly
 from profiler.yamlfile import parse
 from sim.plant import PlantConfig, PlantState, make_plant
-from sim.simhal import SimHal
 
 PLANTS = ("identified", "physical")
 DEPTH_M = 2.0
@@ -79,11 +79,11 @@ def calibrate(plant: PlantConfig, depths_m: tuple[float, ...], seed: int) -> dic
     """The calibrate routine; returns its points, file, failure and the ticks it saw."""
     config = FloatConfig()
     mission = parse_mission(parse(calibration_mission_text(depths_m, config.calibrate)), config)
-    brain = build_brain(mission, config)
+    brain = compose.build_brain(mission, config)
     cal = Calibrator(brain.config, depths_m, brain.executive)
     truth_t, truth_n = [], []
     wall0 = time.perf_counter()
-    with SimHal(plant, seed=seed) as hal:
+    with compose.sim_hal(plant, seed) as hal:
         def on_tick(tick):
             cal.on_tick(tick)
             truth = hal.truth()
@@ -105,12 +105,12 @@ def paper_pi_hold(plant: PlantConfig, seed: int, duration_s: float = PI_DURATION
     text = (f"name: pi-hold\ncontroller: pi\nsegments:\n"
             f"  - hold: {{depth_m: {DEPTH_M}, duration_s: {duration_s}}}\n")
     mission = parse_mission(parse(text), config)
-    brain = build_brain(mission, config)
+    brain = compose.build_brain(mission, config)
     watch = config.model_copy(update={"calibrate": config.calibrate.model_copy(
         update={"hold_lost_s": 1e9, "hold_timeout_s": duration_s})})
     watcher = Calibrator(watch, (DEPTH_M,), Passive(), hold_segments=(0,))
     rows = []
-    with SimHal(plant, seed=seed) as hal:
+    with compose.sim_hal(plant, seed) as hal:
         def on_tick(tick):
             watcher.on_tick(tick)
             rows.append((tick.t_s, tick.integrator_mm))
@@ -186,10 +186,10 @@ def figure_11(model: str, seed: int, calibration: CalibrationFile | None, contro
     ctl = f"controller: {controller}\n" if controller != "tracking" else ""
     text = f"name: fig11\n{ctl}limits: {{max_depth_m: 4.9}}\nsegments:\n  - hold: {{depth_m: 1.5, duration_s: 300}}\n"
     mission = parse_mission(parse(text), config)
-    brain = build_brain(mission, config, calibration)
+    brain = compose.build_brain(mission, config, calibration)
     start = plant.initial.depth_m
     rows = []
-    with SimHal(plant, seed=seed) as hal:
+    with compose.sim_hal(plant, seed) as hal:
         def on_tick(tick):
             tr = hal.truth()
             rows.append((tick.t_s, tr.depth_m, tick.integrator_mm, tr.neutral_piston_mm))

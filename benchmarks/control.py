@@ -27,13 +27,13 @@ from pathlib import Path
 import numpy as np
 
 from hal.params import ActuatorParams, BodyParams
-from profiler.brain import Brain
+from profiler.cli import compose
 from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
 from profiler.mission import parse_mission
 from profiler.trajectory import Limits, Model, fastest
 from profiler.yamlfile import parse
-from sim import PlantConfig, SimHal
+from sim import PlantConfig
 
 CONTROLLERS = ("pi", "pid", "tracking")
 NOMINAL = {"actuator": {"gain_mm_per_s_per_v": 0.444, "time_constant_s": 0.09},
@@ -45,9 +45,9 @@ def fly(plant: PlantConfig, mission_text: str, seed: int = 0, config: FloatConfi
     """Fly a mission with the brain of `config` (default: the default float); truth time,
     depth and piston, and each tick's segment (-1 outside one)."""
     config = config or FloatConfig()
-    brain = Brain(parse_mission(parse(mission_text), config), config)
+    brain = compose.build_brain(parse_mission(parse(mission_text), config), config)
     t, z, x, seg = [], [], [], []
-    with SimHal(plant, seed=seed) as hal:
+    with compose.sim_hal(plant, seed) as hal:
         while not brain.finished:
             tick = brain.tick(hal.read())
             hal.command(tick.voltage_v)
