@@ -104,26 +104,15 @@ class IdentifiedPlant:
         Raises ValueError for a NaN voltage or a dt_s that is not positive and finite.
         """
         u = voltage_v
-        u_max = self._max_voltage_v
-        if not -u_max <= u <= u_max:
-            if u > u_max:
-                u = u_max
-            elif u < -u_max:
-                u = -u_max
-            else:
-                raise ValueError(f"voltage_v must be a finite number, got {voltage_v!r}")
+        if not -self._max_voltage_v <= u <= self._max_voltage_v:
+            u = self._clamped(voltage_v)
         t0_s, v, x, w, z, leak, modes = state
         t1_s = t0_s + dt_s if t_s is None else t_s
         pm, bm = modes
         leak_rate_mm_s = 0.0
         split = False
         if self._fault_times:
-            stalled, leak_rate_mm_s, next_s = self._faults_at(t0_s)
-            split = next_s is not None and next_s < t0_s + dt_s - TIME_TOLERANCE_S
-            if stalled:
-                pm, v = PISTON_STALLED, 0.0
-            elif pm == PISTON_STALLED:
-                pm = self._rest_piston_mode(x, u)
+            pm, v, leak_rate_mm_s, split = self._with_faults(pm, v, x, u, t0_s, dt_s)
         # A piston at a stop leaves it when the voltage pushes away; u is constant in the step.
         if pm == PISTON_LOW:
             if u > 0.0:
@@ -151,16 +140,11 @@ class IdentifiedPlant:
             if pm == PISTON_FREE:
                 lo, hi = self._lo_mm, self._hi_mm
                 if not lo <= x1 <= hi:
-                    if lo - _EPS_MM <= x1 <= hi + _EPS_MM:
-                        x1 = min(max(x1, lo), hi)
-                    else:
-                        ok = False
+                    x1, ok = _snapped(x1, lo, hi, _EPS_MM)
             if bm == BODY_FREE:
                 if not 0.0 <= z1 <= self._bottom_m:
-                    if -_EPS_M <= z1 <= self._bottom_m + _EPS_M:
-                        z1 = min(max(z1, 0.0), self._bottom_m)
-                    else:
-                        ok = False
+                    z1, body_ok = _snapped(z1, 0.0, self._bottom_m, _EPS_M)
+                    ok = ok and body_ok
             elif bm == BODY_SURFACE:
                 if x1 - self._offset_mm - leak1 < -_EPS_MM:
                     ok = False
@@ -177,6 +161,27 @@ class IdentifiedPlant:
         x = min(max(x, self._lo_mm), self._hi_mm)
         z = min(max(z, 0.0), self._bottom_m)
         return PlantState(t1_s, v, x, w, z, leak, (pm, bm))
+
+    def _clamped(self, voltage_v: float) -> float:
+        """A voltage beyond ±max_voltage_v at the limit; ValueError for NaN."""
+        u_max = self._max_voltage_v
+        if voltage_v > u_max:
+            return u_max
+        if voltage_v < -u_max:
+            return -u_max
+        raise ValueError(f"voltage_v must be a finite number, got {voltage_v!r}")
+
+    def _with_faults(self, pm: str, v: float, x: float, u: float, t0_s: float,
+                     dt_s: float) -> tuple[str, float, float, bool]:
+        """(piston mode, piston speed, leak rate, whether a fault boundary splits the step)
+        at t0_s under the plant faults: a stall holds the piston, its end frees it."""
+        stalled, leak_rate_mm_s, next_s = self._faults_at(t0_s)
+        split = next_s is not None and next_s < t0_s + dt_s - TIME_TOLERANCE_S
+        if stalled:
+            pm, v = PISTON_STALLED, 0.0
+        elif pm == PISTON_STALLED:
+            pm = self._rest_piston_mode(x, u)
+        return pm, v, leak_rate_mm_s, split
 
     # ----------------------------------------------------------------------- modes
 
@@ -317,48 +322,69 @@ class IdentifiedPlant:
             seg_s = h_s - done_s
             if next_s is not None and next_s - t_s < seg_s - TIME_TOLERANCE_S:
                 seg_s = next_s - t_s
-            # The segment in quanta of seg_s / 2^levels; `left` quanta remain.
-            left = 1 << _levels(seg_s)
-            whole = True
-            while left:
-                if (pm == PISTON_LOW and u > 0.0) or (pm == PISTON_HIGH and u < 0.0):
-                    pm = PISTON_FREE
-                if whole:
-                    # Cache only whole-step propagators: partial segments (fault
-                    # boundaries inside a step) are rare and of arbitrary length.
-                    m = (self._propagator(pm, bm, rate_mm_s, seg_s) if seg_s == h_s
-                         else expm(self._a_matrix(pm, bm, rate_mm_s) * seg_s))
-                    s1 = m @ s
-                else:
-                    ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
-                    s1 = s
-                    for j in range(left.bit_length()):
-                        if left >> j & 1:
-                            s1 = ladder[j] @ s1
-                if not self._violated(pm, bm, s1):
-                    s = s1
-                    break
-                # Bisection for the first crossing: the guards hold at 0 quanta (a valid mode)
-                # and not at `left`; find the last quantum where they still hold.
-                ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
-                at = 0
-                for j in range(left.bit_length() - 1, -1, -1):
-                    if at + (1 << j) < left:
-                        s_try = ladder[j] @ s
-                        if not self._violated(pm, bm, s_try):
-                            s, at = s_try, at + (1 << j)
-                s = ladder[0] @ s   # one quantum (<= 1e-9 s) past the crossing
-                left -= at + 1
-                pm, bm = self._on_event(pm, bm, s, u)
-                whole = False
-                events += 1
-                if events > _MAX_EVENTS_PER_STEP:
-                    # Chattering on a contact (a Zeno point, e.g. exactly neutral on a stop):
-                    # an inelastic contact sticks, so the rest of the step is spent at rest there.
-                    s[0] = 0.0 if pm != PISTON_FREE else s[0]
-                    return s, pm, bm
+            s, pm, bm, events = self._segment(s, pm, bm, u, rate_mm_s, seg_s, seg_s == h_s, events)
+            if events > _MAX_EVENTS_PER_STEP:
+                return s, pm, bm
             done_s += seg_s
         return s, pm, bm
+
+    def _segment(self, s: np.ndarray, pm: str, bm: str, u: float, rate_mm_s: float, seg_s: float,
+                 whole_step: bool, events: int) -> tuple[np.ndarray, str, str, int]:
+        """Propagate s over seg_s (no fault boundary inside) through its contact events, and
+        count them; past _MAX_EVENTS_PER_STEP the rest of the segment is spent at rest."""
+        # The segment in quanta of seg_s / 2^levels; `left` quanta remain.
+        left = 1 << _levels(seg_s)
+        whole = True
+        while left:
+            if (pm == PISTON_LOW and u > 0.0) or (pm == PISTON_HIGH and u < 0.0):
+                pm = PISTON_FREE
+            if whole:
+                # Cache only whole-step propagators: partial segments (fault
+                # boundaries inside a step) are rare and of arbitrary length.
+                m = (self._propagator(pm, bm, rate_mm_s, seg_s) if whole_step
+                     else expm(self._a_matrix(pm, bm, rate_mm_s) * seg_s))
+                s1 = m @ s
+            else:
+                ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
+                s1 = s
+                for j in range(left.bit_length()):
+                    if left >> j & 1:
+                        s1 = ladder[j] @ s1
+            if not self._violated(pm, bm, s1):
+                return s1, pm, bm, events
+            s, at = self._to_crossing(s, pm, bm, rate_mm_s, seg_s, left)
+            left -= at + 1
+            pm, bm = self._on_event(pm, bm, s, u)
+            whole = False
+            events += 1
+            if events > _MAX_EVENTS_PER_STEP:
+                # Chattering on a contact (a Zeno point, e.g. exactly neutral on a stop):
+                # an inelastic contact sticks, so the rest of the step is spent at rest there.
+                s[0] = 0.0 if pm != PISTON_FREE else s[0]
+                return s, pm, bm, events
+        return s, pm, bm, events
+
+    def _to_crossing(self, s: np.ndarray, pm: str, bm: str, rate_mm_s: float, seg_s: float,
+                     left: int) -> tuple[np.ndarray, int]:
+        """(s one quantum past the first crossing, the quanta before it): the guards hold at
+        0 quanta (a valid mode) and not at `left`; bisection finds the last quantum where
+        they still hold."""
+        ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
+        at = 0
+        for j in range(left.bit_length() - 1, -1, -1):
+            if at + (1 << j) < left:
+                s_try = ladder[j] @ s
+                if not self._violated(pm, bm, s_try):
+                    s, at = s_try, at + (1 << j)
+        return ladder[0] @ s, at   # one quantum (<= 1e-9 s) past the crossing
+
+
+def _snapped(value: float, lo: float, hi: float, eps: float) -> tuple[float, bool]:
+    """A value outside [lo, hi]: onto the bound when within eps of it (rounding at a contact),
+    True; else unchanged, False (a guard is violated)."""
+    if lo - eps <= value <= hi + eps:
+        return min(max(value, lo), hi), True
+    return value, False
 
 
 def _levels(h_s: float) -> int:
