@@ -14,17 +14,24 @@ from pathlib import Path
 from common.errors import InputError, Problem
 
 
+def stat_or_none(path: Path, what: str, named: Path | None = None) -> os.stat_result | None:
+    """os.stat(path), or None when nothing is there; InputError naming `named` (default
+    `path`) when it cannot be looked at."""
+    try:
+        return os.stat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as e:
+        shown = path if named is None else named
+        raise InputError(Problem(f"cannot use the {what}: {e.strerror or e}", str(shown))) from None
+
+
 def output_target(path: str | Path, what: str) -> Path:
     """The regular file that writing `path` replaces: `path`, or the file its symlink points
     to. InputError when that is not a regular file or cannot be written."""
     path = Path(path)
     target = Path(os.path.realpath(path)) if path.is_symlink() else path
-    try:
-        st = os.stat(target)
-    except FileNotFoundError:
-        st = None
-    except OSError as e:
-        raise InputError(Problem(f"cannot use the {what}: {e.strerror or e}", str(path))) from None
+    st = stat_or_none(target, what, path)
     if st is not None and not stat.S_ISREG(st.st_mode):
         kind = ("a directory" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode)
                 else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "not a regular file")

@@ -31,6 +31,7 @@ from common.errors import InputError, Problem
 from profiler.log.errors import LogError, os_cause
 from profiler.log.mcap_file import McapFile
 from profiler.log.topics import EVENT, LINK, STATE, TIMING, TRUTH, TopicSpec, schema
+from profiler.outfile import stat_or_none
 
 __all__ = ["WRITING_CALLS", "RunLog", "check_log_path", "disable"]
 
@@ -46,12 +47,7 @@ def check_log_path(path: str | os.PathLike[str], create_folder: bool = True) -> 
     exist); a directory, a device (/dev/full), a FIFO or a socket is refused, as is a file or
     folder that cannot be written. Called before anything moves."""
     path = Path(path)
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        st = None
-    except OSError as e:
-        raise InputError(Problem(f"cannot use the log: {e.strerror or e}", str(path))) from None
+    st = stat_or_none(path, "log")
     if st is not None and stat.S_ISDIR(st.st_mode):
         raise InputError(Problem("the log is a directory", str(path)))
     if st is not None and not stat.S_ISREG(st.st_mode):
