@@ -12,18 +12,26 @@ from common.params import Params
 __all__ = ["DISTRIBUTIONS", "Choice", "Distribution", "LogUniform", "Normal", "Uniform"]
 
 
-class Uniform(Params):
+class _Interval(Params):
+    """[low, high] with low not above high: the parameters of uniform and loguniform."""
+
+    name: ClassVar[str]
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "_Interval":
+        if not self.low <= self.high:
+            raise ValueError(f"{self.name}: low {self.low:g} must not be above high {self.high:g}")
+        return self
+
+
+class Uniform(_Interval):
     """`uniform: [low, high]`: every value in [low, high] equally likely."""
 
     name: ClassVar[str] = "uniform"
     low: float = Field(description="smallest value, in the key's unit")
     high: float = Field(description="largest value, in the key's unit; >= low")
-
-    @model_validator(mode="after")
-    def _ordered(self) -> "Uniform":
-        if not self.low <= self.high:
-            raise ValueError(f"uniform: low {self.low:g} must not be above high {self.high:g}")
-        return self
 
     def draw(self, rng: np.random.Generator) -> float:
         return float(rng.uniform(self.low, self.high))
@@ -32,18 +40,12 @@ class Uniform(Params):
         return 0.5 * (self.low + self.high)
 
 
-class LogUniform(Params):
+class LogUniform(_Interval):
     """`loguniform: [low, high]`: uniform in log(value); for scales (noise, gains)."""
 
     name: ClassVar[str] = "loguniform"
     low: float = Field(gt=0, description="smallest value, > 0, in the key's unit")
     high: float = Field(gt=0, description="largest value, in the key's unit; >= low")
-
-    @model_validator(mode="after")
-    def _ordered(self) -> "LogUniform":
-        if not self.low <= self.high:
-            raise ValueError(f"loguniform: low {self.low:g} must not be above high {self.high:g}")
-        return self
 
     def draw(self, rng: np.random.Generator) -> float:
         return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
