@@ -106,19 +106,24 @@ def _where(record: dict[str, Any]) -> str:
     return f"{record.get('record')} {record.get('topic') or record.get('name') or ''}".rstrip()
 
 
-def _differences(path: str, expected: Any, actual: Any) -> Iterator[str]:
+def _scalar_difference(path: str, expected: Any, actual: Any) -> str | None:
     if isinstance(expected, bool) or isinstance(actual, bool) or expected is None or actual is None:
-        if expected is not actual:
-            yield f"{path}: expected {expected!r}, got {actual!r}"
-    elif isinstance(expected, (int, float)) and isinstance(actual, (int, float)):
+        return None if expected is actual else f"{path}: expected {expected!r}, got {actual!r}"
+    if isinstance(expected, (int, float)) and isinstance(actual, (int, float)):
         # An integral float is written without a point and reads back as an int, so a value
         # is only held to exactness when it is an integer on both sides.
         if isinstance(expected, int) and isinstance(actual, int):
-            if expected != actual:
-                yield f"{path}: expected {expected}, got {actual}"
-        elif not math.isclose(expected, actual, rel_tol=TOLERANCE, abs_tol=TOLERANCE):
-            yield f"{path}: expected {expected!r}, got {actual!r} (difference {actual - expected:.3g})"
-    elif isinstance(expected, dict) and isinstance(actual, dict):
+            return None if expected == actual else f"{path}: expected {expected}, got {actual}"
+        if math.isclose(expected, actual, rel_tol=TOLERANCE, abs_tol=TOLERANCE):
+            return None
+        return f"{path}: expected {expected!r}, got {actual!r} (difference {actual - expected:.3g})"
+    if type(expected) is not type(actual) or expected != actual:
+        return f"{path}: expected {expected!r}, got {actual!r}"
+    return None
+
+
+def _differences(path: str, expected: Any, actual: Any) -> Iterator[str]:
+    if isinstance(expected, dict) and isinstance(actual, dict):
         for key in sorted(set(expected) | set(actual)):
             if key not in actual:
                 yield f"{path}.{key}: missing (expected {expected[key]!r})"
@@ -131,8 +136,10 @@ def _differences(path: str, expected: Any, actual: Any) -> Iterator[str]:
             yield f"{path}: {len(actual)} items, expected {len(expected)}"
         for i, (e, a) in enumerate(zip(expected, actual)):
             yield from _differences(f"{path}[{i}]", e, a)
-    elif type(expected) is not type(actual) or expected != actual:
-        yield f"{path}: expected {expected!r}, got {actual!r}"
+    else:
+        line = _scalar_difference(path, expected, actual)
+        if line is not None:
+            yield line
 
 
 def differences(expected: list[dict[str, Any]], actual: list[dict[str, Any]], limit: int = 20) -> list[str]:
