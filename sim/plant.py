@@ -1,5 +1,5 @@
-"""The simulated float: the plant file (DESIGN.md §4), the identified model (eq. 9, 10) and
-`make_plant`, which picks it or the physical model (eq. 3, 4; sim.physical) from the file.
+"""The simulated float: the identified model (eq. 9, 10) and `make_plant`, which picks it or
+the physical model (eq. 3, 4; sim.physical) for a plant file (sim.plant_file).
 
 Identified model, z positive down, w = dz/dt positive sinking, x positive out (float rises):
 
@@ -18,125 +18,25 @@ rest of the step propagated, possibly through further events.
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
-from pydantic import Field, ValidationInfo, field_validator
 from scipy.linalg import expm
 
-from common.model_params import ActuatorParams, BodyParams, SensorParams
-from common.params import Params
 from hal.types import make_record
-from sim.faults import TIME_TOLERANCE_S, AnyFault, PlantFaultSchedule
-from sim.physical import PhysicalParams, PhysicalPlant
+from sim.faults import TIME_TOLERANCE_S, PlantFaultSchedule
+from sim.physical import PhysicalPlant
+from sim.physical_params import PhysicalParams
+from sim.plant_file import InitialParams, PlantConfig, WaterParams
 from sim.state import (BODY_BOTTOM, BODY_FREE, BODY_SURFACE, PISTON_FREE, PISTON_HELD,
                        PISTON_HIGH, PISTON_LOW, PISTON_STALLED, BodyMode, Plant, PistonMode,
                        PlantState)
 
+# The plant file's models are sim.plant_file's, the physical parameters sim.physical_params';
+# imported from here too by the code written before they moved.
 __all__ = ["BODY_BOTTOM", "BODY_FREE", "BODY_SURFACE", "PISTON_FREE", "PISTON_HELD", "PISTON_HIGH",
            "PISTON_LOW", "PISTON_STALLED", "BodyMode", "IdentifiedPlant", "InitialParams",
            "PhysicalParams", "PhysicalPlant", "PistonMode", "Plant", "PlantConfig", "PlantState",
            "WaterParams", "make_plant"]
-
-# --------------------------------------------------------------------------- plant file
-
-
-class WaterParams(Params):
-    """The water column."""
-
-    bottom_m: float = Field(
-        5.0, gt=0, le=11000, description="depth of the bottom, m (§2: 5 m test pool); the float rests on it")
-
-
-class InitialParams(Params):
-    """The float at t = 0, at rest (v = 0, w = 0)."""
-
-    depth_m: float = Field(0.0, ge=0, description="initial depth, m, within [0, water.bottom_m]")
-    piston_mm: float = Field(0.0, description="initial piston position, mm, within actuator.travel_mm")
-
-
-class PlantConfig(Params):
-    """The plant file: the simulated truth (DESIGN.md §4). Defaults are the paper's identified
-    float (eq. 9, 10), neutral at the centre, in the 5 m pool, starting at rest at the surface."""
-
-    model: Literal["identified", "physical"] = Field(
-        "identified", description="plant model: identified (eq. 9-10) or physical (eq. 3-4, "
-                                  "parameters under `physical`)")
-    physical: PhysicalParams = Field(
-        default_factory=PhysicalParams,
-        description="eq. 3, 4 in SI, model physical only; defaults reproduce eq. 9, 10")
-    actuator: ActuatorParams = Field(
-        default_factory=ActuatorParams,
-        description="eq. 9; with model physical only max_voltage_v and travel_mm apply")
-    body: BodyParams = Field(default_factory=BodyParams, description="eq. 10, model identified only")
-    neutral_offset_mm: float = Field(
-        0.0, ge=-500, le=500, description="true x_n at the surface, mm (the paper assumes 0)")
-    neutral_drift_mm_per_m: float = Field(
-        0.0, ge=-100, le=100, description="d in x_n(z) = neutral_offset_mm + d z, mm/m (hull deformation, §1; 0 in eq. 10)")
-    sensors: SensorParams = Field(default_factory=SensorParams, description="§2, §4.2")
-    drop_weight_mm: float = Field(
-        30.0, ge=0, le=500, description="the drop weight's buoyancy as piston travel, mm: released, x_n moves in "
-                                "by this much; 30 mm (about 420 g at 14 cm³/mm) is more than the half travel, "
-                                "so the float rises with the piston stuck fully in")
-    water: WaterParams = Field(default_factory=WaterParams, description="the water column")
-    initial: InitialParams = Field(default_factory=InitialParams, validate_default=True,
-                                   description="state at t = 0")
-    faults: tuple[AnyFault, ...] = Field((), description="injected faults (DESIGN §4), none by default")
-
-    @field_validator("model", mode="before")
-    @classmethod
-    def _known_model(cls, value: object) -> object:
-        if isinstance(value, str) and value not in ("identified", "physical"):
-            raise ValueError(f"unknown model {value!r:.60}; the known models are 'identified' "
-                             "(eq. 9-10) and 'physical' (eq. 3-4)")
-        return value
-
-    # The other model's parameters would be silently ignored: refuse them, at their place.
-    # (info.data holds the fields declared before, so `model` is known here.)
-    @field_validator("physical")
-    @classmethod
-    def _physical_only_for_physical(cls, physical: PhysicalParams, info: ValidationInfo) -> PhysicalParams:
-        if info.data.get("model") == "identified":
-            raise ValueError("physical parameters apply to model 'physical' only "
-                             "(this plant file has model 'identified')")
-        return physical
-
-    @field_validator("actuator")
-    @classmethod
-    def _actuator_limits_only_for_physical(cls, actuator: ActuatorParams,
-                                           info: ValidationInfo) -> ActuatorParams:
-        if info.data.get("model") == "physical":
-            unused = sorted({"gain_mm_per_s_per_v", "time_constant_s"} & actuator.model_fields_set)
-            if unused:
-                raise ValueError(f"{', '.join(unused)}: eq. 9 parameters, not used by model "
-                                 "'physical' (set physical.* instead)")
-        return actuator
-
-    @field_validator("body")
-    @classmethod
-    def _body_only_for_identified(cls, body: BodyParams, info: ValidationInfo) -> BodyParams:
-        if info.data.get("model") == "physical":
-            raise ValueError("eq. 10 parameters, not used by model 'physical' "
-                             "(set physical.float_mass_kg, drag_coefficient_kg_per_m, ... instead)")
-        return body
-
-    @field_validator("initial")
-    @classmethod
-    def _initial_inside(cls, initial: InitialParams, info: ValidationInfo) -> InitialParams:
-        # info.data holds only the fields that validated, so a bad water or actuator key
-        # reports its own error instead of a confusing one here.
-        water = info.data.get("water")
-        if water is not None and initial.depth_m > water.bottom_m:
-            raise ValueError(f"initial depth_m {initial.depth_m} m is below the bottom "
-                             f"(water.bottom_m {water.bottom_m} m)")
-        actuator = info.data.get("actuator")
-        if actuator is not None:
-            lo_mm, hi_mm = actuator.travel_mm
-            if not lo_mm <= initial.piston_mm <= hi_mm:
-                raise ValueError(f"initial piston_mm {initial.piston_mm} mm is outside "
-                                 f"actuator.travel_mm [{lo_mm}, {hi_mm}]")
-        return initial
-
 
 # --------------------------------------------------------------------------- identified plant
 
@@ -192,7 +92,7 @@ class IdentifiedPlant:
         return PlantState(0.0, 0.0, x_mm, 0.0, z_m, 0.0, (pm, self._body_mode_on_contact(x_mm, z_m, 0.0)))
 
     def neutral_piston_mm(self, state: PlantState) -> float:
-        """x_n at the current true depth, mm: offset + drift z + leak (eq. 10, DESIGN §4)."""
+        """x_n at the current true depth, mm: offset + drift z + leak (eq. 10, docs/faults.md)."""
         return self._offset_mm + self._drift_mm_per_m * state.depth_m + state.leak_offset_mm
 
     def step(self, state: PlantState, voltage_v: float, dt_s: float,
@@ -204,26 +104,15 @@ class IdentifiedPlant:
         Raises ValueError for a NaN voltage or a dt_s that is not positive and finite.
         """
         u = voltage_v
-        u_max = self._max_voltage_v
-        if not -u_max <= u <= u_max:
-            if u > u_max:
-                u = u_max
-            elif u < -u_max:
-                u = -u_max
-            else:
-                raise ValueError(f"voltage_v must be a finite number, got {voltage_v!r}")
+        if not -self._max_voltage_v <= u <= self._max_voltage_v:
+            u = self._clamped(voltage_v)
         t0_s, v, x, w, z, leak, modes = state
         t1_s = t0_s + dt_s if t_s is None else t_s
         pm, bm = modes
         leak_rate_mm_s = 0.0
         split = False
         if self._fault_times:
-            stalled, leak_rate_mm_s, next_s = self._faults_at(t0_s)
-            split = next_s is not None and next_s < t0_s + dt_s - TIME_TOLERANCE_S
-            if stalled:
-                pm, v = PISTON_STALLED, 0.0
-            elif pm == PISTON_STALLED:
-                pm = self._rest_piston_mode(x, u)
+            pm, v, leak_rate_mm_s, split = self._with_faults(pm, v, x, u, t0_s, dt_s)
         # A piston at a stop leaves it when the voltage pushes away; u is constant in the step.
         if pm == PISTON_LOW:
             if u > 0.0:
@@ -251,16 +140,11 @@ class IdentifiedPlant:
             if pm == PISTON_FREE:
                 lo, hi = self._lo_mm, self._hi_mm
                 if not lo <= x1 <= hi:
-                    if lo - _EPS_MM <= x1 <= hi + _EPS_MM:
-                        x1 = min(max(x1, lo), hi)
-                    else:
-                        ok = False
+                    x1, ok = _snapped(x1, lo, hi, _EPS_MM)
             if bm == BODY_FREE:
                 if not 0.0 <= z1 <= self._bottom_m:
-                    if -_EPS_M <= z1 <= self._bottom_m + _EPS_M:
-                        z1 = min(max(z1, 0.0), self._bottom_m)
-                    else:
-                        ok = False
+                    z1, body_ok = _snapped(z1, 0.0, self._bottom_m, _EPS_M)
+                    ok = ok and body_ok
             elif bm == BODY_SURFACE:
                 if x1 - self._offset_mm - leak1 < -_EPS_MM:
                     ok = False
@@ -277,6 +161,27 @@ class IdentifiedPlant:
         x = min(max(x, self._lo_mm), self._hi_mm)
         z = min(max(z, 0.0), self._bottom_m)
         return PlantState(t1_s, v, x, w, z, leak, (pm, bm))
+
+    def _clamped(self, voltage_v: float) -> float:
+        """A voltage beyond ±max_voltage_v at the limit; ValueError for NaN."""
+        u_max = self._max_voltage_v
+        if voltage_v > u_max:
+            return u_max
+        if voltage_v < -u_max:
+            return -u_max
+        raise ValueError(f"voltage_v must be a finite number, got {voltage_v!r}")
+
+    def _with_faults(self, pm: str, v: float, x: float, u: float, t0_s: float,
+                     dt_s: float) -> tuple[str, float, float, bool]:
+        """(piston mode, piston speed, leak rate, whether a fault boundary splits the step)
+        at t0_s under the plant faults: a stall holds the piston, its end frees it."""
+        stalled, leak_rate_mm_s, next_s = self._faults_at(t0_s)
+        split = next_s is not None and next_s < t0_s + dt_s - TIME_TOLERANCE_S
+        if stalled:
+            pm, v = PISTON_STALLED, 0.0
+        elif pm == PISTON_STALLED:
+            pm = self._rest_piston_mode(x, u)
+        return pm, v, leak_rate_mm_s, split
 
     # ----------------------------------------------------------------------- modes
 
@@ -417,48 +322,69 @@ class IdentifiedPlant:
             seg_s = h_s - done_s
             if next_s is not None and next_s - t_s < seg_s - TIME_TOLERANCE_S:
                 seg_s = next_s - t_s
-            # The segment in quanta of seg_s / 2^levels; `left` quanta remain.
-            left = 1 << _levels(seg_s)
-            whole = True
-            while left:
-                if (pm == PISTON_LOW and u > 0.0) or (pm == PISTON_HIGH and u < 0.0):
-                    pm = PISTON_FREE
-                if whole:
-                    # Cache only whole-step propagators: partial segments (fault
-                    # boundaries inside a step) are rare and of arbitrary length.
-                    m = (self._propagator(pm, bm, rate_mm_s, seg_s) if seg_s == h_s
-                         else expm(self._a_matrix(pm, bm, rate_mm_s) * seg_s))
-                    s1 = m @ s
-                else:
-                    ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
-                    s1 = s
-                    for j in range(left.bit_length()):
-                        if left >> j & 1:
-                            s1 = ladder[j] @ s1
-                if not self._violated(pm, bm, s1):
-                    s = s1
-                    break
-                # Bisection for the first crossing: the guards hold at 0 quanta (a valid mode)
-                # and not at `left`; find the last quantum where they still hold.
-                ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
-                at = 0
-                for j in range(left.bit_length() - 1, -1, -1):
-                    if at + (1 << j) < left:
-                        s_try = ladder[j] @ s
-                        if not self._violated(pm, bm, s_try):
-                            s, at = s_try, at + (1 << j)
-                s = ladder[0] @ s   # one quantum (<= 1e-9 s) past the crossing
-                left -= at + 1
-                pm, bm = self._on_event(pm, bm, s, u)
-                whole = False
-                events += 1
-                if events > _MAX_EVENTS_PER_STEP:
-                    # Chattering on a contact (a Zeno point, e.g. exactly neutral on a stop):
-                    # an inelastic contact sticks, so the rest of the step is spent at rest there.
-                    s[0] = 0.0 if pm != PISTON_FREE else s[0]
-                    return s, pm, bm
+            s, pm, bm, events = self._segment(s, pm, bm, u, rate_mm_s, seg_s, seg_s == h_s, events)
+            if events > _MAX_EVENTS_PER_STEP:
+                return s, pm, bm
             done_s += seg_s
         return s, pm, bm
+
+    def _segment(self, s: np.ndarray, pm: str, bm: str, u: float, rate_mm_s: float, seg_s: float,
+                 whole_step: bool, events: int) -> tuple[np.ndarray, str, str, int]:
+        """Propagate s over seg_s (no fault boundary inside) through its contact events, and
+        count them; past _MAX_EVENTS_PER_STEP the rest of the segment is spent at rest."""
+        # The segment in quanta of seg_s / 2^levels; `left` quanta remain.
+        left = 1 << _levels(seg_s)
+        whole = True
+        while left:
+            if (pm == PISTON_LOW and u > 0.0) or (pm == PISTON_HIGH and u < 0.0):
+                pm = PISTON_FREE
+            if whole:
+                # Cache only whole-step propagators: partial segments (fault
+                # boundaries inside a step) are rare and of arbitrary length.
+                m = (self._propagator(pm, bm, rate_mm_s, seg_s) if whole_step
+                     else expm(self._a_matrix(pm, bm, rate_mm_s) * seg_s))
+                s1 = m @ s
+            else:
+                ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
+                s1 = s
+                for j in range(left.bit_length()):
+                    if left >> j & 1:
+                        s1 = ladder[j] @ s1
+            if not self._violated(pm, bm, s1):
+                return s1, pm, bm, events
+            s, at = self._to_crossing(s, pm, bm, rate_mm_s, seg_s, left)
+            left -= at + 1
+            pm, bm = self._on_event(pm, bm, s, u)
+            whole = False
+            events += 1
+            if events > _MAX_EVENTS_PER_STEP:
+                # Chattering on a contact (a Zeno point, e.g. exactly neutral on a stop):
+                # an inelastic contact sticks, so the rest of the step is spent at rest there.
+                s[0] = 0.0 if pm != PISTON_FREE else s[0]
+                return s, pm, bm, events
+        return s, pm, bm, events
+
+    def _to_crossing(self, s: np.ndarray, pm: str, bm: str, rate_mm_s: float, seg_s: float,
+                     left: int) -> tuple[np.ndarray, int]:
+        """(s one quantum past the first crossing, the quanta before it): the guards hold at
+        0 quanta (a valid mode) and not at `left`; bisection finds the last quantum where
+        they still hold."""
+        ladder = self._ladder(pm, bm, rate_mm_s, seg_s)
+        at = 0
+        for j in range(left.bit_length() - 1, -1, -1):
+            if at + (1 << j) < left:
+                s_try = ladder[j] @ s
+                if not self._violated(pm, bm, s_try):
+                    s, at = s_try, at + (1 << j)
+        return ladder[0] @ s, at   # one quantum (<= 1e-9 s) past the crossing
+
+
+def _snapped(value: float, lo: float, hi: float, eps: float) -> tuple[float, bool]:
+    """A value outside [lo, hi]: onto the bound when within eps of it (rounding at a contact),
+    True; else unchanged, False (a guard is violated)."""
+    if lo - eps <= value <= hi + eps:
+        return min(max(value, lo), hi), True
+    return value, False
 
 
 def _levels(h_s: float) -> int:

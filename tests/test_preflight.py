@@ -2,14 +2,13 @@
 and the small promises of the command line (seeds, --force, names)."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
-from profiler.cli import main
 from profiler.log import read_log
 
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import ROOT, cli, write
+
 # the two experiment missions fly to completion in tests/test_identify.py (default_logs)
 MISSIONS = sorted(p for p in (ROOT / "missions").glob("*.yaml") if not p.stem.startswith("experiment-"))
 FLOATS = sorted((ROOT / "floats").glob("*.yaml"))
@@ -23,18 +22,6 @@ segments:
   - hold: {duration_s: 20}
   - surface: {timeout_s: 300}
 """
-
-
-def write(tmp: Path, name: str, text: str) -> Path:
-    p = tmp / name
-    p.write_text(text)
-    return p
-
-
-def cli(capsys, *args) -> tuple[int, str, str]:
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 # -- refusals: exit 2, the file, the key, the value, nothing started -------------------------
@@ -271,13 +258,13 @@ def test_a_link_loss_shows_estimates_not_a_surfacing():
 
 
 def test_run_prints_a_line_for_each_event(capsys):
-    from profiler import cli
+    from profiler.cli import terminal
     from profiler.executive import Event
     from profiler.mission import load_mission
     from profiler.config import FloatConfig
 
     mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())
-    with cli._live_status(mission, True, lambda: "") as on_tick:
+    with terminal.live_status(mission, True, lambda: "") as on_tick:
         on_tick(_tick(events=(Event(42.0, "fault", "dive", "dive", "piston_stall: stuck", 1),
                               Event(42.0, "abort", "dive", "abort", "piston_stall: stuck", 1))))
     err = capsys.readouterr().err
@@ -286,10 +273,10 @@ def test_run_prints_a_line_for_each_event(capsys):
 
 
 def test_the_first_stop_request_is_acknowledged_once(capsys):
-    from profiler import cli
+    from profiler.cli import common
 
     stops: list[str] = []
-    ask = cli._acknowledging(stops, "surfacing")
+    ask = common.acknowledging(stops, "surfacing")
     assert ask() is None and capsys.readouterr().err == ""
     stops.append("stopped by SIGINT")
     assert ask() == ask() == "stopped by SIGINT"
