@@ -6,7 +6,8 @@ Missions: dives up and down with holds, surface then dive again, profiles up and
 and physical floats only: it is long; pool-steps.yaml repeats "updown"; experiment-*.yaml
 are not depth missions). Seeds 0-2 on floats the brain's model describes, fewer with model
 error (ON_MODEL_SEEDS, OFF_MODEL_SEEDS); the PI flies seed 0 of every cell.
-Floats (the plant, the simulated truth; the brain believes the default float): nominal, the physical plant, neutral offsets and drifts, each
+Floats (the plant, the simulated truth; the brain believes the default float): nominal, the
+physical plant, neutral offsets and drifts, each
 model parameter x0.5 / x0.7 / x1.3 / x2, pairs of them, depth sensors quieter and noisier
 than the configuration says. Each run flies as `profiler simulate` does (profiler.runner.fly,
 profiler.cli.build_brain, sim.SimHal), on `profiler sweep`'s LocalRuns and segment_metrics.
@@ -310,7 +311,7 @@ def fly_case(case: dict) -> dict:
     state = outcome.state.value
     status = {"done": "completed", "aborted": "aborted"}.get(state, "unfinished")
     reason = outcome.reason
-    if status == "aborted":  # the cause, not the `surfaced` event that ended the run (cli_sweep)
+    if status == "aborted":  # the cause, not the `surfaced` event that ended the run (profiler/cli/sweep_worker.py)
         reason = next((s.reason for s in outcome.segments if s.outcome == "aborted"),
                       reason.removeprefix("surfaced after abort: "))
     drops = [e for e in trace.events if e["kind"] == "drop_weight"]

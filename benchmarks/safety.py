@@ -226,8 +226,10 @@ def summarise(rows: list[dict]) -> dict:
                 "needless_drops": sum(bool(r.get("needless_drop")) for r in rs),
                 "exit_status": dict(sorted(Counter(str(r["exit_status"]) for r in rs).items()))}
     out = {"all": count(rows),
-           "by_float": {f: count([r for r in rows if r["float"] == f]) for f in dict.fromkeys(r["float"] for r in rows)},
-           "by_phase": {p: count([r for r in rows if r["phase"] == p]) for p in dict.fromkeys(r["phase"] for r in rows)}}
+           "by_float": {f: count([r for r in rows if r["float"] == f])
+                        for f in dict.fromkeys(r["float"] for r in rows)},
+           "by_phase": {p: count([r for r in rows if r["phase"] == p])
+                        for p in dict.fromkeys(r["phase"] for r in rows)}}
     kinds = dict.fromkeys(k for r in rows for k in r["faults"])
     out["by_fault"] = {k: count([r for r in rows if k in r["faults"]]) for k in kinds}
     return out
@@ -244,7 +246,8 @@ def markdown(results: dict) -> str:
              f"after the sign): {a['late_drops']}; drops with no sign (needless): {a['needless_drops']}; "
              f"exit statuses: {a['exit_status']}.", ""]
     for title, key in (("float", "by_float"), ("phase", "by_phase"), ("fault (alone or in a pair)", "by_fault")):
-        lines += [f"| {title} | runs | violated | surfaced | drop weights | late drops | needless drops | exit statuses |",
+        lines += [f"| {title} | runs | violated | surfaced | drop weights | late drops | needless drops "
+                  "| exit statuses |",
                   "|---|---|---|---|---|---|---|---|"]
         for name, c in s[key].items():
             lines.append(f"| {name} | {c['runs']} | {c['violated']} | {c['surfaced']} | {c['drop_weights']} | "

@@ -1,4 +1,4 @@
-"""The float's brain: one tick = estimate, decide, control (DESIGN.md §3).
+"""The float's brain: one tick = estimate, decide, control (docs/design.md#the-tick).
 
 Pure with respect to time: everything it knows arrives in the Sample, so the same code flies
 the float, runs in simulation as fast as the CPU allows, and replays a log.
@@ -439,7 +439,7 @@ class Brain:
 
     def _open_loop(self, t_s: float, state: State, voltage: float, piston_ref: float) -> tuple[float, float]:
         """With the piston sensor at fault, full buoyancy open loop: the full voltage toward
-        the high stop for the full-travel time (and a half), then nothing (DESIGN.md §4)."""
+        the high stop for the full-travel time (and a half), then nothing (docs/design.md#safety)."""
         if not self.supervisor.open_loop or state not in (State.ABORT, State.ABORTED):
             return voltage, piston_ref
         if self._abort_t is None:

@@ -8,7 +8,7 @@
 The model and noise figures are constant, so each filter runs at its steady-state gain: the
 filter is designed once (the discretised matrices, scipy's Riccati solution, the gain; the
 same filter as a filterpy KalmanFilter for checks: `FilterDesign.kalman_filter`) and each tick
-costs a few float operations (filterpy's own predict + update costs about 17 µs, DESIGN.md §7).
+costs a few float operations (docs/design.md#facts-found-by-trying).
 A reading whose innovation is more than `gate_sigma` standard deviations off is rejected
 (predict only) and counted; after `reacquire_after` rejections in a row the filter takes
 the reading anyway (a real step, not a spike) and counts a re-acquisition.

@@ -1,4 +1,4 @@
-"""The executive: an explicit state machine that runs a mission's segments (DESIGN.md §4).
+"""The executive: an explicit state machine that runs a mission's segments (docs/missions.md).
 
 States and the triggers that move between them are all in TRANSITIONS below. A segment state
 is named after its segment's kind; NEXT means "the next segment's kind, or done after the

@@ -38,21 +38,38 @@ class LearningParams(Params):
     """Tuning of the in-flight model learning (profiler.learning)."""
 
     enabled: bool = Field(True, description="learn the actuator's and the body's gains in flight and plan with them")
-    learn_drift: bool = Field(True, description="... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.learning.DriftFit)")
-    actuator_block_s: float = Field(0.5, gt=0, le=10, description="block length of the actuator fit, s (several tau_x of eq. 9)")
-    body_block_s: float = Field(1.0, gt=0, le=30, description="block length of the body fit, s (a tenth of tau_b, eq. 10)")
+    learn_drift: bool = Field(True, description=(
+        "... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart "
+        "(profiler.learning.DriftFit)"))
+    actuator_block_s: float = Field(0.5, gt=0, le=10, description=(
+        "block length of the actuator fit, s (several tau_x of eq. 9)"))
+    body_block_s: float = Field(1.0, gt=0, le=30, description=(
+        "block length of the body fit, s (a tenth of tau_b, eq. 10)"))
     memory_s: float = Field(900.0, gt=10, le=1e6, description="the fits forget data older than about this, s")
-    min_depth_m: float = Field(0.03, ge=0, le=1000, description="learn the body only deeper than this, m: at the surface the float is held up (and waves move it)")
-    stop_margin_mm: float = Field(1.5, ge=0, le=50, description="learn only with the piston further than this from an end stop, mm")
-    min_actuator_move: float = Field(0.5, gt=0, le=100, description="an actuator block counts when the unit-gain model moved the piston at least this much, mm/V")
-    min_body_speed_m_s: float = Field(0.01, gt=0, le=1, description="a body block counts when the float moved at least this fast, m/s")
-    prior_uncertainty: float = Field(0.5, gt=0, le=10, description="before any data the configuration's gains and time constants are believed within this share (one standard deviation): the fits' prior")
+    min_depth_m: float = Field(0.03, ge=0, le=1000, description=(
+        "learn the body only deeper than this, m: at the surface the float is held up (and waves move it)"))
+    stop_margin_mm: float = Field(1.5, ge=0, le=50, description=(
+        "learn only with the piston further than this from an end stop, mm"))
+    min_actuator_move: float = Field(0.5, gt=0, le=100, description=(
+        "an actuator block counts when the unit-gain model moved the piston at least this much, mm/V"))
+    min_body_speed_m_s: float = Field(0.01, gt=0, le=1, description=(
+        "a body block counts when the float moved at least this fast, m/s"))
+    prior_uncertainty: float = Field(0.5, gt=0, le=10, description=(
+        "before any data the configuration's gains and time constants are believed within this share (one standard "
+        "deviation): the fits' prior"))
     neutral_prior_mm: float = Field(1.0, gt=0, le=100, description="... and the neutral position within this, mm")
-    plan_drag_sigmas: float = Field(0.0, ge=0, le=10, description="moves are planned on the body with the drag at the low end of what is known: tau_b this many standard deviations longer (profiler.learning.planning_body)")
-    plan_rel_uncertainty: float = Field(0.25, gt=0, le=1, description="a body model this well known (the acceleration per mm, K_b / tau_b) replans the move under way, before it is known well enough to filter and hold with")
-    max_rel_uncertainty: float = Field(0.08, gt=0, le=1, description="an estimate is used once its standard uncertainty is at most this share of it")
-    max_factor: float = Field(3.0, ge=1, le=100, description="learnt values are kept within this factor of the configuration's")
-    min_change: float = Field(0.05, ge=0, le=1, description="the brain switches to a new estimate only when it differs by more than this share from the one it flies with")
+    plan_drag_sigmas: float = Field(0.0, ge=0, le=10, description=(
+        "moves are planned on the body with the drag at the low end of what is known: tau_b this many standard "
+        "deviations longer (profiler.learning.planning_body)"))
+    plan_rel_uncertainty: float = Field(0.25, gt=0, le=1, description=(
+        "a body model this well known (the acceleration per mm, K_b / tau_b) replans the move under way, before it is"
+        " known well enough to filter and hold with"))
+    max_rel_uncertainty: float = Field(0.08, gt=0, le=1, description=(
+        "an estimate is used once its standard uncertainty is at most this share of it"))
+    max_factor: float = Field(3.0, ge=1, le=100, description=(
+        "learnt values are kept within this factor of the configuration's"))
+    min_change: float = Field(0.05, ge=0, le=1, description=(
+        "the brain switches to a new estimate only when it differs by more than this share from the one it flies with"))
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,4 +1,4 @@
-"""The tick loop: HAL -> brain -> HAL -> log, until the mission ends (DESIGN.md §3).
+"""The tick loop: HAL -> brain -> HAL -> log, until the mission ends (docs/design.md#the-tick).
 
 `fly` owns no resources: the caller opens the HAL and the log as context managers, so both
 are released on every path. On any exception inside the loop the HAL's failsafe is

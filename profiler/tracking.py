@@ -12,7 +12,7 @@ readings, so sensor noise does not move the piston):
 x_n,est is the depth filter's neutral-position state, which plays the integrator's part
 (zero steady error) without its overshoot. k_z and k_w place the depth loop's poles at
 natural frequency omega and damping zeta on the body with no drag damping (z'' = -a dx,
-a = K_b / tau_b), the worst case near hover (DESIGN.md §1): k_z = omega² / a,
+a = K_b / tau_b), the worst case near hover (docs/design.md#two-caveats-of-the-model): k_z = omega² / a,
 k_w = 2 zeta omega / a. omega is higher while a move is under way than while holding, so a
 holding float does not chase noise.
 """

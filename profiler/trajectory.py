@@ -4,7 +4,7 @@ The identified model (eq. 9, 10) is linear, so with the voltage held over steps 
 every future state is linear in the voltages. Reaching the target at rest (v = 0, x = x_n,
 w = 0, z = z_t) within N steps while |u| <= u_limit, the piston inside its travel, and
 (optionally) |w| <= a speed limit and the depth never past the target is a linear-program
-feasibility problem; the shortest N is found by bisection (DESIGN.md §2's physical limit).
+feasibility problem; the shortest N is found by bisection (the physical limit of docs/design.md#measuring-a-step).
 With margins on the voltage and travel it is the feedforward of our controller; without, it
 is the bound the benchmarks divide by.
 """

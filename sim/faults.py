@@ -1,4 +1,4 @@
-"""Fault models of the plant file (DESIGN.md §4, "Faults (simulation)").
+"""Fault models of the plant file (docs/faults.md).
 
 Each fault has a `kind` (the discriminator), a start time `at_s` on the HAL clock (the same
 clock as the log's t_s) and, for the ones that end, an optional `duration_s` (None: until
@@ -25,7 +25,7 @@ def _at() -> Any:
 
 
 def _duration() -> Any:
-    return Field(None, gt=0, description="how long it lasts, s; None: until the end (DESIGN §4)")
+    return Field(None, gt=0, description="how long it lasts, s; None: until the end (docs/faults.md)")
 
 
 class Fault(Params):
@@ -100,7 +100,7 @@ class Leak(Fault):
 
     kind: Literal["leak"]
     at_s: float = _at()
-    rate_mm_per_min: float = Field(gt=0, description="growth of x_n, mm/min (DESIGN §4 example: 0.5)")
+    rate_mm_per_min: float = Field(gt=0, description="growth of x_n, mm/min (docs/faults.md)")
 
 
 class LinkSilence(Fault):

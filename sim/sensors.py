@@ -1,4 +1,4 @@
-"""Simulated sensors: noise, quantisation and the reading faults of DESIGN.md §4.
+"""Simulated sensors: noise, quantisation and the reading faults of docs/faults.md.
 
     depth reading  = round((z + N(0, depth_noise_m) + drift bias) / res) * res   (res 0: none)
     piston reading = x + N(0, piston_noise_mm)

@@ -1,5 +1,5 @@
 """SimHal: the Hal protocol over the simulated plant and sensors. The HAL is the clock
-(DESIGN.md §3): each `read()` after the first advances the plant by one sample period."""
+(docs/design.md#the-tick): each `read()` after the first advances the plant by one sample period."""
 from __future__ import annotations
 
 import math

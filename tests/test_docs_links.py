@@ -13,18 +13,7 @@ SKIPPED_PARTS = {"__pycache__", "build", ".pytest_cache", ".hypothesis"}
 # Files that still cite the outside design notes, waiting for their owners to cite docs/
 # instead (the replacement for each line is listed where the change was handed over). Empty
 # this set as they are fixed: the test fails on an entry that no longer cites them.
-KNOWN_REMAINDER = {
-    "profiler/brain.py",
-    "profiler/config.py",
-    "profiler/estimation.py",
-    "profiler/executive.py",
-    "profiler/runner.py",
-    "profiler/tracking.py",
-    "profiler/trajectory.py",
-    "sim/faults.py",
-    "sim/sensors.py",
-    "sim/simhal.py",
-}
+KNOWN_REMAINDER: set[str] = set()
 
 _OUTSIDE_NOTES = re.compile(r"\bDESIGN(?:\.md)?\b")
 _MD_CITATION = re.compile(r"(?<![\w./-])((?:\.{1,2}/)?[\w./-]*\w\.md)(?:#([\w-]+))?")

@@ -10,7 +10,7 @@ By job:
 
 The package plans the runs, hands them to a per-run worker function on local processes or on
 a Dask cluster, and summarises the results. It never imports the simulator: the worker (which
-does) is given by the CLI (profiler.cli_sweep.run_one). Everything is importable from
+does) is given by the CLI (profiler.cli.sweep_worker.run_one). Everything is importable from
 `profiler.sweep` itself.
 """
 from __future__ import annotations
