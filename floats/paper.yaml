@@ -42,10 +42,14 @@ tracking:  # the project's controller (profiler.tracking): a planned move plus f
   plan_step_s: 0.2  # the plan's voltage is held at least this long, s
   plan_steps: 40  # longer moves hold each voltage longer, to keep about this many steps (the LP's size)
   track_bandwidth_rad_s: 0.2  # depth loop natural frequency while moving, rad/s
-  hold_bandwidth_rad_s: 0.5  # depth loop natural frequency while holding, rad/s
-  damping: 0.9  # depth loop damping ratio
+  hold_bandwidth_rad_s: 0.25  # depth loop natural frequency while holding, rad/s
+  damping: 0.9  # depth loop damping ratio while moving
+  arrival_bandwidth_rad_s: 0.5  # depth loop natural frequency after a move, before the hold's, rad/s
+  arrival_s: 20.0  # how long the arrival's loop lasts after a move's plan ends, s
+  arrival_smoothing_s: 1.0  # while arriving, the piston command is low-passed with this time constant, s
+  hold_damping: 0.7  # depth loop damping ratio while holding
   inner_kp_v_per_mm: 15.44  # piston loop gain, V/mm (Table 1's C_x)
-  hold_smoothing_s: 1.0  # while holding, the piston command is low-passed with this time constant, s (0.1 rad/s and 2 s: an energy-saving hold)
+  hold_smoothing_s: 3.0  # while holding, the piston command is low-passed with this time constant, s: piston travel is energy
 learning:  # what the brain learns of its float in flight (profiler.learning)
   enabled: true  # learn the actuator's and the body's gains in flight and plan with them
   learn_drift: true  # ... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.learning.DriftFit)

@@ -107,14 +107,25 @@ class Tracking(Params):
         "longer moves hold each voltage longer, to keep about this many steps (the LP's size)"))
     track_bandwidth_rad_s: float = Field(0.2, gt=0, le=10, description=(
         "depth loop natural frequency while moving, rad/s"))
-    hold_bandwidth_rad_s: float = Field(0.5, gt=0, le=10, description=(
-        "depth loop natural frequency while holding, rad/s"))
-    damping: float = Field(0.9, gt=0, le=10, description="depth loop damping ratio")
+    hold_bandwidth_rad_s: float = Field(0.25, gt=0, le=10, description=(
+        "depth loop natural frequency while holding, rad/s: an error e of the neutral estimate holds the float off "
+        "by e a / omega² (a = K_b / tau_b: 0.1 mm is 15 mm at 0.1 rad/s, 2.5 mm at 0.25)"))
+    damping: float = Field(0.9, gt=0, le=10, description="depth loop damping ratio while moving")
+    arrival_bandwidth_rad_s: float = Field(0.5, gt=0, le=10, description=(
+        "depth loop natural frequency (with the moving loop's damping) for arrival_s after a move's plan ends, "
+        "rad/s: what the move left (an unknown neutral, a model off) is taken up fast, before the cheap hold"))
+    arrival_s: float = Field(20.0, ge=0, le=3600, description=(
+        "how long the arrival's loop lasts after a move's plan ends, s (then blended into the hold's)"))
+    arrival_smoothing_s: float = Field(1.0, ge=0, le=60, description=(
+        "while arriving, the piston command is low-passed with this time constant, s (see hold_smoothing_s)"))
+    hold_damping: float = Field(0.7, gt=0, le=10, description=(
+        "depth loop damping ratio while holding: the velocity term carries most of the estimates' noise to the "
+        "piston (0.9: more travel; 0.5: the physical plant, with less drag damping near a hover, hunts)"))
     inner_kp_v_per_mm: float = Field(15.44, gt=0, description="piston loop gain, V/mm (Table 1's C_x)")
-    hold_smoothing_s: float = Field(1.0, ge=0, description=(
-        "while holding, the piston command is low-passed with this time constant, s: the stiffer the hold loop, the "
-        "more of the estimates noise reaches the piston (1 s: about 25 mm/min of piston travel while holding; 0.1 "
-        "rad/s and 2 s: 3 mm/min, but centimetres off on a float unlike its configuration)"))
+    hold_smoothing_s: float = Field(3.0, ge=0, description=(
+        "while holding, the piston command is low-passed with this time constant, s: what is left in it is mostly "
+        "the estimates' noise, and piston travel is energy (0.25 rad/s, damping 0.7 and 3 s: 0.6 mm RMS with 2.9 "
+        "mm/min of travel; 0.5 rad/s, 0.9 and 1 s: 0.5 mm with 25 mm/min)"))
 
 
 class CalibrateParams(Params):

@@ -18,6 +18,8 @@ holding float does not chase noise.
 """
 from __future__ import annotations
 
+import math
+
 from typing import NamedTuple
 
 import numpy as np
@@ -48,7 +50,8 @@ def loop_gains(body: BodyParams, damping: float, omega_rad_s: float) -> tuple[fl
 class TrackingController:
     """Plans on target changes, then follows the plan; holds after it."""
 
-    BLEND_S = 5.0  # from tracking to holding gains after the plan's end, s
+    BLEND_S = 5.0  # from one loop's gains to the next, s
+    ARRIVED_M, ARRIVED_M_S = 0.002, 0.001  # the arrival is over within these of the target, at rest
 
     def __init__(self, config: FloatConfig):
         self.config = config
@@ -57,7 +60,10 @@ class TrackingController:
         self.actuator, self.body = config.actuator, config.body
         self.drift_mm_per_m = config.neutral_drift_mm_per_m
         self._track = loop_gains(self.body, tr.damping, tr.track_bandwidth_rad_s)
-        self._hold = loop_gains(self.body, tr.damping, tr.hold_bandwidth_rad_s)
+        self._hold = loop_gains(self.body, tr.hold_damping, tr.hold_bandwidth_rad_s)
+        self._arrive = loop_gains(self.body, tr.damping, tr.arrival_bandwidth_rad_s)
+        self._arrival_s = tr.arrival_s
+        self._arrived_since_s = math.inf
         self._dt = config.sensors.dt_s
         self._target: float | None = None
         self._speed: float | None = None
@@ -81,6 +87,7 @@ class TrackingController:
         self._inner_kp_v_per_mm = tr.inner_kp_v_per_mm
         # the hold's low-pass on the command: its gain per tick, or None for none
         self._smoothing = min(1.0, self._dt / tr.hold_smoothing_s) if tr.hold_smoothing_s > 0 else None
+        self._arrival_smoothing = min(1.0, self._dt / tr.arrival_smoothing_s) if tr.arrival_smoothing_s > 0 else None
 
     def set_drift(self, drift_mm_per_m: float) -> None:
         """The neutral position's change with depth, mm/m, learnt (profiler.learning.DriftFit):
@@ -95,7 +102,8 @@ class TrackingController:
         tr = self.config.tracking
         self.actuator, self.body = actuator, body
         self._track = loop_gains(body, tr.damping, tr.track_bandwidth_rad_s)
-        self._hold = loop_gains(body, tr.damping, tr.hold_bandwidth_rad_s)
+        self._hold = loop_gains(body, tr.hold_damping, tr.hold_bandwidth_rad_s)
+        self._arrive = loop_gains(body, tr.damping, tr.arrival_bandwidth_rad_s)
         self._cache.clear()
         # A move under way is planned again from where the float is, on the new model.
         # (Not a profile: its speed limit, not the model, sets its pace.)
@@ -113,6 +121,8 @@ class TrackingController:
         model = Model(self.actuator, self.body, neutral_mm, drift)
         self._t0 = t_s
         self._plan_neutral = (neutral_mm, drift)
+        self._arrival_s = cfg.tracking.arrival_s
+        self._arrived_since_s = math.inf
         neutral_here = model.neutral_at(max(z, 0.0))
         if z < cfg.surface_threshold_m and x > neutral_here + 1.0 and target_m > z:
             # Buoyant at the surface: the model knows no surface, so first bring the piston to
@@ -211,6 +221,23 @@ class TrackingController:
         step = max(1, round(max(tr.plan_step_s, guess_s / tr.plan_steps) / self._dt)) * self._dt
         return fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
 
+    def _gains(self, after_s: float) -> tuple[float, float]:
+        """(k_z, k_w) this long after the plan's end: the moving loop's, the arrival's
+        (stiff: what the move left is taken up fast), then the hold's (soft: cheap in
+        piston travel), each blended into the next over BLEND_S."""
+        if after_s <= 0:
+            return self._track
+        arrive = self._arrival_s
+        if after_s < self.BLEND_S:
+            a, b, f = self._track, self._arrive, after_s / self.BLEND_S
+        elif after_s < arrive:
+            return self._arrive
+        elif after_s < arrive + self.BLEND_S:
+            a, b, f = self._arrive, self._hold, (after_s - arrive) / self.BLEND_S
+        else:
+            return self._hold
+        return a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])
+
     def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
              neutral_mm: float, x: float, v: float, load_v: float = 0.0) -> TrackingTerms:
         """One tick: estimates z (m), w (m/s), the neutral position at the surface (mm), the
@@ -242,14 +269,15 @@ class TrackingController:
             _, x_p, w_p, z_p, _ = rows[-1]  # the plan's end: hold there
             u_p = 0.0
         after = t_s - self._plan_end_s
-        if after <= 0:
-            k_z, k_w = self._track
-        elif after >= self.BLEND_S:
-            k_z, k_w = self._hold
-        else:
-            f = after / self.BLEND_S
-            k_z = self._track[0] + f * (self._hold[0] - self._track[0])
-            k_w = self._track[1] + f * (self._hold[1] - self._track[1])
+        if self._arrival_s > after > self.BLEND_S:
+            # The arrival is over once the float has been at the target, still, for a while.
+            if abs(z - z_p) >= self.ARRIVED_M or abs(w) >= self.ARRIVED_M_S:
+                self._arrived_since_s = math.inf
+            elif self._arrived_since_s == math.inf:
+                self._arrived_since_s = t_s
+            elif t_s - self._arrived_since_s >= self.BLEND_S:
+                self._arrival_s = after
+        k_z, k_w = self._gains(after)
         plan_n, drift = self._plan_neutral
         # the neutral here with the drift known now; the plan's offset with the plan's own
         neutral_here = neutral_mm + self.drift_mm_per_m * z
@@ -264,9 +292,11 @@ class TrackingController:
         lo, hi = self._travel_mm
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
         x_cmd = lo if raw < lo else hi if raw > hi else raw  # clamp, inline: every tick
-        smoothing = self._smoothing
-        if smoothing is not None and after >= self.BLEND_S and self._smoothed is not None:
-            # Holding: what is left in the command is mostly the estimates' noise.
+        # After the move, what is left in the command is mostly the estimates' noise: it is
+        # low-passed, less while arriving (a stiffer loop tolerates less lag) than holding.
+        smoothing = self._smoothing if after >= self._arrival_s + self.BLEND_S else \
+            self._arrival_smoothing if after >= self.BLEND_S else None
+        if smoothing is not None and self._smoothed is not None:
             self._smoothed += (x_cmd - self._smoothed) * smoothing
         else:
             self._smoothed = x_cmd

@@ -34,7 +34,9 @@ def test_the_brain_learns_what_the_configuration_got_wrong_and_flies_with_it(pla
     for key, truth in learnt.items():
         assert getattr(model, key) == pytest.approx(truth, rel=0.1), (key, model)
     assert brain.model_updates >= 1
-    assert brain._tracking.body == brain.body  # planned on what was learnt
+    planned = brain._tracking.body  # planned on what was learnt
+    assert planned.gain_m_per_s_per_mm == pytest.approx(brain.body.gain_m_per_s_per_mm, rel=1e-9)
+    assert planned.time_constant_s == pytest.approx(brain.body.time_constant_s, rel=1e-9)
     # the last dive, flown with what was learnt: no overshoot to speak of
     dive = outcome.segments[4]
     assert dive.step.overshoot_pct < 2.0
