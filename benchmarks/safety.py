@@ -7,7 +7,10 @@ Invariant: the float ends at the surface (true depth <= SURFACE_M when the run e
 drop weight is released within RESCUE_DEADLINE_S of the first sign it cannot rise. The sign
 is the simulator's truth: the first tick below SURFACE_M at which the most buoyant piston
 position the float can reach (the high end stop; the stuck position under piston_stall) is
-not out of the true neutral position, i.e. at full buoyancy it would sink or not rise.
+not above the true neutral position by what the brain calls rising (safety.rising_speed_m_s
+at the body's steady speed per mm, eq. 10), i.e. at full buoyancy it would sink, hover or
+creep up more slowly than the rescue rules can tell from hovering. (A piston stuck 0.05 mm
+above neutral is not a float that can rise: it climbs 10 m in three hours.)
 
 Per run: faults, exit status (as `profiler simulate`: 0 completed, 3 aborted, 1 an internal
 error), abort reason, drop-weight time, first-sign time, final true depth, invariant held.
@@ -118,8 +121,8 @@ def plan(quick: bool = False) -> list[dict]:
 class _Trace(NoLog):
     """The first truth tick at which the float cannot rise, and the events."""
 
-    def __init__(self, stall_windows: list[tuple[float, float]], hi_mm: float):
-        self.stall_windows, self.hi_mm = stall_windows, hi_mm
+    def __init__(self, stall_windows: list[tuple[float, float]], hi_mm: float, rising_margin_mm: float):
+        self.stall_windows, self.hi_mm, self.margin_mm = stall_windows, hi_mm, rising_margin_mm
         self.first_sign_t_s: float | None = None
         self.events: list[dict] = []
         self.dropped = False
@@ -130,7 +133,7 @@ class _Trace(NoLog):
             return
         stalled = any(a - 1e-9 <= t_s < b for a, b in self.stall_windows)
         reach_mm = piston_mm if stalled else self.hi_mm
-        if reach_mm <= neutral_mm:
+        if reach_mm < neutral_mm + self.margin_mm:
             self.first_sign_t_s = round(t_s, 3)
 
     def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
@@ -162,7 +165,10 @@ def fly_case(case: dict) -> dict:
     plant = PlantConfig.model_validate_json(json.dumps(case["plant"]))  # JSON mode: lists as tuples
     stalls = [(f.at_s, f.end_s if f.end_s is not None else float("inf"))
               for f in plant.faults if f.kind == "piston_stall"]
-    trace = _Trace(stalls, plant.actuator.travel_mm[1])
+    # rising as the supervisor means it, at the body's steady speed per mm (the physical
+    # plant: the identified model's, which the brain flies)
+    body_gain = plant.body.gain_m_per_s_per_mm if plant.model == "identified" else config.body.gain_m_per_s_per_mm
+    trace = _Trace(stalls, plant.actuator.travel_mm[1], config.safety.rising_speed_m_s / body_gain)
     with SimHal(plant, seed=case["seed"]) as hal:
         outcome = fly(hal, brain, trace)
         truth = hal.truth()
