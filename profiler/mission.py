@@ -123,8 +123,12 @@ EXPERIMENT_KINDS = ("actuator_step", "piston_step")
 
 
 class MissionLimits(Params):
-    max_depth_m: float | None = Field(None, gt=0, le=11000, description="abort deeper than this, m")
-    max_duration_s: float | None = Field(None, gt=0, le=3e6, description="abort after this long, s")
+    """The mission's own limits; a key not given is the float configuration's (`limits:`)."""
+
+    max_depth_m: float | None = Field(None, gt=0, le=11000, description=(
+        "abort deeper than this, m; null: the float configuration's limits.max_depth_m"))
+    max_duration_s: float | None = Field(None, gt=0, le=3e6, description=(
+        "abort after this long, s; null: the float configuration's limits.max_duration_s"))
 
 
 class MissionHead(Params):
@@ -135,7 +139,9 @@ class MissionHead(Params):
     controller: Literal["tracking", "pi", "pid"] | None = Field(
         None, description="tracking: the project's (the default); pi, pid: the paper's (Table 1)")
     limits: MissionLimits = MissionLimits()
-    segments: Any = Field(description="checked segment by segment, see _segments")
+    # checked segment by segment (_segments), so that every segment's problems are reported
+    segments: Any = Field(json_schema_extra={"doc_type": "list"}, description=(
+        "the segments, flown in order: each one segment kind or a repeat block (below)"))
 
 
 @dataclass(frozen=True)
