@@ -21,7 +21,7 @@ from common.errors import InputError, Problem
 from common.model_params import ActuatorParams, BodyParams
 from profiler.calibration import CalibrationFile, apply_calibration
 from profiler.config import FloatConfig, Tracking
-from profiler.mission import ActuatorStep, Dive, Hold, Mission, PistonStep, Profile, Surface
+from profiler.mission import ActuatorStep, Dive, Hold, Mission, PistonStep, Profile, Segment, SegmentSpec, Surface
 from profiler.trajectory import Limits, Model, fastest
 
 DEFAULT_CONTROLLER = "tracking"  # profiler.brain's: a mission that names none flies ours
@@ -212,126 +212,175 @@ def _targets(mission: Mission) -> list[float]:
     return out
 
 
+def _at(mission: Mission, seg: Segment, message: str) -> Problem:
+    """A problem of one segment, at its line."""
+    return Problem(f"segment {seg.index} ({seg.describe()}): {message}", mission.file, seg.line)
+
+
+def _bottom_problem(spec: SegmentSpec, bottom_m: float, band: float, margins: Margins, source: str) -> str | None:
+    """What is wrong with a segment's depth in water `bottom_m` deep, or None."""
+    clear_m = bottom_m - margins.bottom_clearance_m
+    if isinstance(spec, (Dive, Profile)):
+        depth = spec.depth_m if isinstance(spec, Dive) else spec.to_depth_m
+        if depth * (1 + band) > clear_m:
+            return (f"{depth:g} m is too close to the bottom at {bottom_m:g} m ({source}): the float must settle "
+                    f"within ±{band * 100:g} % of it; it would rest on the bottom and time out")
+    elif isinstance(spec, Hold) and spec.depth_m is not None and spec.depth_m > clear_m:
+        return f"{spec.depth_m:g} m is at or below the bottom at {bottom_m:g} m ({source})"
+    elif isinstance(spec, PistonStep) and spec.stop_depth_m >= bottom_m:
+        return (f"stop_depth_m {spec.stop_depth_m:g} m is at or below the bottom at {bottom_m:g} m ({source}): "
+                "the trial would never end")
+    return None
+
+
+def _bottom_problems(inp: Inputs, config: FloatConfig, margins: Margins) -> list[Problem]:
+    """Every target too close to the bottom, once per line of the mission file."""
+    if inp.water_depth_m is None:
+        return []
+    out: list[Problem] = []
+    seen: set[int | None] = set()
+    for seg in inp.mission.segments:
+        if seg.line in seen:
+            continue
+        message = _bottom_problem(seg.spec, inp.water_depth_m, config.settle.band_fraction, margins,
+                                  inp.water_source)
+        if message is not None:
+            seen.add(seg.line)
+            out.append(_at(inp.mission, seg, message))
+    return out
+
+
+class _Timeline:
+    """The mission flown on the believed float, segment by segment: where the float is (its
+    depth and piston position) and how long each segment is expected to take."""
+
+    def __init__(self, config: FloatConfig, controller: str, margins: Margins):
+        self.config = config
+        self.factor = margins.tracking_time_factor if controller == "tracking" else margins.paper_time_factor
+        self.neutral0, self.drift = config.neutral_offset_mm, config.neutral_drift_mm_per_m
+        self.depth = 0.0
+        self.x = self.neutral0
+
+    def fly(self, spec: SegmentSpec) -> tuple[float, float | None, str | None]:
+        """The segment's expected duration, its timeout and what makes it impossible (or None);
+        the float is then where the segment leaves it."""
+        if isinstance(spec, (Dive, Profile)):
+            return self._move(spec)
+        if isinstance(spec, Hold):
+            if spec.depth_m is not None:
+                self.depth, self.x = spec.depth_m, self.neutral0 + self.drift * spec.depth_m
+            return spec.duration_s, None, None
+        if isinstance(spec, Surface):
+            return self._surface(), spec.timeout_s or self.config.surface_timeout_s, None
+        if isinstance(spec, ActuatorStep):
+            return self._actuator_step(spec), spec.timeout_s, None
+        assert isinstance(spec, PistonStep)
+        return self._piston_step(spec), None, None
+
+    def _planned(self, z0: float, target: float, speed: float | None) -> float | None:
+        if abs(target - z0) < 1e-9:
+            return 0.0
+        c = self.config
+        return _planned_s(c.actuator, c.body, c.tracking, c.sensors.dt_s, self.neutral0, self.drift, z0, target, speed)
+
+    def _move(self, spec: Dive | Profile) -> tuple[float, float | None, str | None]:
+        target = spec.depth_m if isinstance(spec, Dive) else spec.to_depth_m
+        if isinstance(spec, Profile):
+            # a profile's reference moves at its speed, which every controller follows
+            t = self._planned(self.depth, target, spec.speed_m_s)
+        else:
+            t = self._planned(self.depth, target, None)
+            t = None if t is None else self.factor * t
+        trouble = None
+        if t is None:
+            trouble = f"the planner finds no move from {self.depth:g} m to {target:g} m with this float's actuator"
+            t = 0.0
+        if isinstance(spec, Profile):
+            t = max(t, abs(target - self.depth) / spec.speed_m_s)
+            timeout = spec.timeout_s or 1.5 * abs(target - self.depth) / spec.speed_m_s + 60.0
+        else:
+            timeout = spec.timeout_s or self.config.dive_timeout_s
+        self.depth, self.x = target, self.neutral0 + self.drift * target
+        return t + self.config.settle.duration_s, timeout, trouble
+
+    def _surface(self) -> float:
+        c, hi = self.config, self.config.actuator.travel_mm[1]
+        rise_mm = hi - (self.neutral0 + self.drift * self.depth)
+        piston_s = max(0.0, hi - self.x) / c.actuator.max_speed_mm_s
+        climb = max(0.0, self.depth - c.surface_threshold_m)
+        rise_s = climb / (c.body.gain_m_per_s_per_mm * rise_mm) + c.body.time_constant_s \
+            if climb > 0 and rise_mm > 0 else 0.0
+        self.depth, self.x = 0.0, hi
+        return piston_s + rise_s + c.surface_duration_s
+
+    def _actuator_step(self, spec: ActuatorStep) -> float:
+        act = self.config.actuator
+        start = spec.start_position_mm
+        expected = (abs(start - self.x) / act.max_speed_mm_s + spec.rest_s
+                    + spec.travel_mm / (act.gain_mm_per_s_per_v * abs(spec.voltage_v)) + spec.tail_s)
+        self.x = start + math.copysign(spec.travel_mm, spec.voltage_v)
+        return expected
+
+    def _piston_step(self, spec: PistonStep) -> float:
+        body = self.config.body
+        speed_m_s = body.gain_m_per_s_per_mm * abs(spec.step_mm)
+        end = spec.stop_depth_m if spec.step_mm < 0 else spec.surface_stop_m
+        expected = spec.rest_s + min(spec.duration_s, abs(end - self.depth) / speed_m_s + body.time_constant_s)
+        self.depth, self.x = end, self.neutral0 + spec.step_mm
+        return expected
+
+
+def _segment_plans(mission: Mission, config: FloatConfig, controller: str, margins: Margins,
+                   problems: list[Problem]) -> tuple[SegmentPlan, ...]:
+    """Each segment's expected duration; a segment that cannot be flown or that would outlast
+    its timeout is added to `problems` (a repeated block's once)."""
+    timeline = _Timeline(config, controller, margins)
+    plans: list[SegmentPlan] = []
+    reported: set[tuple] = set()
+    for seg in mission.segments:
+        expected, timeout, trouble = timeline.fly(seg.spec)
+        if trouble is not None:
+            problems.append(_at(mission, seg, trouble))
+        key = (seg.line, round(expected, 1), timeout)
+        if timeout is not None and expected > timeout and key not in reported:
+            reported.add(key)
+            problems.append(_at(mission, seg, f"expected to take {expected:.0f} s (the planner, controller "
+                                              f"{controller}), more than its timeout of {timeout:g} s"))
+        plans.append(SegmentPlan(seg.index, seg.describe(), expected, timeout, seg.line))
+    return tuple(plans)
+
+
+def _duration_problem(inp: Inputs, plan: FlightPlan) -> Problem | None:
+    """The mission outlasting its max_duration_s, at the key that sets it, or None."""
+    limit = inp.mission.limits.max_duration_s
+    if plan.expected_s <= limit:
+        return None
+    message = (f"max_duration_s: the mission is expected to take {plan.expected_s:.0f} s, more than "
+               f"max_duration_s {limit:g} s")
+    mdoc = _doc(inp.mission.text, inp.mission.file)
+    if mdoc is not None and ("limits", "max_duration_s") in mdoc.keys:
+        return mdoc.problem(("limits", "max_duration_s"), message)
+    cdoc = _doc(inp.config_text, inp.config_file)
+    return _place(cdoc, ("limits", "max_duration_s"), inp.config_file or inp.mission.file,
+                  message + (" (the float configuration's)" if inp.config_file else " (the default)"))
+
+
 def check(inp: Inputs, margins: Margins = Margins()) -> FlightPlan:
     """Every cross-check of the inputs; InputError lists each problem with its place."""
     mission = inp.mission
     config = inp.config if inp.calibration is None else apply_calibration(inp.config, inp.calibration)
     controller = mission.controller or DEFAULT_CONTROLLER
-    targets = _targets(mission)
-    deepest = max(targets, default=0.0)
-    problems = _neutral_problems(inp, deepest, margins)
+    problems = _neutral_problems(inp, max(_targets(mission), default=0.0), margins)
     if problems:
         raise InputError(problems)  # durations planned on an impossible float mean nothing
-    mdoc = _doc(mission.text, mission.file)
-
-    def at(seg, message: str) -> Problem:
-        return Problem(f"segment {seg.index} ({seg.describe()}): {message}", mission.file, seg.line)
-
-    bottom = inp.water_depth_m
-    band = config.settle.band_fraction
-    seen: set[int] = set()
-    if bottom is not None:
-        for seg in mission.segments:
-            if seg.line in seen:
-                continue
-            s = seg.spec
-            if isinstance(s, (Dive, Profile)):
-                depth = s.depth_m if isinstance(s, Dive) else s.to_depth_m
-                if depth * (1 + band) > bottom - margins.bottom_clearance_m:
-                    seen.add(seg.line)
-                    problems.append(at(seg, f"{depth:g} m is too close to the bottom at {bottom:g} m "
-                                            f"({inp.water_source}): the float must settle within ±{band * 100:g} % "
-                                            f"of it; it would rest on the bottom and time out"))
-            elif isinstance(s, Hold) and s.depth_m is not None and s.depth_m > bottom - margins.bottom_clearance_m:
-                seen.add(seg.line)
-                problems.append(at(seg, f"{s.depth_m:g} m is at or below the bottom at {bottom:g} m "
-                                        f"({inp.water_source})"))
-            elif isinstance(s, PistonStep) and s.stop_depth_m >= bottom:
-                seen.add(seg.line)
-                problems.append(at(seg, f"stop_depth_m {s.stop_depth_m:g} m is at or below the bottom at "
-                                        f"{bottom:g} m ({inp.water_source}): the trial would never end"))
-
-    act, body = config.actuator, config.body
-    lo, hi = act.travel_mm
-    factor = margins.tracking_time_factor if controller == "tracking" else margins.paper_time_factor
-    neutral0, drift = config.neutral_offset_mm, config.neutral_drift_mm_per_m
-    settle_s = config.settle.duration_s
-
-    def _planned(z0: float, target: float, speed: float | None) -> float | None:
-        if abs(target - z0) < 1e-9:
-            return 0.0
-        return _planned_s(act, body, config.tracking, config.sensors.dt_s, neutral0, drift, z0, target, speed)
-
-    def move_s(z0: float, target: float, speed: float | None) -> float | None:
-        t = _planned(z0, target, speed)
-        return None if t is None else factor * t
-
-    plans: list[SegmentPlan] = []
-    depth = 0.0
-    x = neutral0
-    reported: set[tuple] = set()
-    for seg in mission.segments:
-        s = seg.spec
-        timeout: float | None = None
-        if isinstance(s, (Dive, Profile)):
-            target = s.depth_m if isinstance(s, Dive) else s.to_depth_m
-            speed = s.speed_m_s if isinstance(s, Profile) else None
-            # a profile's reference moves at its speed, which every controller follows
-            t = move_s(depth, target, speed) if speed is None else \
-                (None if (p := _planned(depth, target, speed)) is None else p)
-            if t is None:
-                problems.append(at(seg, f"the planner finds no move from {depth:g} m to {target:g} m "
-                                        f"with this float's actuator"))
-                t = 0.0
-            if isinstance(s, Profile):
-                t = max(t, abs(target - depth) / s.speed_m_s)
-                timeout = s.timeout_s or 1.5 * abs(target - depth) / s.speed_m_s + 60.0
-            else:
-                timeout = s.timeout_s or config.dive_timeout_s
-            expected = t + settle_s
-            depth, x = target, neutral0 + drift * target
-        elif isinstance(s, Hold):
-            expected = s.duration_s
-            if s.depth_m is not None:
-                depth, x = s.depth_m, neutral0 + drift * s.depth_m
-        elif isinstance(s, Surface):
-            rise_mm = hi - (neutral0 + drift * depth)
-            piston_s = max(0.0, hi - x) / act.max_speed_mm_s
-            climb = max(0.0, depth - config.surface_threshold_m)
-            expected = piston_s + (climb / (body.gain_m_per_s_per_mm * rise_mm) + body.time_constant_s
-                                   if climb > 0 and rise_mm > 0 else 0.0) + config.surface_duration_s
-            timeout = s.timeout_s or config.surface_timeout_s
-            depth, x = 0.0, hi
-        elif isinstance(s, ActuatorStep):
-            start = s.start_position_mm
-            expected = (abs(start - x) / act.max_speed_mm_s + s.rest_s
-                        + s.travel_mm / (act.gain_mm_per_s_per_v * abs(s.voltage_v)) + s.tail_s)
-            timeout = s.timeout_s
-            x = start + math.copysign(s.travel_mm, s.voltage_v)
-        else:
-            assert isinstance(s, PistonStep)
-            speed_m_s = body.gain_m_per_s_per_mm * abs(s.step_mm)
-            end = s.stop_depth_m if s.step_mm < 0 else s.surface_stop_m
-            expected = s.rest_s + min(s.duration_s, abs(end - depth) / speed_m_s + body.time_constant_s)
-            depth, x = end, neutral0 + s.step_mm
-        key = (seg.line, round(expected, 1), timeout)
-        if timeout is not None and expected > timeout and key not in reported:
-            reported.add(key)
-            problems.append(at(seg, f"expected to take {expected:.0f} s (the planner, controller {controller}), "
-                                    f"more than its timeout of {timeout:g} s"))
-        plans.append(SegmentPlan(seg.index, seg.describe(), expected, timeout, seg.line))
+    problems += _bottom_problems(inp, config, margins)
+    segments = _segment_plans(mission, config, controller, margins, problems)
     plan = FlightPlan(mission, controller, inp.config_file or "defaults", inp.calibration_source,
-                      neutral0, drift, bottom, inp.water_source, tuple(plans))
-    limit = mission.limits.max_duration_s
-    if plan.expected_s > limit:
-        message = (f"max_duration_s: the mission is expected to take {plan.expected_s:.0f} s, more than "
-                   f"max_duration_s {limit:g} s")
-        if mdoc is not None and ("limits", "max_duration_s") in mdoc.keys:
-            problems.append(mdoc.problem(("limits", "max_duration_s"), message))
-        else:
-            cdoc = _doc(inp.config_text, inp.config_file)
-            problems.append(_place(cdoc, ("limits", "max_duration_s"), inp.config_file or mission.file,
-                                   message + (" (the float configuration's)" if inp.config_file else " (the default)")))
+                      config.neutral_offset_mm, config.neutral_drift_mm_per_m, inp.water_depth_m,
+                      inp.water_source, segments)
+    too_long = _duration_problem(inp, plan)
+    if too_long is not None:
+        problems.append(too_long)
     if problems:
         raise InputError(problems)
     return plan
