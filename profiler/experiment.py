@@ -93,68 +93,98 @@ class ActuatorTrial:
 
     def step(self, t_s: float, x_mm: float | None, v_mm_s: float | None,
              reading_mm: float | None = None) -> TrialCommand:
-        """One tick: the piston estimate (mm, mm/s) and this tick's piston reading (mm)."""
+        """One tick: the piston estimate (mm, mm/s) and this tick's piston reading (mm). A phase
+        that ends hands the same tick to the next one."""
         self.events = []
         if reading_mm is not None:
             self._readings.append(reading_mm)
-        spec = self.spec
         if self.phase == "move":
-            if x_mm is None or v_mm_s is None:
-                return TrialCommand(voltage_v=0.0)
-            there = abs(x_mm - self._start_mm) <= MOVE_TOLERANCE_MM and abs(v_mm_s) <= MOVE_SPEED_MM_S
-            if not there:
-                self._since = None
-                return TrialCommand(piston_ref_mm=self._start_mm)
-            if self._since is None:
-                self._since = t_s
-            if t_s - self._since < MOVE_SETTLE_S:
-                return TrialCommand(piston_ref_mm=self._start_mm)
-            self.phase, self._phase_t0 = "rest", t_s
+            command = self._move(t_s, x_mm, v_mm_s)
+            if command is not None:
+                return command
         if self.phase == "rest":
-            resting = t_s - self._phase_t0
-            if not self._marked and resting >= SETTLE_BEFORE_MARK_S:
-                self._marked = True
-                self.events.append((TRIAL_START, (
-                    f"{self._label}: voltage_v={_num(spec.voltage_v)} start_mm={_num(self._start_mm)} "
-                    f"travel_mm={spec.travel_mm:g} rest_s={spec.rest_s:g} tail_s={spec.tail_s:g}")))
-            if resting < SETTLE_BEFORE_MARK_S + spec.rest_s or x_mm is None:
-                return TrialCommand(voltage_v=0.0)
-            self.phase, self._phase_t0 = "step", t_s
-            self._step_x0, self._step_t0 = x_mm, t_s
+            command = self._rest(t_s, x_mm)
+            if command is not None:
+                return command
         if self.phase == "step":
-            up = spec.voltage_v > 0
-            if self._readings:
-                x_mm = sum(self._readings) / len(self._readings)
-            if x_mm is not None:
-                travelled = (x_mm - self._step_x0) * (1.0 if up else -1.0)
-                at_stop = x_mm >= self._hi - spec.end_margin_mm if up else x_mm <= self._lo + spec.end_margin_mm
-                why = None
-                if travelled >= spec.travel_mm:
-                    why, self._outcome = f"travelled {travelled:.2f} mm", "travelled"
-                elif at_stop:
-                    why, self._outcome = (f"{spec.end_margin_mm:g} mm from the end stop after "
-                                          f"{travelled:.2f} mm"), "end_margin"
-                else:
-                    self._recent.append((t_s, x_mm))
-                    while len(self._recent) > 1 and t_s - self._recent[1][0] >= self._stall_window_s:
-                        self._recent.popleft()   # keep the newest sample at least a window old
-                    t0, x0 = self._recent[0]
-                    progress = (x_mm - x0) * (1.0 if up else -1.0)
-                    if t_s - t0 >= self._stall_window_s and progress < self._stall_mm:
-                        why, self._outcome = (f"stalled: {progress:.2f} mm in the last {t_s - t0:.2f} s, "
-                                              f"after {travelled:.2f} mm"), "stalled"
-                if why is not None:
-                    self._why = f"{why} in {t_s - self._step_t0:.2f} s"
-                    self.phase, self._phase_t0 = "tail", t_s
-            if self.phase == "step":
-                return TrialCommand(voltage_v=spec.voltage_v)
+            command = self._step(t_s, x_mm)
+            if command is not None:
+                return command
         if self.phase == "tail":
-            if t_s - self._phase_t0 < spec.tail_s:
-                return TrialCommand(voltage_v=0.0)
-            self.phase = "done"
-            self.done = f"{self._label}: {self._why}"
-            self.events.append((TRIAL_END, f"{self.done}; outcome={self._outcome}"))
+            self._tail(t_s)
         return TrialCommand(voltage_v=0.0)
+
+    def _move(self, t_s: float, x_mm: float | None, v_mm_s: float | None) -> TrialCommand | None:
+        """The inner loop takes the piston to the start; None once it has settled there."""
+        if x_mm is None or v_mm_s is None:
+            return TrialCommand(voltage_v=0.0)
+        there = abs(x_mm - self._start_mm) <= MOVE_TOLERANCE_MM and abs(v_mm_s) <= MOVE_SPEED_MM_S
+        if not there:
+            self._since = None
+            return TrialCommand(piston_ref_mm=self._start_mm)
+        if self._since is None:
+            self._since = t_s
+        if t_s - self._since < MOVE_SETTLE_S:
+            return TrialCommand(piston_ref_mm=self._start_mm)
+        self.phase, self._phase_t0 = "rest", t_s
+        return None
+
+    def _rest(self, t_s: float, x_mm: float | None) -> TrialCommand | None:
+        """0 V: the trial's start is marked once the piston has stopped; None after rest_s."""
+        spec = self.spec
+        resting = t_s - self._phase_t0
+        if not self._marked and resting >= SETTLE_BEFORE_MARK_S:
+            self._marked = True
+            self.events.append((TRIAL_START, (
+                f"{self._label}: voltage_v={_num(spec.voltage_v)} start_mm={_num(self._start_mm)} "
+                f"travel_mm={spec.travel_mm:g} rest_s={spec.rest_s:g} tail_s={spec.tail_s:g}")))
+        if resting < SETTLE_BEFORE_MARK_S + spec.rest_s or x_mm is None:
+            return TrialCommand(voltage_v=0.0)
+        self.phase, self._phase_t0 = "step", t_s
+        self._step_x0, self._step_t0 = x_mm, t_s
+        return None
+
+    def _step(self, t_s: float, x_mm: float | None) -> TrialCommand | None:
+        """The open-loop voltage, on the averaged readings; None once the step has ended."""
+        if self._readings:
+            x_mm = sum(self._readings) / len(self._readings)
+        if x_mm is not None:
+            why = self._step_end(t_s, x_mm)
+            if why is not None:
+                self._why = f"{why} in {t_s - self._step_t0:.2f} s"
+                self.phase, self._phase_t0 = "tail", t_s
+                return None
+        return TrialCommand(voltage_v=self.spec.voltage_v)
+
+    def _step_end(self, t_s: float, x_mm: float) -> str | None:
+        """Why the step ends at this position (its outcome set), or None while it goes on."""
+        spec = self.spec
+        up = spec.voltage_v > 0
+        travelled = (x_mm - self._step_x0) * (1.0 if up else -1.0)
+        at_stop = x_mm >= self._hi - spec.end_margin_mm if up else x_mm <= self._lo + spec.end_margin_mm
+        if travelled >= spec.travel_mm:
+            self._outcome = "travelled"
+            return f"travelled {travelled:.2f} mm"
+        if at_stop:
+            self._outcome = "end_margin"
+            return f"{spec.end_margin_mm:g} mm from the end stop after {travelled:.2f} mm"
+        self._recent.append((t_s, x_mm))
+        while len(self._recent) > 1 and t_s - self._recent[1][0] >= self._stall_window_s:
+            self._recent.popleft()   # keep the newest sample at least a window old
+        t0, x0 = self._recent[0]
+        progress = (x_mm - x0) * (1.0 if up else -1.0)
+        if t_s - t0 >= self._stall_window_s and progress < self._stall_mm:
+            self._outcome = "stalled"
+            return f"stalled: {progress:.2f} mm in the last {t_s - t0:.2f} s, after {travelled:.2f} mm"
+        return None
+
+    def _tail(self, t_s: float) -> None:
+        """0 V for tail_s, then the trial's end is marked."""
+        if t_s - self._phase_t0 < self.spec.tail_s:
+            return
+        self.phase = "done"
+        self.done = f"{self._label}: {self._why}"
+        self.events.append((TRIAL_END, f"{self.done}; outcome={self._outcome}"))
 
     @property
     def started(self) -> bool:
