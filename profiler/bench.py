@@ -277,39 +277,56 @@ def with_serial_keys(text: str, file: str, values: dict[str, float]) -> str:
     lines = text.splitlines()
     for key, value in values.items():
         text_value = f"{value:.2f}" if key.endswith("counts") else f"{value:.4f}"
-        doc = yamlfile.parse("\n".join(lines) + "\n", file) if any(s.strip() for s in lines) else None
-        data = doc.data if doc is not None and isinstance(doc.data, dict) else {}
-        serial = data.get("serial")
-        if serial is not None and not isinstance(serial, dict):
-            raise InputError(doc.problem(("serial",), "serial: must be a mapping"))  # type: ignore[union-attr]
-        if serial is not None and key in serial:
-            line, column = doc.keys[("serial", key)]  # type: ignore[union-attr]
-            old = lines[line - 1]
-            m = re.match(rf"^({key}\s*:\s*)([^#\s,}}]+)", old[column - 1:])
-            if m is None:
-                raise InputError(Problem(f"serial.{key}: set it by hand to {text_value}", file, line, column))
-            lines[line - 1] = old[:column - 1] + m.group(1) + text_value + old[column - 1 + m.end():]
-        elif serial is not None:
-            line, column = doc.keys[("serial",)]  # type: ignore[union-attr]
-            head = lines[line - 1]
-            body = head[column - 1:].split("#")[0]
-            if "{" in body and body.rstrip().endswith("}"):
-                close = head.rindex("}", 0, column - 1 + len(body.rstrip()))
-                inside = head[head.index("{", column - 1) + 1:close].strip()
-                lines[line - 1] = (head[:close].rstrip() + (", " if inside else "") + f"{key}: {text_value}"
-                                   + head[close:])
-            elif body.rstrip().endswith(":"):
-                child = next((s for s in lines[line:] if s.strip() and not s.lstrip().startswith("#")), "")
-                m = _KEY.match(child)
-                indent = m.group("indent") if m and len(m.group("indent")) > column - 1 else " " * (column + 1)
-                lines.insert(line, f"{indent}{key}: {text_value}")
-            else:
-                raise InputError(Problem(f"serial: add {key}: {text_value} by hand", file, line, column))
-        else:
+        doc, serial = _serial_block(lines, file)
+        if doc is None or serial is None:
             lines += ["serial:", f"  {key}: {text_value}"]
+        elif key in serial:
+            _replace_value(lines, doc.keys[("serial", key)], key, text_value, file)
+        else:
+            _add_key(lines, doc.keys[("serial",)], key, text_value, file)
     out = "\n".join(lines) + "\n"
     parse_config(yamlfile.parse(out, file))
     return out
+
+
+def _serial_block(lines: list[str], file: str) -> tuple[yamlfile.Document | None, dict | None]:
+    """The configuration parsed (None when it is empty), and its `serial:` mapping (None when
+    it has none)."""
+    doc = yamlfile.parse("\n".join(lines) + "\n", file) if any(s.strip() for s in lines) else None
+    data = doc.data if doc is not None and isinstance(doc.data, dict) else {}
+    serial = data.get("serial")
+    if serial is not None and not isinstance(serial, dict):
+        raise InputError(doc.problem(("serial",), "serial: must be a mapping"))  # type: ignore[union-attr]
+    return doc, serial
+
+
+def _replace_value(lines: list[str], place: tuple[int, int], key: str, text_value: str, file: str) -> None:
+    """serial.<key>'s value replaced where it is written."""
+    line, column = place
+    old = lines[line - 1]
+    m = re.match(rf"^({key}\s*:\s*)([^#\s,}}]+)", old[column - 1:])
+    if m is None:
+        raise InputError(Problem(f"serial.{key}: set it by hand to {text_value}", file, line, column))
+    lines[line - 1] = old[:column - 1] + m.group(1) + text_value + old[column - 1 + m.end():]
+
+
+def _add_key(lines: list[str], place: tuple[int, int], key: str, text_value: str, file: str) -> None:
+    """<key>: value added to the `serial:` written at `place`: inside its one-line flow
+    mapping, or as the first line of its block, at its keys' indent."""
+    line, column = place
+    head = lines[line - 1]
+    body = head[column - 1:].split("#")[0]
+    if "{" in body and body.rstrip().endswith("}"):
+        close = head.rindex("}", 0, column - 1 + len(body.rstrip()))
+        inside = head[head.index("{", column - 1) + 1:close].strip()
+        lines[line - 1] = head[:close].rstrip() + (", " if inside else "") + f"{key}: {text_value}" + head[close:]
+    elif body.rstrip().endswith(":"):
+        child = next((s for s in lines[line:] if s.strip() and not s.lstrip().startswith("#")), "")
+        m = _KEY.match(child)
+        indent = m.group("indent") if m and len(m.group("indent")) > column - 1 else " " * (column + 1)
+        lines.insert(line, f"{indent}{key}: {text_value}")
+    else:
+        raise InputError(Problem(f"serial: add {key}: {text_value} by hand", file, line, column))
 
 
 __all__ = ["BenchError", "BenchParams", "Jog", "Readings", "TransmitterCalibration", "calibrate_transmitter",
