@@ -307,38 +307,53 @@ def parse_mission(doc: yamlfile.Document, config: FloatConfig) -> Mission:
     if not isinstance(doc.data, dict):
         raise InputError(doc.problem((), "a mission must be a mapping with name and segments"))
     problems: list[Problem] = []
-    head: MissionHead | None = None
-    try:
-        head = yamlfile.validate(MissionHead, doc)
-    except InputError as e:  # report the segments' problems too, all in one go
-        for p in e.problems:
-            place = next((loc for loc, where in doc.keys.items()
-                          if where == (p.line, p.column) and len(loc) == 2 and loc[0] == "limits"), None)
-            problems.extend(_suggest([p], MissionLimits if place else MissionHead))
+    head = _head(doc, problems)
     flat: list[tuple[str, SegmentSpec, tuple]] = []
     if "segments" in doc.data:
         _segments(doc.data["segments"], ("segments",), doc, problems, flat)
     own = head.limits if head else _limits_alone(doc)
     limits = Limits(max_depth_m=own.max_depth_m or config.limits.max_depth_m,
                     max_duration_s=own.max_duration_s or config.limits.max_duration_s)
-    seen: set[tuple] = set()
-    for kind, spec, loc in flat:
-        if loc in seen:
-            continue  # a repeated block's segment: report its problems once
-        seen.add(loc)
-        for key in ("depth_m", "to_depth_m", "stop_depth_m"):
-            depth = getattr(spec, key, None)
-            if depth is not None and depth > limits.max_depth_m:
-                problems.append(doc.problem(loc + (key,), f"{kind}.{key}: {depth:g} m is beyond "
-                                                          f"max_depth_m {limits.max_depth_m:g} m"))
-        if isinstance(spec, (ActuatorStep, PistonStep)):
-            problems.extend(_experiment_problems(kind, spec, loc, doc, config))
+    problems += _segment_problems(flat, limits, doc, config)
     if problems:
         raise InputError(problems)
     segments = tuple(Segment(i, kind, spec, doc.place(loc)[0])  # type: ignore[arg-type]
                      for i, (kind, spec, loc) in enumerate(flat))
     assert head is not None
     return Mission(head.name, head.controller, limits, segments, doc.file, doc.text)
+
+
+def _head(doc: yamlfile.Document, problems: list[Problem]) -> MissionHead | None:
+    """The mission's keys other than its segments; None, with its problems added to
+    `problems`, when they are wrong (the segments are checked all the same)."""
+    try:
+        return yamlfile.validate(MissionHead, doc)
+    except InputError as e:  # report the segments' problems too, all in one go
+        for p in e.problems:
+            place = next((loc for loc, where in doc.keys.items()
+                          if where == (p.line, p.column) and len(loc) == 2 and loc[0] == "limits"), None)
+            problems.extend(_suggest([p], MissionLimits if place else MissionHead))
+        return None
+
+
+def _segment_problems(flat: list[tuple[str, SegmentSpec, tuple]], limits: Limits, doc: yamlfile.Document,
+                      config: FloatConfig) -> list[Problem]:
+    """The segments' depths beyond max_depth_m and experiments beyond the float's reach, each
+    written segment once (a repeated block's segment is the same line)."""
+    out: list[Problem] = []
+    seen: set[tuple] = set()
+    for kind, spec, loc in flat:
+        if loc in seen:
+            continue
+        seen.add(loc)
+        for key in ("depth_m", "to_depth_m", "stop_depth_m"):
+            depth = getattr(spec, key, None)
+            if depth is not None and depth > limits.max_depth_m:
+                out.append(doc.problem(loc + (key,), f"{kind}.{key}: {depth:g} m is beyond "
+                                                     f"max_depth_m {limits.max_depth_m:g} m"))
+        if isinstance(spec, (ActuatorStep, PistonStep)):
+            out.extend(_experiment_problems(kind, spec, loc, doc, config))
+    return out
 
 
 def load_mission(path: str | Path, config: FloatConfig) -> Mission:
