@@ -40,7 +40,7 @@ from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
 from profiler.mission import parse_mission
 from profiler.runner import fly
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim.plant import PlantConfig, PlantState, make_plant
 
 PLANTS = ("identified", "physical")

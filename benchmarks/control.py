@@ -26,13 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
-from hal.params import ActuatorParams, BodyParams
+from common.model_params import ActuatorParams, BodyParams
 from profiler.cli import compose
 from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
 from profiler.mission import parse_mission
 from profiler.trajectory import Limits, Model, fastest
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim import PlantConfig
 
 CONTROLLERS = ("pi", "pid", "tracking")

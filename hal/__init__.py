@@ -1,10 +1,7 @@
 """The boundary to hardware: the Sample and Truth records, the Hal protocol, the boundary's
 errors, the wire protocol (wire) and the serial driver (serial_hal). Imports nothing of ours
-but common; the shared errors and parameters it exports are common's (compatibility)."""
-from hal.errors import FrameError, HalError, InputError, LinkError, LinkLost, Problem, ProfilerError
-from hal.params import ActuatorParams, BodyParams, Params, SensorParams
+but common (the project's errors and file models are common's: import them from there)."""
+from hal.errors import FrameError, HalError, LinkError, LinkLost
 from hal.types import Hal, LinkStatus, Sample, Timed, Truth
 
-__all__ = ["ActuatorParams", "BodyParams", "FrameError", "Hal", "HalError", "InputError", "LinkError",
-           "LinkLost", "LinkStatus", "Params", "Problem", "ProfilerError", "Sample", "SensorParams",
-           "Timed", "Truth"]
+__all__ = ["FrameError", "Hal", "HalError", "LinkError", "LinkLost", "LinkStatus", "Sample", "Timed", "Truth"]

@@ -1,4 +1,4 @@
-"""The log written by a child process (profiler.background_log): the same bytes as a RunLog,
+"""The log written by a child process (profiler.log.background): the same bytes as a RunLog,
 errors carried back, metrics recorded beside it (a killed loop: tests/test_log.py, beside
 RunLog's)."""
 from __future__ import annotations
@@ -17,13 +17,13 @@ from mcap.records import Chunk
 
 import profiler.log as log_module
 from hal.types import Truth
-from profiler.background_log import BackgroundLog, LogError, open_log
+from profiler.log import BackgroundLog, LogError, open_log
 from profiler.brain import TICK_STATE_FIELDS, Brain, Tick
 from profiler.config import FloatConfig
 from profiler.executive import Event
 from profiler.log import FLOAT_STATE, RunLog, read_log
 from profiler.mission import parse_mission
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from profiler.runner import fly
 from sim import PlantConfig, SimHal
 
@@ -117,7 +117,7 @@ def test_writing_after_close_is_refused(tmp_path: Path):
 
 
 def test_an_unwritable_path_is_an_input_error_before_any_fork(tmp_path: Path):
-    from hal.errors import InputError
+    from common.errors import InputError
     with pytest.raises(InputError, match="cannot write the log"):
         BackgroundLog(tmp_path / "no" / "such" / "dir" / "x.mcap", simulated=True)
 

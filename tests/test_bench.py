@@ -66,7 +66,7 @@ def test_bench_calibrates_the_transmitter_into_the_configuration(tmp_path, capsy
 
 
 def test_with_serial_keys_keeps_the_file_and_refuses_flow_style(tmp_path):
-    from hal.errors import InputError
+    from common.errors import InputError
     from profiler.bench import with_serial_keys
 
     block = "# c\nserial:\n    baud_rate: 115200  # the UART\nlimits: {max_depth_m: 4}\n"

@@ -6,8 +6,8 @@ import os
 import numpy as np
 import pytest
 
-from hal.errors import InputError
-from hal.params import BodyParams, SensorParams
+from common.errors import InputError
+from common.model_params import BodyParams, SensorParams
 from profiler.calibration import (CalibrationFile, CalibrationPoint, apply_calibration, calibration_text,
                                   fit_line, load_calibration, neutral_from_hold, parse_calibration,
                                   write_atomically)
@@ -16,7 +16,7 @@ from profiler.config import CalibrateParams, FloatConfig
 from profiler.executive import Executive, State
 from profiler.log import read_log
 from profiler.mission import parse_mission
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim.plant import IdentifiedPlant, PlantConfig
 
 from conftest import check_log, write

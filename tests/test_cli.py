@@ -13,7 +13,7 @@ from profiler.config import FloatConfig
 from profiler.log import read_log
 from profiler.mission import parse_mission
 from profiler.runner import fly
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 
 from conftest import ROOT, check_log, write
 

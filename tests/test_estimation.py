@@ -3,12 +3,12 @@ the unrolled update equal to filterpy's."""
 import numpy as np
 import pytest
 
-from hal.params import ActuatorParams, BodyParams, SensorParams
+from common.model_params import ActuatorParams, BodyParams, SensorParams
 from profiler.brain import Brain
 from profiler.config import FloatConfig
 from profiler.estimation import LinearFilter, depth_design, piston_design
 from profiler.mission import parse_mission
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim import PlantConfig, SimHal
 
 

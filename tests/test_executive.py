@@ -4,7 +4,7 @@ import pytest
 from profiler.config import FloatConfig
 from profiler.executive import NEXT, TRANSITIONS, Executive, State
 from profiler.mission import parse_mission
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 
 DT = 0.02
 

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pydantic import BaseModel
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler.cli import main
 
 CORPUS = sorted((Path(__file__).parent / "fuzz").glob("*.yaml"))
@@ -32,7 +32,7 @@ def _mission(path):
 
 
 def _config(path):
-    from profiler import yamlfile
+    from common import yamlfile
     from profiler.config import load_config
     from profiler.mission import parse_mission
     from profiler.cli import build_brain
@@ -44,7 +44,7 @@ def _config(path):
 
 
 def _plant(path):
-    from profiler import yamlfile
+    from common import yamlfile
     from sim.plant import PlantConfig
     from sim.simhal import SimHal
     doc = yamlfile.load(path)
@@ -200,7 +200,7 @@ def test_sweep_specs_are_accepted_or_refused_with_a_place(tmp_path, doc):
 @_FUZZ
 @given(text=st.text(alphabet=st.sampled_from(list("[]{}:,-&*!?|>'\"#%@`ab1.e+ \n\t<")), max_size=300))
 def test_yaml_made_of_its_own_punctuation_never_crashes_the_parser(text):
-    from profiler import yamlfile
+    from common import yamlfile
     try:
         yamlfile.parse(text, "f.yaml")
     except InputError:

@@ -3,8 +3,8 @@ short quotes of values, and numbers the validators must bound. Every case is exi
 the place, never a traceback, a hang or gigabytes."""
 import pytest
 
-from hal.errors import InputError
-from profiler import yamlfile
+from common.errors import InputError
+from common import yamlfile
 from profiler.cli import main
 
 BOMB = """\

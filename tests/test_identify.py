@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler import identify as ident
 from profiler.cli import main
 from profiler.config import FloatConfig, load_config
@@ -19,7 +19,7 @@ from profiler.executive import TRANSITIONS, Executive, State
 from profiler.log import RunLog, read_log
 from profiler.mission import load_mission, parse_mission
 from profiler.report import embedded_config
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim.plant import PlantConfig
 
 from conftest import ROOT, check_log, write

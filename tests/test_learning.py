@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from hal.params import ActuatorParams, BodyParams, SensorParams
+from common.model_params import ActuatorParams, BodyParams, SensorParams
 from profiler.config import FloatConfig
 from profiler.learning import LearningParams, ModelLearner
 from test_tracking import fly_mission

@@ -6,7 +6,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hal.serial_hal import SerialHal, SerialParams
+from hal.serial_hal import SerialHal
+from hal.serial_params import SerialParams
 from hal.types import LinkStatus
 from hal.wire import Config, Info, Motor, Release, Status, Telemetry, encode
 from profiler.link import LinkLimits, LinkMonitor

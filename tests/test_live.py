@@ -85,7 +85,7 @@ def test_the_layout_covers_every_topic():
 
 
 def test_a_port_in_use_is_bad_input():
-    from hal.errors import InputError
+    from common.errors import InputError
 
     with live.LiveView(port=0) as view:
         with pytest.raises(InputError, match=f"--foxglove {view.port}: cannot serve"):

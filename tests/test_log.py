@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import NonSeekingReader, make_reader
 
 import profiler.log as log_module
-from hal.errors import InputError
+from common.errors import InputError
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
 
 REPO = Path(__file__).resolve().parents[1]
@@ -341,9 +341,9 @@ os.kill(os.getpid(), signal.SIGKILL)
 @pytest.mark.parametrize("writer, ticks, lost_s", [
     # to 4.32 s at 50 Hz: the last flush was before 4.0 s; at most a flush period is lost
     ("profiler.log:RunLog", 4 * 50 + 17, 0.5 + TICK_S),
-    # to 7.64 s: the loop hands over once a second (profiler.background_log); the writer
+    # to 7.64 s: the loop hands over once a second (profiler.log.background); the writer
     # inherits the script's stdout, so run() returns once it too has finished
-    pytest.param("profiler.background_log:BackgroundLog", 7 * 50 + 33, 1.0,
+    pytest.param("profiler.log:BackgroundLog", 7 * 50 + 33, 1.0,
                  marks=pytest.mark.skipif("fork" not in __import__("multiprocessing").get_all_start_methods(),
                                           reason="needs fork")),
 ])

@@ -24,7 +24,7 @@ from profiler.replay import LogHal
 from profiler.report import embedded_config, embedded_mission
 from profiler.runner import fly
 from profiler.status import status_line
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
 

@@ -3,11 +3,11 @@ import textwrap
 
 import pytest
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler.cli import main
 from profiler.config import FloatConfig
 from profiler.mission import Dive, Hold, load_mission, parse_mission
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 
 GOOD = """\
 name: example-cycle

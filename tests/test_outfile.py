@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler.cli import main
 from profiler.outfile import write_atomically
 

@@ -8,7 +8,7 @@ from profiler.config import FloatConfig
 from profiler.control import PidState, pid_step
 from profiler.metrics import MissionMetrics, step_metrics
 from profiler.mission import parse_mission
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim import PlantConfig, SimHal
 
 QUIET = {"depth_noise_m": 0.0, "depth_resolution_m": 0.0, "piston_noise_mm": 0.0}

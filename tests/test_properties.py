@@ -6,11 +6,11 @@ import string
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hal.errors import InputError
+from common.errors import InputError
 from hal.wire import Decoder, Motor, cobs_decode, cobs_encode, encode
 from profiler.config import FloatConfig, parse_config
 from profiler.mission import parse_mission
-from profiler.yamlfile import parse, validate
+from common.yamlfile import parse, validate
 from sim.plant import PlantConfig
 
 FAST = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])

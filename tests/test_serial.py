@@ -17,8 +17,9 @@ import pytest
 
 from hal.errors import LinkError
 from hal.paced import PacedHal
-from hal.serial_hal import (SerialHal, SerialParams, counts_from_piston_mm, depth_from_pressure,
-                            duty_from_voltage, piston_mm_from_counts, voltage_from_duty)
+from hal.serial_hal import SerialHal
+from hal.serial_params import (SerialParams, counts_from_piston_mm, depth_from_pressure, duty_from_voltage,
+                               piston_mm_from_counts, voltage_from_duty)
 from hal.types import LinkStatus, Sample
 from hal.wire import Decoder, Motor, Status, Telemetry, encode
 from profiler.cli import main
@@ -454,7 +455,7 @@ def test_run_shows_a_live_status_line_on_a_terminal(tmp_path, monkeypatch, capsy
 
 
 def test_the_stand_in_boards_name_the_place_of_a_bad_plant_file(tmp_path):
-    from hal.errors import InputError
+    from common.errors import InputError
     from sim.virtual_arduino import load_plant
     bad = tmp_path / "bad.yaml"
     bad.write_text("actuator: {gain_mm_per_s_per_v: 0.4\n")

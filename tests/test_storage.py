@@ -115,7 +115,7 @@ def test_an_in_process_log_that_fills_up_aborts_and_surfaces(tmp_path):
     from profiler.log import RunLog
     from profiler.mission import parse_mission
     from profiler.runner import fly
-    from profiler import yamlfile
+    from common import yamlfile
     from profiler.cli import build_brain
     from sim.plant import PlantConfig
     from sim.simhal import SimHal
@@ -134,7 +134,7 @@ def test_an_in_process_log_that_fills_up_aborts_and_surfaces(tmp_path):
 @pytest.mark.parametrize("background", [False, True])
 def test_an_abandoned_log_takes_every_call_and_raises_nothing(tmp_path, background):
     """Others holding the log (the calibrator writes events) go on once it is abandoned."""
-    from profiler.background_log import open_log
+    from profiler.log import open_log
     log = open_log(tmp_path / "x.mcap", simulated=True, background=background)
     log.event(0.0, "transition", "idle", "dive", "start", 0)
     log.abandon()

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pytest
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler import sweep
 from profiler.cli import main
 from profiler.cli.sweep_worker import run_one
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim.plant import PlantConfig
 
 from conftest import ROOT, write

@@ -9,7 +9,7 @@ from profiler.mission import parse_mission
 from profiler.runner import fly
 from profiler.sweep import NoLog
 from profiler.tracking import TrackingController
-from profiler.yamlfile import parse
+from common.yamlfile import parse
 from sim import PlantConfig, SimHal
 
 

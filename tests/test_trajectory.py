@@ -3,7 +3,7 @@ the physical limit of docs/design.md#measuring-a-step."""
 import numpy as np
 import pytest
 
-from hal.params import ActuatorParams, BodyParams
+from common.model_params import ActuatorParams, BodyParams
 from profiler.trajectory import Limits, Model, fastest
 
 MODEL = Model(ActuatorParams(), BodyParams())

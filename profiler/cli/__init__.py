@@ -47,7 +47,7 @@ for _threads in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_threads, "1")
 
 # (E402: these come after the signal handlers and the thread limits on purpose)
-from hal.errors import InputError, ProfilerError  # noqa: E402
+from common.errors import InputError, ProfilerError  # noqa: E402
 from profiler.cli.common import (  # noqa: E402
     EXIT_ABORTED,
     EXIT_INPUT,

@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.cli import compose
 from profiler.cli.common import DEFAULT_PORT, EXIT_OK, PORT_HELP, opened, print_lines
 

@@ -12,8 +12,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hal.errors import InputError, Problem
-from profiler import yamlfile
+from common.errors import InputError, Problem
+from common import yamlfile
 from profiler.cli import compose
 from profiler.cli.checks import hardware, plan
 from profiler.cli.common import (

@@ -7,7 +7,7 @@ import math
 import sys
 from typing import TYPE_CHECKING, TextIO
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler import preflight
 from profiler.cli.common import print_lines
 from profiler.config import FloatConfig

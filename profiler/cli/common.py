@@ -11,7 +11,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator, TextIO
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.config import FloatConfig
 from profiler.mission import Mission
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from hal.errors import InputError
-from profiler import yamlfile
+from common.errors import InputError
+from common import yamlfile
 from profiler.cli.common import DEFAULT_PORT, check_seed, default_log_path, package_version
 from profiler.config import FloatConfig, load_config
 from profiler.mission import Mission, load_mission

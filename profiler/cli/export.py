@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.cli.common import EXIT_OK, read_run_log
 
 

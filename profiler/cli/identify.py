@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.cli.common import EXIT_INPUT, EXIT_OK, embedded, matplotlib_missing, read_run_log
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler.cli.common import EXIT_INPUT, EXIT_OK, embedded, matplotlib_missing, read_run_log
 
 

@@ -5,7 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from hal.errors import InputError, Problem
+from common.errors import InputError, Problem
 from profiler.cli import compose
 from profiler.cli.common import (
     EXIT_NO_RESULT,

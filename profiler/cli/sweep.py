@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hal.errors import InputError
+from common.errors import InputError
 from profiler.cli import compose
 from profiler.cli.common import (
     EXIT_ABORTED,

@@ -33,7 +33,7 @@ def run_one(job: RunJob) -> RunResult:
 
 def _mission_and_brain(job: RunJob):
     """The mission, and the brain `profiler simulate` would build from the sweep's files."""
-    from profiler import yamlfile
+    from common import yamlfile
     from profiler.config import parse_config
     from profiler.mission import parse_mission
 
