@@ -221,6 +221,26 @@ class TrackingController:
         step = max(1, round(max(tr.plan_step_s, guess_s / tr.plan_steps) / self._dt)) * self._dt
         return fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
 
+    def _note_arrival(self, t_s: float, after_s: float, at_target: bool) -> None:
+        """The arrival is over once the float has been at the target, still, for BLEND_S."""
+        if not at_target:
+            self._arrived_since_s = math.inf
+        elif self._arrived_since_s == math.inf:
+            self._arrived_since_s = t_s
+        elif t_s - self._arrived_since_s >= self.BLEND_S:
+            self._arrival_s = after_s
+
+    def _smooth(self, x_cmd: float, after_s: float) -> float:
+        """After the move what is left in the command is mostly the estimates' noise: it is
+        low-passed, less while arriving (a stiffer loop tolerates less lag) than holding."""
+        smoothing = self._smoothing if after_s >= self._arrival_s + self.BLEND_S else \
+            self._arrival_smoothing if after_s >= self.BLEND_S else None
+        if smoothing is not None and self._smoothed is not None:
+            self._smoothed += (x_cmd - self._smoothed) * smoothing
+        else:
+            self._smoothed = x_cmd
+        return self._smoothed
+
     def _gains(self, after_s: float) -> tuple[float, float]:
         """(k_z, k_w) this long after the plan's end: the moving loop's, the arrival's
         (stiff: what the move left is taken up fast), then the hold's (soft: cheap in
@@ -270,13 +290,7 @@ class TrackingController:
             u_p = 0.0
         after = t_s - self._plan_end_s
         if self._arrival_s > after > self.BLEND_S:
-            # The arrival is over once the float has been at the target, still, for a while.
-            if abs(z - z_p) >= self.ARRIVED_M or abs(w) >= self.ARRIVED_M_S:
-                self._arrived_since_s = math.inf
-            elif self._arrived_since_s == math.inf:
-                self._arrived_since_s = t_s
-            elif t_s - self._arrived_since_s >= self.BLEND_S:
-                self._arrival_s = after
+            self._note_arrival(t_s, after, abs(z - z_p) < self.ARRIVED_M and abs(w) < self.ARRIVED_M_S)
         k_z, k_w = self._gains(after)
         plan_n, drift = self._plan_neutral
         # the neutral here with the drift known now; the plan's offset with the plan's own
@@ -292,15 +306,7 @@ class TrackingController:
         lo, hi = self._travel_mm
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
         x_cmd = lo if raw < lo else hi if raw > hi else raw  # clamp, inline: every tick
-        # After the move, what is left in the command is mostly the estimates' noise: it is
-        # low-passed, less while arriving (a stiffer loop tolerates less lag) than holding.
-        smoothing = self._smoothing if after >= self._arrival_s + self.BLEND_S else \
-            self._arrival_smoothing if after >= self.BLEND_S else None
-        if smoothing is not None and self._smoothed is not None:
-            self._smoothed += (x_cmd - self._smoothed) * smoothing
-        else:
-            self._smoothed = x_cmd
-        x_cmd = self._smoothed
+        x_cmd = self._smooth(x_cmd, after)
         error = x_cmd - x
         u_max = self._max_voltage_v
         u_raw = u_p + self._inner_kp_v_per_mm * error - load_v

@@ -24,7 +24,6 @@ KNOWN_OVER: dict[str, int] = {
     "profiler.supervisor.Supervisor.check": 35,        # the safety supervisor's checks of one tick
     "profiler.runner.fly": 30,                         # the flight's loop
     "profiler.supervisor.PistonStall.update": 25,      # the piston stall detector
-    "profiler.tracking.TrackingController.step": 23,   # the project's controller, one tick
 }
 
 
