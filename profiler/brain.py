@@ -404,6 +404,7 @@ class Brain:
                 tracking.set_model(self.actuator, flown)
             return
         self.actuator, self.body = actuator, body
+        self.supervisor.set_actuator(actuator)
         self.model_updates += 1
         self.model_update_times_s.append(self._last_t)
         cfg, est = self.config, self.config.estimation

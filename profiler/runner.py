@@ -79,7 +79,7 @@ class _Recorded:
 
 def _recording(log: StateLog, recorder: MetricsRecorder) -> Any:
     """`log` with the metrics recorded from its calls: by the log's own writer process
-    (profiler.background_log, off the tick loop) if it offers, else here."""
+    (profiler.log.background, off the tick loop) if it offers, else here."""
     start = getattr(log, "start_recording", None)
     if start is not None:
         start(recorder)

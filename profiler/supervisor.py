@@ -21,6 +21,7 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
+from hal.params import ActuatorParams
 from profiler.config import FloatConfig
 
 
@@ -154,6 +155,12 @@ class PistonStall:
         self._path_mm = 0.0
         self.stalled = False
 
+    def set_actuator(self, actuator: ActuatorParams) -> None:
+        """Judge with the actuator learnt in flight (profiler.learning): a piston half as fast
+        as configured is not a stalled one."""
+        self._lag = math.exp(-self._dt / actuator.time_constant_s)
+        self._speed_per_v = (1.0 - self._lag) * actuator.gain_mm_per_s_per_v
+
     def update(self, piston_mm: float | None, piston_est_mm: float | None, voltage_v: float,
                rejected: int) -> tuple[float, float] | None:
         """(moved mm, expected mm) over the window on the tick a stall is found, else None."""
@@ -274,6 +281,10 @@ class Ascent:
 
 class Supervisor:
     """Fault detection over the tick's signals. `check` once per tick; read the flags."""
+
+    def set_actuator(self, actuator: ActuatorParams) -> None:
+        """The actuator the brain has learnt and flies with, for the detectors that model it."""
+        self._stall.set_actuator(actuator)
 
     def __init__(self, config: FloatConfig):
         s = config.safety

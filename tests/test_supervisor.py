@@ -62,6 +62,20 @@ def test_a_stalled_piston_is_found_within_its_window():
     assert found and found[0] <= round(1.2 / DT)
 
 
+def test_a_slow_piston_is_judged_on_the_actuator_learnt_in_flight():
+    # a piston moving at 15 % of the configured speed: a stall for the configured actuator, not
+    # for the one learnt in flight at half the configured gain (the piston at 30 % of it)
+    config = FloatConfig()
+    n = 250
+    speed = 0.15 * config.actuator.gain_mm_per_s_per_v * 14.0
+    path = 10.0 - speed * DT * np.arange(n)
+    assert _stall(config, path, path, np.full(n, -14.0))
+    det = PistonStall(config)
+    det.set_actuator(config.actuator.model_copy(
+        update={"gain_mm_per_s_per_v": 0.5 * config.actuator.gain_mm_per_s_per_v}))
+    assert not any(det.update(r, r, -14.0, 0) for r in path)
+
+
 def _ascent(config: FloatConfig, depths, full=True):
     a = Ascent(config)
     faults = []
