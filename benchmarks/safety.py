@@ -13,7 +13,7 @@ creep up more slowly than the rescue rules can tell from hovering. (A piston stu
 above neutral is not a float that can rise: it climbs 10 m in three hours.)
 
 Per run: faults, exit status (as `profiler simulate`: 0 completed, 3 aborted, 1 an internal
-error), abort reason, drop-weight time, first-sign time, final true depth, invariant held.
+error, 5 aborted and the surfacing not confirmed), abort reason, drop-weight time, first-sign time, final true depth, invariant held.
 
     python benchmarks/safety.py --workers 2     # writes benchmarks/results/safety.json, .md
     python benchmarks/safety.py --quick         # single faults, one phase, two floats
@@ -86,6 +86,7 @@ def phase_starts_s() -> dict[str, float]:
     """Each phase's fault time on a fault-free flight of MISSION (nominal deep float)."""
     from profiler.config import FloatConfig
     from profiler.mission import parse_mission
+    from profiler.cli.common import flight_status
     from profiler.runner import fly
     from profiler.yamlfile import parse
     from profiler.cli import build_brain
@@ -178,7 +179,7 @@ def fly_case(case: dict) -> dict:
     drops = [e["t_s"] for e in trace.events if e["kind"] == "drop_weight"]
     drop_t = drops[0] if drops else None
     surfaced = truth.depth_m <= SURFACE_M
-    return {"exit_status": 0 if status == "completed" else 3, "status": status, "reason": reason,
+    return {"exit_status": flight_status(outcome, brain), "status": status, "reason": reason,
             "abort_reason": abort, "duration_s": round(outcome.duration_s, 2),
             "fault_events": [e for e in trace.events if e["kind"] == "fault"],
             "drop_weight_t_s": drop_t, "first_sign_t_s": trace.first_sign_t_s,
