@@ -12,8 +12,9 @@ at the body's steady speed per mm, eq. 10), i.e. at full buoyancy it would sink,
 creep up more slowly than the rescue rules can tell from hovering. (A piston stuck 0.05 mm
 above neutral is not a float that can rise: it climbs 10 m in three hours.)
 
-Per run: faults, exit status (as `profiler simulate`: 0 completed, 3 aborted, 1 an internal
-error, 5 aborted and the surfacing not confirmed), abort reason, drop-weight time, first-sign time, final true depth, invariant held.
+Per run: faults, exit status (as `profiler simulate`: 0 completed, 3 aborted, 5 aborted and the
+surfacing not confirmed, 1 an internal error), abort reason, drop-weight time, first-sign time,
+final true depth, invariant held.
 
     python benchmarks/safety.py --workers 2     # writes benchmarks/results/safety.json, .md
     python benchmarks/safety.py --quick         # single faults, one phase, two floats
@@ -86,7 +87,6 @@ def phase_starts_s() -> dict[str, float]:
     """Each phase's fault time on a fault-free flight of MISSION (nominal deep float)."""
     from profiler.config import FloatConfig
     from profiler.mission import parse_mission
-    from profiler.cli.common import flight_status
     from profiler.runner import fly
     from profiler.yamlfile import parse
     from profiler.cli import build_brain
@@ -156,6 +156,7 @@ def fly_case(case: dict) -> dict:
     from profiler.cli import build_brain
     from profiler.config import FloatConfig
     from profiler.mission import parse_mission
+    from profiler.cli.common import flight_status
     from profiler.runner import fly
     from profiler.yamlfile import parse
     from sim.plant import PlantConfig
