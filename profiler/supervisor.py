@@ -21,7 +21,7 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from hal.params import ActuatorParams
+from common.model_params import ActuatorParams
 from profiler.config import FloatConfig
 
 
