@@ -127,6 +127,9 @@ class Brain:
         self.model_update_times_s: list[float | None] = []
         self._learnt = None
         self._plan_learnt = None
+        # is the body flown confirmed by the float's own moves (see _body_confirmed), and from what
+        self._body_known = self.learner is None
+        self._known_from = self._known_body = None
         self._experiment = False
         self._stop_margin_mm = est.neutral_stop_margin_mm
         self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
@@ -195,7 +198,7 @@ class Brain:
         control)? Not while the brain asks for full buoyancy, not faster than
         `estimation.neutral_max_speed_m_s` (drag grows with the square of the speed, eq. 10
         is linear), nor with the piston within `estimation.neutral_stop_margin_mm` of a stop."""
-        if self._full_buoyancy or (abs(w_m_s) > self._neutral_max_speed_m_s and not self._body_confirmed()):
+        if self._full_buoyancy or (abs(w_m_s) > self._neutral_max_speed_m_s and not self._body_known):
             return False
         if x_body is None:
             return True
@@ -204,6 +207,23 @@ class Brain:
             return True
         lo, hi = self._travel_mm
         return lo + margin < x_body < hi - margin
+
+    def _learn(self, depth: float | None, piston: float | None, x_est: float | None) -> None:
+        """Feed the learner this tick's readings; fly (and plan) with what it has learnt."""
+        learner = self.learner
+        assert learner is not None
+        learner.update(depth, piston, x_est, self._last_u, not self._full_buoyancy and not self._experiment)
+        if self._tracking is not None and learner.model is not self._learnt:
+            self._learnt = learner.model
+            self._consider(learner.model)
+        if self._tracking is not None and learner.plan_model is not self._plan_learnt:
+            self._plan_learnt = learner.plan_model
+            if learner.plan_model is not learner.model:
+                self._consider_plan(learner.plan_model)
+        # what the next ticks' neutral learning needs, computed once per change, not per tick
+        if learner.plan_model is not self._known_from or self.body is not self._known_body:
+            self._known_from, self._known_body = learner.plan_model, self.body
+            self._body_known = self._body_confirmed()
 
     def _body_confirmed(self) -> bool:
         """Is the body the filter flies with (eq. 10's acceleration per mm, K_b / tau_b) what
@@ -239,17 +259,8 @@ class Brain:
                         f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm"
                 piston = None
         z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
-        learner = self.learner
-        if learner is not None:
-            learner.update(depth, piston, x_est, self._last_u,
-                           not self._full_buoyancy and not self._experiment)
-            if self._tracking is not None and learner.model is not self._learnt:
-                self._learnt = learner.model
-                self._consider(learner.model)
-            if self._tracking is not None and learner.plan_model is not self._plan_learnt:
-                self._plan_learnt = learner.plan_model
-                if learner.plan_model is not learner.model:
-                    self._consider_plan(learner.plan_model)
+        if self.learner is not None:
+            self._learn(depth, piston, x_est)
 
         if self._drift_fit is not None and z_est is not None and b_est is not None and x_est is not None:
             self._learn_drift(z_est, w_est, b_est, x_est)

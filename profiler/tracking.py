@@ -59,9 +59,7 @@ class TrackingController:
         # The model it plans and feeds back with: the configuration's, until set_model.
         self.actuator, self.body = config.actuator, config.body
         self.drift_mm_per_m = config.neutral_drift_mm_per_m
-        self._track = loop_gains(self.body, tr.damping, tr.track_bandwidth_rad_s)
-        self._hold = loop_gains(self.body, tr.hold_damping, tr.hold_bandwidth_rad_s)
-        self._arrive = loop_gains(self.body, tr.damping, tr.arrival_bandwidth_rad_s)
+        self._set_gains(self.body)
         self._arrival_s = tr.arrival_s
         self._arrived_since_s = math.inf
         self._dt = config.sensors.dt_s
@@ -95,15 +93,19 @@ class TrackingController:
         self.drift_mm_per_m = drift_mm_per_m
         self._cache.clear()
 
+    def _set_gains(self, body: BodyParams) -> None:
+        """The three loops' (k_z, k_w) on this body: moving, arriving, holding."""
+        tr = self.config.tracking
+        self._track = loop_gains(body, tr.damping, tr.track_bandwidth_rad_s)
+        self._arrive = loop_gains(body, tr.damping, tr.arrival_bandwidth_rad_s)
+        self._hold = loop_gains(body, tr.hold_damping, tr.hold_bandwidth_rad_s)
+
     def set_model(self, actuator: ActuatorParams, body: BodyParams) -> None:
         """Plan and feed back with this model from now on (what the brain has learnt of its
         float, profiler.learning). The move under way keeps its plan; the next plan, replan
         and the gains use the new model, and plans made for the old one are forgotten."""
-        tr = self.config.tracking
         self.actuator, self.body = actuator, body
-        self._track = loop_gains(body, tr.damping, tr.track_bandwidth_rad_s)
-        self._hold = loop_gains(body, tr.hold_damping, tr.hold_bandwidth_rad_s)
-        self._arrive = loop_gains(body, tr.damping, tr.arrival_bandwidth_rad_s)
+        self._set_gains(body)
         self._cache.clear()
         # A move under way is planned again from where the float is, on the new model.
         # (Not a profile: its speed limit, not the model, sets its pace.)

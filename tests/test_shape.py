@@ -20,7 +20,7 @@ MAX_README_CHARS = 20_000
 # when one grows, and when one is at MAX_COMPLEXITY or under (remove it from the list then);
 # nothing else may be over.
 KNOWN_OVER: dict[str, int] = {
-    "profiler.brain.Brain.tick": 58,                   # the tick: estimate, supervise, decide, control
+    "profiler.brain.Brain.tick": 52,                   # the tick: estimate, supervise, decide, control
     "profiler.supervisor.Supervisor.check": 35,        # the safety supervisor's checks of one tick
     "profiler.runner.fly": 30,                         # the flight's loop
     "profiler.supervisor.PistonStall.update": 25,      # the piston stall detector
