@@ -217,7 +217,8 @@ BOUND_DT_S = 0.1  # the minimum-time LP's step: the bound is within 0.1 s (0.05 
 
 def _bound(plant_json: str, start_m: float, target_m: float) -> float:
     from hal.params import ActuatorParams, BodyParams
-    from profiler.trajectory import Limits, Model, fastest
+    from profiler.model import LinearModel
+    from profiler.trajectory import PlanLimits, fastest
     from sim.plant import PlantConfig
 
     plant = PlantConfig.model_validate_json(plant_json)
@@ -226,9 +227,9 @@ def _bound(plant_json: str, start_m: float, target_m: float) -> float:
     else:  # the physical plant: the nominal identified model's minimum (issue 13)
         act, body = ActuatorParams(max_voltage_v=plant.actuator.max_voltage_v,
                                    travel_mm=plant.actuator.travel_mm), BodyParams()
-    model = Model(act, body, plant.neutral_offset_mm, plant.neutral_drift_mm_per_m)
+    model = LinearModel(act, body, plant.neutral_offset_mm, plant.neutral_drift_mm_per_m)
     p = fastest(model, (0.0, model.neutral_at(start_m), 0.0, start_m), target_m,
-                Limits(act.max_voltage_v, act.travel_mm, no_overshoot=False), dt_s=BOUND_DT_S)
+                PlanLimits(act.max_voltage_v, act.travel_mm, no_overshoot=False), dt_s=BOUND_DT_S)
     return p.duration_s if p else math.nan
 
 

@@ -31,7 +31,8 @@ from profiler.cli import compose
 from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
 from profiler.mission import parse_mission
-from profiler.trajectory import Limits, Model, fastest
+from profiler.model import LinearModel
+from profiler.trajectory import PlanLimits, fastest
 from common.yamlfile import parse
 from sim import PlantConfig
 
@@ -67,10 +68,10 @@ def bound_s(plant: PlantConfig, start_m: float, target_m: float) -> float:
         act, body = ActuatorParams(max_voltage_v=plant.actuator.max_voltage_v,
                                    travel_mm=plant.actuator.travel_mm), BodyParams()
     x_n = plant.neutral_offset_mm
-    model = Model(act, body, x_n, plant.neutral_drift_mm_per_m)
+    model = LinearModel(act, body, x_n, plant.neutral_drift_mm_per_m)
     dt = 0.05 if abs(target_m - start_m) <= 2 else 0.1
     plan = fastest(model, (0.0, model.neutral_at(start_m), 0.0, start_m), target_m,
-                   Limits(act.max_voltage_v, act.travel_mm, no_overshoot=False), dt_s=dt)
+                   PlanLimits(act.max_voltage_v, act.travel_mm, no_overshoot=False), dt_s=dt)
     return plan.duration_s if plan else math.nan
 
 

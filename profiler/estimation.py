@@ -20,9 +20,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_are
+from scipy.linalg import solve_discrete_are
 
-from hal.params import ActuatorParams, BodyParams, SensorParams
+from common.model_params import ActuatorParams, BodyParams, SensorParams
+from profiler.model import V, W, X, Z, actuator_rates, body_rates, discretise
 
 if TYPE_CHECKING:
     from filterpy.kalman import KalmanFilter
@@ -56,22 +57,6 @@ class FilterDesign:
         return kf
 
 
-def _discretise(a: np.ndarray, b: np.ndarray, c: np.ndarray, g: np.ndarray, q_c: np.ndarray,
-                dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Exact zero-order-hold discretisation of x' = a x + b u + c with white process noise
-    g w, E[w w'] = q_c (Van Loan's method for Q)."""
-    n, m = a.shape[0], b.shape[1]
-    big = np.zeros((n + m + 1, n + m + 1))
-    big[:n, :n], big[:n, n:n + m], big[:n, n + m] = a, b, c
-    e = expm(big * dt_s)
-    f, bd, cd = e[:n, :n], e[:n, n:n + m], e[:n, n + m]
-    vl = np.zeros((2 * n, 2 * n))
-    vl[:n, :n], vl[:n, n:], vl[n:, n:] = -a, g @ q_c @ g.T, a.T
-    ev = expm(vl * dt_s)
-    qd = ev[n:, n:].T @ ev[:n, n:]
-    return f, bd, cd, 0.5 * (qd + qd.T)
-
-
 def _design(f: np.ndarray, bd: np.ndarray, cd: np.ndarray, h: np.ndarray, qd: np.ndarray,
             r: float) -> FilterDesign:
     p_prior = solve_discrete_are(f.T, h.T, qd, np.array([[r]]))
@@ -81,6 +66,12 @@ def _design(f: np.ndarray, bd: np.ndarray, cd: np.ndarray, h: np.ndarray, qd: np
     return FilterDesign(f, bd, cd, h, qd, r, k, p_post, math.sqrt(s))
 
 
+#: The filters' states in the model's indices (profiler.model): the piston's (x, v), the
+#: depth's (z, w), each followed by its own extra states.
+PISTON_STATES = (X, V)
+DEPTH_STATES = (Z, W)
+
+
 def piston_design(actuator: ActuatorParams, sensors: SensorParams, accel_psd_mm2_s3: float,
                   load_psd_v2_s: float = 0.0) -> FilterDesign:
     """States (x, v): x' = v, tau_x v' + v = K_x u (eq. 9); white acceleration of PSD
@@ -88,20 +79,21 @@ def piston_design(actuator: ActuatorParams, sensors: SensorParams, accel_psd_mm2
 
     With load_psd > 0 a third state d (V): tau_x v' + v = K_x (u + d), the voltage the load
     on the piston takes (the water pressure, eq. 7), a random walk of PSD load_psd (V²/s)."""
-    tau, k = actuator.time_constant_s, actuator.gain_mm_per_s_per_v
+    rates, drive = actuator_rates(actuator)
+    idx = list(PISTON_STATES)
+    a2, b2 = rates[np.ix_(idx, idx)], drive[idx]
     r = max(sensors.piston_noise_mm, 1e-3) ** 2
     if load_psd_v2_s > 0:
-        a = np.array([[0.0, 1.0, 0.0], [0.0, -1.0 / tau, k / tau], [0.0, 0.0, 0.0]])
-        b = np.array([[0.0], [k / tau], [0.0]])
+        a = np.zeros((3, 3))
+        a[:2, :2], a[:2, 2] = a2, b2  # the load enters as a voltage
+        b = np.append(b2, 0.0)[:, None]
         g = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
         q = np.diag([accel_psd_mm2_s3, load_psd_v2_s])
-        f, bd, cd, qd = _discretise(a, b, np.zeros(3), g, q, sensors.dt_s)
-        return _design(f, bd, cd, np.array([[1.0, 0.0, 0.0]]), qd, r)
-    a = np.array([[0.0, 1.0], [0.0, -1.0 / tau]])
-    b = np.array([[0.0], [k / tau]])
+        d = discretise(a, b, np.zeros(3), sensors.dt_s, g, q)
+        return _design(d.F, d.G, d.h, np.array([[1.0, 0.0, 0.0]]), d.Q, r)
     g = np.array([[0.0], [1.0]])
-    f, bd, cd, qd = _discretise(a, b, np.zeros(2), g, np.array([[accel_psd_mm2_s3]]), sensors.dt_s)
-    return _design(f, bd, cd, np.array([[1.0, 0.0]]), qd, r)
+    d = discretise(a2, b2[:, None], np.zeros(2), sensors.dt_s, g, np.array([[accel_psd_mm2_s3]]))
+    return _design(d.F, d.G, d.h, np.array([[1.0, 0.0]]), d.Q, r)
 
 
 def depth_design(body: BodyParams, sensors: SensorParams, drift_mm_per_m: float,
@@ -110,16 +102,18 @@ def depth_design(body: BodyParams, sensors: SensorParams, drift_mm_per_m: float,
     a random walk of PSD neutral_psd (mm²/s); white acceleration accel_psd (m²/s³) for the
     model's error; input the piston position x (mm); measured z, with the sensor's noise
     and its quantisation (uniform, res²/12)."""
-    tau, kb = body.time_constant_s, body.gain_m_per_s_per_mm
-    a = np.array([[0.0, 1.0, 0.0],
-                  [kb * drift_mm_per_m / tau, -1.0 / tau, kb / tau],
-                  [0.0, 0.0, 0.0]])
-    b = np.array([[0.0], [-kb / tau], [0.0]])
+    rates, _ = body_rates(body, 0.0, drift_mm_per_m)
+    _, per_mm = body_rates(body, 1.0, drift_mm_per_m)  # what 1 mm of b adds
+    idx = list(DEPTH_STATES)
+    a = np.zeros((3, 3))
+    a[:2, :2], a[:2, 2] = rates[np.ix_(idx, idx)], per_mm[idx]
+    b = np.zeros((3, 1))
+    b[:2, 0] = rates[idx, X]
     g = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
     q = np.diag([accel_psd_m2_s3, neutral_psd_mm2_s])
-    f, bd, cd, qd = _discretise(a, b, np.zeros(3), g, q, sensors.dt_s)
+    d = discretise(a, b, np.zeros(3), sensors.dt_s, g, q)
     r = sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0
-    return _design(f, bd, cd, np.array([[1.0, 0.0, 0.0]]), qd, max(r, 1e-10))
+    return _design(d.F, d.G, d.h, np.array([[1.0, 0.0, 0.0]]), d.Q, max(r, 1e-10))
 
 
 class Estimate(NamedTuple):

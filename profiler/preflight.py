@@ -14,15 +14,14 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import numpy as np
-
 from common import yamlfile
 from common.errors import InputError, Problem
 from common.model_params import ActuatorParams, BodyParams
 from profiler.calibration import CalibrationFile, apply_calibration
 from profiler.config import FloatConfig, Tracking
 from profiler.mission import ActuatorStep, Dive, Hold, Mission, PistonStep, Profile, Segment, SegmentSpec, Surface
-from profiler.trajectory import Limits, Model, fastest
+from profiler.model import LinearModel
+from profiler.trajectory import PlanLimits, fastest
 
 DEFAULT_CONTROLLER = "tracking"  # profiler.brain's: a mission that names none flies ours
 
@@ -109,15 +108,15 @@ def _planned_s(actuator: ActuatorParams, body: BodyParams, tracking: Tracking, d
     (profiler.tracking); None when no move fits."""
     lo, hi = actuator.travel_mm
     reserve = min(tracking.plan_travel_reserve_mm, 0.25 * (hi - lo))
-    limits = Limits(tracking.plan_voltage_fraction * actuator.max_voltage_v, (lo + reserve, hi - reserve),
-                    speed, no_overshoot=abs(target_m - z0) > 0.1)
-    model = Model(actuator, body, neutral_mm, drift)
+    limits = PlanLimits(tracking.plan_voltage_fraction * actuator.max_voltage_v, (lo + reserve, hi - reserve),
+                        speed, no_overshoot=abs(target_m - z0) > 0.1)
+    model = LinearModel(actuator, body, neutral_mm, drift)
     fastest_m_s = body.gain_m_per_s_per_mm * 0.25 * (hi - lo)
     if speed is not None:
         fastest_m_s = min(fastest_m_s, speed)
     guess_s = abs(target_m - z0) / fastest_m_s + 0.5 * body.time_constant_s
     step = max(1, round(max(tracking.plan_step_s, guess_s / tracking.plan_steps) / dt_s)) * dt_s
-    start = np.array([0.0, model.neutral_at(z0), 0.0, z0])
+    start = model.rest(z0)
     plan = fastest(model, start, target_m, limits, dt_s=step, max_duration_s=4 * guess_s + 60)
     return None if plan is None else plan.duration_s
 

@@ -28,7 +28,8 @@ from hal.types import make_record
 from hal.params import ActuatorParams, BodyParams
 from profiler.config import FloatConfig
 from profiler.control import clamp
-from profiler.trajectory import Limits, Model, fastest
+from profiler.model import LinearModel
+from profiler.trajectory import PlanLimits, fastest
 
 
 class TrackingTerms(NamedTuple):
@@ -120,7 +121,7 @@ class TrackingController:
               neutral_mm: float, x: float, v: float) -> None:
         cfg = self.config
         drift = self.drift_mm_per_m
-        model = Model(self.actuator, self.body, neutral_mm, drift)
+        model = LinearModel(self.actuator, self.body, neutral_mm, drift)
         self._t0 = t_s
         self._plan_neutral = (neutral_mm, drift)
         self._arrival_s = cfg.tracking.arrival_s
@@ -179,7 +180,7 @@ class TrackingController:
         the LP (profiler.trajectory)."""
         cfg = self.config
         tr = cfg.tracking
-        model = Model(self.actuator, self.body, neutral_mm, self.drift_mm_per_m)
+        model = LinearModel(self.actuator, self.body, neutral_mm, self.drift_mm_per_m)
         lo, hi = cfg.actuator.travel_mm
         u_max = cfg.actuator.max_voltage_v
         reserve = min(tr.plan_travel_reserve_mm, 0.25 * (hi - lo))
@@ -196,20 +197,20 @@ class TrackingController:
         # authority: then the whole voltage and travel, then a bounded overshoot.
         strict = abs(target_m - z) > 0.1
         past_m = tr.replan_overshoot_fraction * abs(target_m - z)
-        tries = [Limits(tr.plan_voltage_fraction * u_max, (lo + reserve, hi - reserve), speed,
-                        no_overshoot=strict)]
+        tries = [PlanLimits(tr.plan_voltage_fraction * u_max, (lo + reserve, hi - reserve), speed,
+                            no_overshoot=strict)]
         if strict:
-            tries += [Limits(u_max, (lo, hi), speed, no_overshoot=True, overshoot_m=f * past_m)
+            tries += [PlanLimits(u_max, (lo, hi), speed, no_overshoot=True, overshoot_m=f * past_m)
                       for f in (0.0, 1.0, 2.5, 5.0, 10.0, 25.0)]
-            tries.append(Limits(u_max, (lo, hi), speed, no_overshoot=False))
+            tries.append(PlanLimits(u_max, (lo, hi), speed, no_overshoot=False))
         for limits in tries:
             plan = self._fastest(model, start, target_m, speed, limits)
             if plan is not None:
                 return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s, neutral_mm
         return None
 
-    def _fastest(self, model: Model, start: np.ndarray, target_m: float, speed: float | None,
-                 limits: Limits):
+    def _fastest(self, model: LinearModel, start: np.ndarray, target_m: float, speed: float | None,
+                 limits: PlanLimits):
         cfg = self.config
         tr = cfg.tracking
         lo, hi = cfg.actuator.travel_mm

@@ -1,6 +1,6 @@
 """Depth trajectories the actuator can follow: the fastest rest-to-rest move on a model.
 
-The identified model (eq. 9, 10) is linear, so with the voltage held over steps of `dt_s`
+The identified model (eq. 9, 10; profiler.model) is linear, so with the voltage held over steps of `dt_s`
 every future state is linear in the voltages. Reaching the target at rest (v = 0, x = x_n,
 w = 0, z = z_t) within N steps while |u| <= u_limit, the piston inside its travel, and
 (optionally) |w| <= a speed limit and the depth never past the target is a linear-program
@@ -12,58 +12,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
-from scipy.linalg import expm, toeplitz
+from scipy.linalg import toeplitz
 from scipy.optimize import linprog
 
-from hal.params import ActuatorParams, BodyParams
+from profiler.model import V, W, X, Z, LinearModel
+
+# The coasting stop of the piston, x + tau_x v: a fifth row beside the model's states.
+_STOP = 4
 
 
 @dataclass(frozen=True)
-class Model:
-    """The linear model to plan on: eq. 9 and 10 with x_n(z) = neutral_mm + drift * z."""
+class PlanLimits:
+    """What a plan may use: |u| <= voltage_v (V), the piston within travel_mm (mm), and more."""
 
-    actuator: ActuatorParams
-    body: BodyParams
-    neutral_mm: float = 0.0
-    drift_mm_per_m: float = 0.0
-
-    def continuous(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """ds/dt = A s + B u + c for s = [v mm/s, x mm, w m/s, z m]."""
-        kx, tx = self.actuator.gain_mm_per_s_per_v, self.actuator.time_constant_s
-        kb, tb = self.body.gain_m_per_s_per_mm, self.body.time_constant_s
-        a = np.array([[-1 / tx, 0, 0, 0],
-                      [1, 0, 0, 0],
-                      [0, -kb / tb, -1 / tb, kb * self.drift_mm_per_m / tb],
-                      [0, 0, 1, 0]], dtype=float)
-        b = np.array([kx / tx, 0, 0, 0], dtype=float)
-        c = np.array([0, 0, kb * self.neutral_mm / tb, 0], dtype=float)
-        return a, b, c
-
-    def discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Exact zero-order-hold step: s' = F s + G u + h."""
-        return _discrete(self, round(dt_s, 12))
-
-    def _discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        a, b, c = self.continuous()
-        big = np.zeros((6, 6))
-        big[:4, :4], big[:4, 4], big[:4, 5] = a, b, c
-        e = expm(big * dt_s)
-        return e[:4, :4], e[:4, 4], e[:4, 5]
-
-    def neutral_at(self, depth_m: float) -> float:
-        return self.neutral_mm + self.drift_mm_per_m * depth_m
-
-
-@lru_cache(maxsize=256)
-def _discrete(model: Model, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return model._discrete(dt_s)
-
-
-@dataclass(frozen=True)
-class Limits:
     voltage_v: float
     travel_mm: tuple[float, float]
     speed_m_s: float | None = None     # |w| limit (a profile's speed)
@@ -71,8 +34,8 @@ class Limits:
     overshoot_m: float = 0.0           # ... by more than this, m (with no_overshoot)
 
 
-def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: float,
-           limits: Limits) -> np.ndarray | None:
+def _solve(model: LinearModel, start: np.ndarray, target_m: float, steps: int, dt_s: float,
+           limits: PlanLimits) -> np.ndarray | None:
     """Voltages u_0..u_{N-1} reaching rest at target_m in `steps`, or None if infeasible.
 
     Condensed form: the voltages are the only variables, every state a linear function of
@@ -93,12 +56,12 @@ def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: f
             impulse[k + 1] = f @ impulse[k]
         free[k + 1] = f @ free[k] + h
     # rows k = 1..n: s_k = free_k + sum_{j<k} impulse[k-1-j] u_j
-    lower = {i: toeplitz(impulse[:, i], np.zeros(n)) for i in (0, 1, 2, 3)}
+    lower = {i: toeplitz(impulse[:, i], np.zeros(n)) for i in (V, X, W, Z)}
     # Between samples a moving piston coasts on: where it would stop, x + tau_x v, must be
     # inside the travel too, or the plan would ask for more than the stops allow.
     tau = model.actuator.time_constant_s
-    lower[4] = lower[1] + tau * lower[0]
-    free = np.column_stack([free, free[:, 1] + tau * free[:, 0]])
+    lower[_STOP] = lower[X] + tau * lower[V]
+    free = np.column_stack([free, free[:, X] + tau * free[:, V]])
     a_ub, b_ub = [], []
 
     def bound(i: int, low: float | None, high: float | None) -> None:
@@ -111,23 +74,23 @@ def _solve(model: Model, start: np.ndarray, target_m: float, steps: int, dt_s: f
 
     # A start already at (or a hair past) a limit must not make every plan infeasible.
     lo, hi = limits.travel_mm
-    x0, stop0 = free[0, 1], free[0, 4]
+    x0, stop0 = free[0, X], free[0, _STOP]
     lo, hi = min(lo, x0, stop0), max(hi, x0, stop0)
-    bound(1, lo, hi)
-    bound(4, lo, hi)
+    bound(X, lo, hi)
+    bound(_STOP, lo, hi)
     target = target_m * 1e3
-    z0 = free[0, 3]
+    z0 = free[0, Z]
     past = limits.overshoot_m * 1e3
     if limits.no_overshoot and target >= z0:
-        bound(3, 0.0, target + past)
+        bound(Z, 0.0, target + past)
     elif limits.no_overshoot:
-        bound(3, max(target - past, 0.0), None)
+        bound(Z, max(target - past, 0.0), None)
     else:
-        bound(3, 0.0, None)
+        bound(Z, 0.0, None)
     if limits.speed_m_s is not None:
-        speed = max(limits.speed_m_s * 1e3, abs(free[0, 2]))
-        bound(2, -speed, speed)
-    rest = np.array([0.0, model.neutral_at(target_m), 0.0, target])
+        speed = max(limits.speed_m_s * 1e3, abs(free[0, W]))
+        bound(W, -speed, speed)
+    rest = model.rest(target_m) * scale
     a_eq = np.stack([impulse[::-1, i] for i in range(4)])      # s_n's row of each state
     b_eq = rest - free[n, :4]
     res = linprog(np.zeros(n), A_ub=np.vstack(a_ub), b_ub=np.concatenate(b_ub), A_eq=a_eq,
@@ -145,7 +108,7 @@ class Plan:
     voltages_v: np.ndarray
     start: np.ndarray
     target_m: float
-    model: Model
+    model: LinearModel
 
     @property
     def duration_s(self) -> float:
@@ -173,7 +136,7 @@ class Plan:
         return out
 
 
-def fastest(model: Model, start: np.ndarray | tuple, target_m: float, limits: Limits,
+def fastest(model: LinearModel, start: np.ndarray | tuple, target_m: float, limits: PlanLimits,
             dt_s: float = 0.1, max_duration_s: float = 1200.0, max_steps: int = 2000) -> Plan | None:
     """The shortest plan (to within dt_s) to rest at target_m, or None if none exists
     within max_duration_s. Each try is a feasibility LP; the number of steps is bracketed
@@ -185,7 +148,7 @@ def fastest(model: Model, start: np.ndarray | tuple, target_m: float, limits: Li
     speed = kb * 0.25 * (hi - lo)
     if limits.speed_m_s is not None:
         speed = min(speed, limits.speed_m_s)
-    guess_s = abs(target_m - start[3]) / speed + 0.5 * model.body.time_constant_s
+    guess_s = abs(target_m - start[Z]) / speed + 0.5 * model.body.time_constant_s
     n_max = min(int(max_duration_s / dt_s), max_steps)  # the LP is dense: N² memory
     n_hi = min(max(4, int(math.ceil(guess_s / dt_s))), n_max)
     n_lo = 0  # infeasible (or zero-length)

@@ -41,8 +41,8 @@ SHIMS: dict[str, frozenset[str] | None] = {  # the old module, the names it only
 }
 KNOWN_SHIM_USERS: dict[str, set[str]] = {
     "profiler.yamlfile": {"profiler/config.py", "benchmarks/campaign.py", "benchmarks/safety.py"},
-    "hal.params": {"profiler/config.py", "profiler/control.py", "profiler/estimation.py", "profiler/learning.py",
-                   "profiler/tracking.py", "profiler/trajectory.py", "benchmarks/campaign.py"},
+    "hal.params": {"profiler/config.py", "profiler/control.py", "profiler/learning.py", "profiler/tracking.py",
+                   "benchmarks/campaign.py"},
     "hal.errors": {"profiler/config.py", "profiler/runner.py"},
     "hal.serial_hal": {"profiler/config.py"},
 }

@@ -4,16 +4,17 @@ import numpy as np
 import pytest
 
 from common.model_params import ActuatorParams, BodyParams
-from profiler.trajectory import Limits, Model, fastest
+from profiler.model import LinearModel
+from profiler.trajectory import PlanLimits, fastest
 
-MODEL = Model(ActuatorParams(), BodyParams())
+MODEL = LinearModel(ActuatorParams(), BodyParams())
 
 
 @pytest.mark.parametrize("start, target, limits", [
-    ((0, 0, 0, 0.5), 1.5, Limits(9.1, (-23.5, 23.5))),
-    ((0, 0, 0, 3.7), 1.5, Limits(9.1, (-23.5, 23.5))),
-    ((2.0, 5.0, 0.05, 1.0), 3.0, Limits(14.0, (-20.0, 20.0))),       # moving at the start
-    ((0, 0, 0, 1.5), 3.5, Limits(9.1, (-23.5, 23.5), speed_m_s=0.05)),
+    ((0, 0, 0, 0.5), 1.5, PlanLimits(9.1, (-23.5, 23.5))),
+    ((0, 0, 0, 3.7), 1.5, PlanLimits(9.1, (-23.5, 23.5))),
+    ((2.0, 5.0, 0.05, 1.0), 3.0, PlanLimits(14.0, (-20.0, 20.0))),       # moving at the start
+    ((0, 0, 0, 1.5), 3.5, PlanLimits(9.1, (-23.5, 23.5), speed_m_s=0.05)),
 ])
 def test_plans_respect_the_limits_and_end_at_rest(start, target, limits):
     plan = fastest(MODEL, start, target, limits, dt_s=0.2)
@@ -34,28 +35,28 @@ def test_plans_respect_the_limits_and_end_at_rest(start, target, limits):
 def test_the_physical_limit_matches_design(step_m, minimum_s):
     """docs/design.md#measuring-a-step (LP with bisection): 0.5 m in 12.5 s, 1 m in 16 s, 2 m in 20.5 s; a finer
     time grid finds slightly shorter moves."""
-    plan = fastest(MODEL, (0, 0, 0, 1.0), 1.0 + step_m, Limits(14.0, (-25, 25), no_overshoot=False),
+    plan = fastest(MODEL, (0, 0, 0, 1.0), 1.0 + step_m, PlanLimits(14.0, (-25, 25), no_overshoot=False),
                    dt_s=0.1)
     assert plan.duration_s == pytest.approx(minimum_s, rel=0.06)
-    shorter = fastest(MODEL, (0, 0, 0, 1.0), 1.0 + step_m, Limits(14.0, (-25, 25), no_overshoot=False),
+    shorter = fastest(MODEL, (0, 0, 0, 1.0), 1.0 + step_m, PlanLimits(14.0, (-25, 25), no_overshoot=False),
                       dt_s=0.1, max_duration_s=plan.duration_s - 0.2)
     assert shorter is None  # and nothing faster exists
 
 
 def test_a_neutral_offset_is_planned_around():
-    model = Model(ActuatorParams(), BodyParams(), neutral_mm=4.0, drift_mm_per_m=0.5)
-    plan = fastest(model, (0, 4.25, 0, 0.5), 2.0, Limits(9.1, (-23.5, 23.5)), dt_s=0.2)
+    model = LinearModel(ActuatorParams(), BodyParams(), neutral_mm=4.0, drift_mm_per_m=0.5)
+    plan = fastest(model, (0, 4.25, 0, 0.5), 2.0, PlanLimits(9.1, (-23.5, 23.5)), dt_s=0.2)
     assert plan.sample(0.02)[-1, 1] == pytest.approx(4.0 + 0.5 * 2.0, abs=1e-6)
 
 
 def test_impossible_moves_are_none():
     # A neutral position outside the travel: no rest anywhere.
-    model = Model(ActuatorParams(), BodyParams(), neutral_mm=30.0)
-    assert fastest(model, (0, 0, 0, 1.0), 2.0, Limits(14.0, (-25, 25)), dt_s=0.2,
+    model = LinearModel(ActuatorParams(), BodyParams(), neutral_mm=30.0)
+    assert fastest(model, (0, 0, 0, 1.0), 2.0, PlanLimits(14.0, (-25, 25)), dt_s=0.2,
                    max_duration_s=60) is None
 
 
 def test_sampling_needs_a_tick_that_divides_the_step():
-    plan = fastest(MODEL, (0, 0, 0, 0.5), 1.0, Limits(9.1, (-23.5, 23.5)), dt_s=0.2)
+    plan = fastest(MODEL, (0, 0, 0, 0.5), 1.0, PlanLimits(9.1, (-23.5, 23.5)), dt_s=0.2)
     with pytest.raises(ValueError):
         plan.sample(0.03)
