@@ -1,9 +1,10 @@
-"""Kalman filters on the depth and the piston, built from the model the brain believes.
+"""Kalman filters on the depth and the piston, built from the model the brain believes
+(profiler.model).
 
 - Piston: states (x mm, v mm/s), eq. 9 driven by the commanded voltage, measured x.
 - Depth: states (z m, w m/s, b mm), eq. 10 driven by the piston estimate, measured z; b is
   the neutral piston position at the surface, a slowly drifting state (a random walk), so
-  the filter finds x_n(z) = b + drift z by itself (what calibration reads, issue 4).
+  the filter finds x_n(z) = b + drift z by itself (what calibration reads).
 
 The model and noise figures are constant, so each filter runs at its steady-state gain: the
 filter is designed once (the discretised matrices, scipy's Riccati solution, the gain; the
@@ -116,8 +117,8 @@ def depth_design(body: BodyParams, sensors: SensorParams, drift_mm_per_m: float,
     return _design(d.F, d.G, d.h, np.array([[1.0, 0.0, 0.0]]), d.Q, max(r, 1e-10))
 
 
-class Estimate(NamedTuple):
-    """Posterior of one filter after a tick, and what happened to the reading."""
+class FilterStep(NamedTuple):
+    """What one step of a filter did: its posterior, and what happened to the reading."""
 
     x: tuple[float, ...]
     innovation: float | None      # reading minus prediction; None when there was no reading
@@ -161,12 +162,12 @@ class LinearFilter:
         assert self.x is not None
         return self._predict(self.x, u)
 
-    def step(self, reading: float | None, u: float) -> Estimate:
+    def step(self, reading: float | None, u: float) -> FilterStep:
         """`update`, and what it did with the reading."""
         rejected = self.rejected
         innovation = self.update(reading, u)
         assert self.x is not None
-        return Estimate(tuple(self.x), innovation, self.rejected != rejected)
+        return FilterStep(tuple(self.x), innovation, self.rejected != rejected)
 
     def update(self, reading: float | None, u: float) -> float | None:
         """Predict with input u over one period, then correct with the reading (None: no

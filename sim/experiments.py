@@ -31,10 +31,11 @@ MAX_TRIAL_S = 600.0               # a trial that never reaches a contact is cut 
 
 
 @dataclass(frozen=True)
-class Trial:
-    """One recorded trial at RATE_HZ: t_s[k], and the input held over [t_k, t_k+1) (u, V, in
-    experiment 1; the sampled piston x, mm, in experiment 2), the velocity (piston mm/s, or
-    float m/s) and the position (piston mm, or depth m) at t_k."""
+class SimulatedTrial:
+    """One trial of the paper's experiments (§3.2) flown on the simulator, recorded at RATE_HZ
+    (a log's trial for `profiler identify` is profiler.identify.Trial): t_s[k], and the input
+    held over [t_k, t_k+1) (u, V, in experiment 1; the sampled piston x, mm, in experiment 2),
+    the velocity (piston mm/s, or float m/s) and the position (piston mm, or depth m) at t_k."""
 
     name: str
     t_s: np.ndarray
@@ -48,7 +49,7 @@ def fit_pct(y: np.ndarray, y_hat: np.ndarray) -> float:
     return float(100.0 * (1.0 - np.linalg.norm(y - y_hat) / np.linalg.norm(y - np.mean(y))))
 
 
-def experiment_1(config: PlantConfig, voltage_v: float, depth_m: float = 0.0) -> Trial:
+def experiment_1(config: PlantConfig, voltage_v: float, depth_m: float = 0.0) -> SimulatedTrial:
     """A voltage step from rest at x = -sign(u) 20 mm until 40 mm of travel, then 0 V for 1 s.
 
     The float is held at depth_m, so that only the actuator moves: resting at the surface
@@ -78,11 +79,11 @@ def experiment_1(config: PlantConfig, voltage_v: float, depth_m: float = 0.0) ->
         u_in.append(u)
         t.append(s.t_s), v.append(s.piston_velocity_mm_s), x.append(s.piston_mm)
     u_in.append(0.0)
-    return Trial(f"u = {voltage_v:+g} V at {depth_m:g} m", np.array(t), np.array(u_in),
+    return SimulatedTrial(f"u = {voltage_v:+g} V at {depth_m:g} m", np.array(t), np.array(u_in),
                  np.array(v), np.array(x))
 
 
-def experiment_2(config: PlantConfig, step_mm: float, start_depth_m: float = EXPERIMENT_2_START_M) -> Trial:
+def experiment_2(config: PlantConfig, step_mm: float, start_depth_m: float = EXPERIMENT_2_START_M) -> SimulatedTrial:
     """The inner loop steps the piston from 0 to step_mm at t = 0, from rest at start_depth_m;
     recorded until the float reaches the surface or the bottom (the last sample before)."""
     cfg = config.model_copy(update={"initial": InitialParams(depth_m=start_depth_m, piston_mm=0.0),
@@ -100,7 +101,7 @@ def experiment_2(config: PlantConfig, step_mm: float, start_depth_m: float = EXP
         if s.modes[1] != BODY_FREE or s.depth_m <= 0.0 or s.depth_m >= cfg.water.bottom_m:
             break   # the sample at the contact (w = 0) ends the trial, unrecorded
         t.append(s.t_s), x.append(s.piston_mm), w.append(s.velocity_m_s), z.append(s.depth_m)
-    return Trial(f"x: 0 -> {step_mm:+g} mm from {start_depth_m:g} m", np.array(t), np.array(x),
+    return SimulatedTrial(f"x: 0 -> {step_mm:+g} mm from {start_depth_m:g} m", np.array(t), np.array(x),
                  np.array(w), np.array(z))
 
 
@@ -130,14 +131,14 @@ def integrate(t_s: np.ndarray, velocity: np.ndarray, y0: float) -> np.ndarray:
     return y0 + np.concatenate(([0.0], np.cumsum(0.5 * (velocity[1:] + velocity[:-1]) * np.diff(t_s))))
 
 
-def identified_piston(trial: Trial, gain_mm_per_s_per_v: float = 0.444,
+def identified_piston(trial: SimulatedTrial, gain_mm_per_s_per_v: float = 0.444,
                       time_constant_s: float = 0.09) -> tuple[np.ndarray, np.ndarray]:
     """(v mm/s, x mm) of eq. 9 driven by the trial's voltage (held, as the plant had it)."""
     v = first_order_response(trial.t_s, trial.input, gain_mm_per_s_per_v, time_constant_s, "zoh")
     return v, _eq9_position(trial, v, gain_mm_per_s_per_v, time_constant_s)
 
 
-def _eq9_position(trial: Trial, v: np.ndarray, k: float, tau: float) -> np.ndarray:
+def _eq9_position(trial: SimulatedTrial, v: np.ndarray, k: float, tau: float) -> np.ndarray:
     # Exact for held u: over a step, x advances by K u h + (v_k - K u) tau (1 - e^{-h/tau}).
     h = np.diff(trial.t_s)
     target = k * trial.input[:-1]
@@ -145,14 +146,15 @@ def _eq9_position(trial: Trial, v: np.ndarray, k: float, tau: float) -> np.ndarr
     return trial.position[0] + np.concatenate(([0.0], np.cumsum(dx)))
 
 
-def identified_body(trial: Trial, gain_m_per_s_per_mm: float = 0.0156,
+def identified_body(trial: SimulatedTrial, gain_m_per_s_per_mm: float = 0.0156,
                     time_constant_s: float = 10.1) -> tuple[np.ndarray, np.ndarray]:
     """(w m/s, z m) of eq. 10 (x_n = 0) driven by the trial's piston (linear between samples)."""
     w = first_order_response(trial.t_s, trial.input, -gain_m_per_s_per_mm, time_constant_s, "foh")
     return w, integrate(trial.t_s, w, trial.position[0])
 
 
-def identify_first_order(trials: list[Trial], kind: str, guess: tuple[float, float]) -> tuple[float, float]:
+def identify_first_order(trials: list[SimulatedTrial], kind: str,
+                         guess: tuple[float, float]) -> tuple[float, float]:
     """(gain, time constant) of a first-order model fitted by least squares to the velocities of
     all trials at once, as the paper's identification (§3.2): kind "piston" (eq. 9, input u held)
     or "body" (eq. 10, input x linear between samples; the gain is a magnitude)."""

@@ -28,8 +28,9 @@ def _duration() -> Any:
     return Field(None, gt=0, description="how long it lasts, s; None: until the end (docs/faults.md)")
 
 
-class Fault(Params):
-    """Common part of every fault."""
+class InjectedFault(Params):
+    """Common part of every fault the plant file injects (what the brain detects is
+    profiler.supervisor's Fault)."""
 
     at_s: float
 
@@ -47,7 +48,7 @@ class Fault(Params):
         return None if duration_s is None else self.at_s + duration_s
 
 
-class DepthDropout(Fault):
+class DepthDropout(InjectedFault):
     """No depth readings (None) while active."""
 
     kind: Literal["depth_dropout"]
@@ -55,7 +56,7 @@ class DepthDropout(Fault):
     duration_s: float | None = _duration()
 
 
-class DepthFrozen(Fault):
+class DepthFrozen(InjectedFault):
     """The depth reading stops changing: the last reading before at_s is repeated."""
 
     kind: Literal["depth_frozen"]
@@ -63,7 +64,7 @@ class DepthFrozen(Fault):
     duration_s: float | None = _duration()
 
 
-class DepthSpike(Fault):
+class DepthSpike(InjectedFault):
     """One wild sample: the first depth reading at or after at_s is offset by magnitude_m."""
 
     kind: Literal["depth_spike"]
@@ -71,7 +72,7 @@ class DepthSpike(Fault):
     magnitude_m: float = Field(description="offset of the one bad reading, m (positive deeper)")
 
 
-class DepthDrift(Fault):
+class DepthDrift(InjectedFault):
     """A slowly growing bias on the depth reading: rate_m_per_s * (t - at_s)."""
 
     kind: Literal["depth_drift"]
@@ -79,7 +80,7 @@ class DepthDrift(Fault):
     rate_m_per_s: float = Field(description="bias growth, m/s (positive reads deeper)")
 
 
-class PistonFrozen(Fault):
+class PistonFrozen(InjectedFault):
     """The piston position reading is stuck at its last value before at_s."""
 
     kind: Literal["piston_frozen"]
@@ -87,7 +88,7 @@ class PistonFrozen(Fault):
     duration_s: float | None = _duration()
 
 
-class PistonStall(Fault):
+class PistonStall(InjectedFault):
     """The piston stops moving (v = 0, x held) whatever the voltage."""
 
     kind: Literal["piston_stall"]
@@ -95,7 +96,7 @@ class PistonStall(Fault):
     duration_s: float | None = _duration()
 
 
-class Leak(Fault):
+class Leak(InjectedFault):
     """Water leaks in: the neutral piston position x_n creeps outward (positive x)."""
 
     kind: Literal["leak"]
@@ -103,7 +104,7 @@ class Leak(Fault):
     rate_mm_per_min: float = Field(gt=0, description="growth of x_n, mm/min (docs/faults.md)")
 
 
-class LinkSilence(Fault):
+class LinkSilence(InjectedFault):
     """No samples at all: every sample is marked missing while active."""
 
     kind: Literal["link_silence"]
@@ -111,7 +112,7 @@ class LinkSilence(Fault):
     duration_s: float | None = _duration()
 
 
-class PistonNoiseBurst(Fault):
+class PistonNoiseBurst(InjectedFault):
     """The piston transmitter gets much noisier: extra Gaussian noise of std_mm."""
 
     kind: Literal["piston_noise_burst"]
@@ -120,7 +121,7 @@ class PistonNoiseBurst(Fault):
     std_mm: float = Field(3.0, gt=0, description="extra noise standard deviation, mm")
 
 
-class SampleCorrupt(Fault):
+class SampleCorrupt(InjectedFault):
     """Corrupted samples through the HAL: both readings are NaN while active."""
 
     kind: Literal["sample_corrupt"]
@@ -128,7 +129,7 @@ class SampleCorrupt(Fault):
     duration_s: float | None = _duration()
 
 
-class DensityLayer(Fault):
+class DensityLayer(InjectedFault):
     """A sudden density layer: x_n jumps by neutral_step_mm at at_s (negative: denser water,
     the float is lighter and neutral with less piston out)."""
 
@@ -151,10 +152,10 @@ class PlantFaultSchedule:
     """The plant faults of a plant file as a piecewise-constant schedule, shared by the plant
     models: whether the piston is stalled and how fast the leak moves x_n, between boundaries."""
 
-    def __init__(self, faults: Sequence[Fault]):
+    def __init__(self, faults: Sequence[InjectedFault]):
         plant_faults = [f for f in faults if getattr(f, "kind", None) in PLANT_FAULT_KINDS]
         times = sorted({t for f in plant_faults for t in (f.at_s, f.end_s) if t is not None})
-        #: Fault boundaries, s; empty when no plant fault is injected.
+        #: InjectedFault boundaries, s; empty when no plant fault is injected.
         self.times: tuple[float, ...] = tuple(times)
         # flags[i] hold on [times[i-1], times[i]).
         probes = [(times[0] - 1.0) if times else 0.0] + times

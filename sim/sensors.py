@@ -16,13 +16,13 @@ import numpy as np
 
 from common.model_params import SensorParams
 from hal.types import Sample, make_record
-from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, Fault, LinkSilence, PistonFrozen,
+from sim.faults import (DepthDrift, DepthDropout, DepthFrozen, DepthSpike, InjectedFault, LinkSilence, PistonFrozen,
                         PistonNoiseBurst, SampleCorrupt)
 
 _BATCH = 4096  # normals per draw; even, so that each sample's pair comes from one batch
 
 
-def _of_kind(faults: Sequence[Fault], kind: type) -> list:
+def _of_kind(faults: Sequence[InjectedFault], kind: type) -> list:
     """The faults of one kind, in their order."""
     return [f for f in faults if isinstance(f, kind)]
 
@@ -30,7 +30,7 @@ def _of_kind(faults: Sequence[Fault], kind: type) -> list:
 class Sensors:
     """Turns the true depth (m) and piston position (mm) into a Sample."""
 
-    def __init__(self, params: SensorParams, faults: Sequence[Fault], rng: np.random.Generator,
+    def __init__(self, params: SensorParams, faults: Sequence[InjectedFault], rng: np.random.Generator,
                  fault_rng: np.random.Generator | None = None):
         self._rng = rng
         self._depth_noise_m = params.depth_noise_m
