@@ -31,6 +31,8 @@ from profiler.cli import compose
 from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
 from profiler.mission import parse_mission
+from profiler import runner
+from profiler.sweep import NoLog
 from profiler.model import LinearModel
 from profiler.trajectory import PlanLimits, fastest
 from common.yamlfile import parse
@@ -49,14 +51,13 @@ def fly(plant: PlantConfig, mission_text: str, seed: int = 0, config: FloatConfi
     brain = compose.build_brain(parse_mission(parse(mission_text), config), config)
     t, z, x, seg = [], [], [], []
     with compose.sim_hal(plant, seed) as hal:
-        while not brain.finished:
-            tick = brain.tick(hal.read())
-            hal.command(tick.voltage_v)
+        def record(tick) -> None:
             truth = hal.truth()
             t.append(truth.t_s)
             z.append(truth.depth_m)
             x.append(truth.piston_mm)
             seg.append(-1 if tick.segment is None else tick.segment)
+        runner.fly(hal, brain, NoLog(), on_tick=record)
     return np.array(t), np.array(z), np.array(x), np.array(seg)
 
 

@@ -25,12 +25,14 @@ import tempfile
 import time
 from pathlib import Path
 
+# first: profiler.cli limits the BLAS threads to one before numpy loads, as in `profiler simulate`
+from profiler.cli import compose
+
 import numpy as np
 
-from profiler.brain import Brain
 from profiler.config import FloatConfig
 from profiler.mission import load_mission
-from sim import PlantConfig, SimHal
+from sim import PlantConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "hour.yaml"
@@ -40,17 +42,23 @@ LOG_SHA256 = "bdae2f7cd23a736235a0ad2eac04c200882950d5bc6438753a9692e4fb6237b3"
 
 
 def tick_costs(controller: str | None) -> dict:
+    """Each call of Brain.tick timed, on the brain and simulator the composition builds for
+    `profiler simulate`.
+
+    The loop is this one, not runner.fly: fly records the metrics and reads the truth
+    between ticks, and the tick, run colder, measures about 10 % slower there although it
+    does the same work; this loop keeps the figure comparable with the earlier ones."""
     config = FloatConfig()
     mission = load_mission(MISSION, config)
     if controller:
         import dataclasses
         mission = dataclasses.replace(mission, controller=controller)
     t0 = time.perf_counter()
-    brain = Brain(mission, config)
+    brain = compose.build_brain(mission, config)
     setup_s = time.perf_counter() - t0
     costs = []
     clock = time.perf_counter_ns
-    with SimHal(PlantConfig()) as hal:
+    with compose.sim_hal(PlantConfig(), 0) as hal:
         while not brain.finished:
             sample = hal.read()
             a = clock()

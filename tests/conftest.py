@@ -8,6 +8,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import pytest
 
@@ -67,3 +68,35 @@ def plant_errors(data) -> list[dict]:
     with pytest.raises(ValidationError) as e:
         PlantConfig.model_validate(data)
     return e.value.errors()
+
+
+class Flight(NamedTuple):
+    """A simulated mission flown through the runner: its outcome, the brain, and every tick
+    with the simulator's truth at the same instant."""
+
+    outcome: Any
+    brain: Any
+    ticks: list
+    truths: list
+
+
+def fly_simulated(mission_text: str, plant: dict | None = None, *, config=None, seed: int = 0) -> Flight:
+    """Fly a mission (YAML text) on the simulator with the brain of `config` (default: the
+    default float), built by the composition as `profiler simulate` builds them and flown by
+    profiler.runner.fly, with no log."""
+    from common.yamlfile import parse
+    from profiler.cli import compose
+    from profiler.config import FloatConfig
+    from profiler.mission import parse_mission
+    from profiler.runner import fly
+    from profiler.sweep import NoLog
+
+    config = config or FloatConfig()
+    brain = compose.build_brain(parse_mission(parse(mission_text), config), config)
+    ticks, truths = [], []
+    with compose.sim_hal(compose.plant_from_data(plant or {}), seed) as hal:
+        def record(tick) -> None:
+            ticks.append(tick)
+            truths.append(hal.truth())
+        outcome = fly(hal, brain, NoLog(), on_tick=record)
+    return Flight(outcome, brain, ticks, truths)

@@ -4,26 +4,18 @@ import numpy as np
 import pytest
 
 from common.model_params import ActuatorParams, BodyParams, SensorParams
-from profiler.brain import Brain
+from conftest import fly_simulated
 from profiler.config import FloatConfig
 from profiler.estimation import LinearFilter, depth_design, piston_design
-from profiler.mission import parse_mission
-from common.yamlfile import parse
-from sim import PlantConfig, SimHal
+
+
+def _hold_mission(seconds: float) -> str:
+    return f"name: h\nsegments:\n  - hold: {{depth_m: 2.0, duration_s: {seconds}}}\n"
 
 
 def fly_hold(plant: dict, seconds: float = 300.0, seed: int = 1):
-    cfg = FloatConfig()
-    brain = Brain(parse_mission(parse(f"name: h\nsegments:\n  - hold: {{depth_m: 2.0, duration_s: {seconds}}}\n"),
-                                cfg), cfg)
-    truths, ticks = [], []
-    with SimHal(PlantConfig.model_validate({"initial": {"depth_m": 2.0}, **plant}), seed=seed) as hal:
-        while not brain.finished:
-            tick = brain.tick(hal.read())
-            hal.command(tick.voltage_v)
-            truths.append(hal.truth())
-            ticks.append(tick)
-    return brain, ticks, truths
+    flight = fly_simulated(_hold_mission(seconds), {"initial": {"depth_m": 2.0}, **plant}, seed=seed)
+    return flight.brain, flight.ticks, flight.truths
 
 
 def test_unrolled_update_equals_filterpy():
@@ -100,30 +92,18 @@ def test_depth_spike_fault_does_not_move_the_estimate():
 
 
 def test_the_float_cannot_rise_above_the_surface_in_the_estimate():
-    cfg = FloatConfig()
-    brain = Brain(parse_mission(parse("name: s\nsegments:\n  - surface: {}\n"), cfg), cfg)
-    with SimHal(PlantConfig()) as hal:
-        while not brain.finished:
-            tick = brain.tick(hal.read())
-            hal.command(tick.voltage_v)
-            assert tick.depth_est_m >= 0.0 and (tick.depth_est_m > 0 or tick.velocity_est_m_s >= 0)
-    assert abs(tick.integrator_mm) < 1e-9  # nothing learnt about x_n at the surface
+    ticks = fly_simulated("name: s\nsegments:\n  - surface: {}\n").ticks
+    for tick in ticks:
+        assert tick.depth_est_m >= 0.0 and (tick.depth_est_m > 0 or tick.velocity_est_m_s >= 0)
+    assert abs(ticks[-1].integrator_mm) < 1e-9  # nothing learnt about x_n at the surface
 
 
 def _hold(plant_keys: dict, config: FloatConfig, seconds: float = 420.0) -> tuple[np.ndarray, float]:
     """Our controller holding 2 m from rest there: the true depths after 120 s, and the brain's
     load estimate at the end."""
-    plant = PlantConfig.model_validate({**plant_keys, "initial": {"depth_m": 2.0}})
-    brain = Brain(parse_mission(parse(f"name: h\nsegments:\n  - hold: {{depth_m: 2.0, duration_s: {seconds}}}\n"),
-                                config), config)
-    depths = []
-    with SimHal(plant, seed=0) as hal:
-        while not brain.finished:
-            tick = brain.tick(hal.read())
-            hal.command(tick.voltage_v)
-            if tick.t_s >= 120.0:
-                depths.append(hal.truth().depth_m)
-    return np.array(depths), brain.load_v
+    flight = fly_simulated(_hold_mission(seconds), {**plant_keys, "initial": {"depth_m": 2.0}}, config=config)
+    depths = [truth.depth_m for tick, truth in zip(flight.ticks, flight.truths) if tick.t_s >= 120.0]
+    return np.array(depths), flight.brain.load_v
 
 
 def test_the_piston_filter_learns_the_load_the_water_pressure_puts_on_the_piston():

@@ -3,33 +3,23 @@
 import numpy as np
 import pytest
 
-from profiler.brain import Brain
+from conftest import fly_simulated
 from profiler.config import FloatConfig
 from profiler.control import PidState, pid_step
 from profiler.metrics import MissionMetrics, step_metrics
-from profiler.mission import parse_mission
-from common.yamlfile import parse
-from sim import PlantConfig, SimHal
 
 QUIET = {"depth_noise_m": 0.0, "depth_resolution_m": 0.0, "piston_noise_mm": 0.0}
 
 
 def fly_step(controller: str, start_m: float, target_m: float, hold_s: float = 300.0):
     """From rest at start_m (piston at neutral, integrator 0), hold target_m."""
-    plant = PlantConfig.model_validate({"sensors": QUIET, "initial": {"depth_m": start_m}})
-    cfg = FloatConfig.model_validate({"sensors": QUIET})
-    mission = parse_mission(parse(f"name: step\ncontroller: {controller}\nsegments:\n"
-                                  f"  - hold: {{depth_m: {target_m}, duration_s: {hold_s}}}\n"), cfg)
-    brain = Brain(mission, cfg)
-    t, z = [], []
-    with SimHal(plant) as hal:
-        while not brain.finished:
-            tick = brain.tick(hal.read())
-            hal.command(tick.voltage_v)
-            truth = hal.truth()
-            t.append(truth.t_s)
-            z.append(truth.depth_m)
-    return np.array(t), np.array(z), tick
+    flight = fly_simulated(f"name: step\ncontroller: {controller}\nsegments:\n"
+                           f"  - hold: {{depth_m: {target_m}, duration_s: {hold_s}}}\n",
+                           {"sensors": QUIET, "initial": {"depth_m": start_m}},
+                           config=FloatConfig.model_validate({"sensors": QUIET}))
+    t = np.array([truth.t_s for truth in flight.truths])
+    z = np.array([truth.depth_m for truth in flight.truths])
+    return t, z, flight.ticks[-1]
 
 
 @pytest.mark.parametrize("controller, overshoot_pct, settling_s", [
@@ -64,16 +54,11 @@ def test_streaming_metrics_agree_with_the_array_version():
 
 
 def test_integrator_settles_on_an_untold_neutral_offset():
-    plant = PlantConfig.model_validate({"sensors": QUIET, "initial": {"depth_m": 1.5, "piston_mm": 3.0},
-                                        "neutral_offset_mm": 3.0})
-    cfg = FloatConfig.model_validate({"sensors": QUIET})
-    mission = parse_mission(parse("name: h\ncontroller: pi\nsegments:\n"
-                                  "  - hold: {depth_m: 1.5, duration_s: 900}\n"), cfg)
-    brain = Brain(mission, cfg)
-    with SimHal(plant) as hal:
-        while not brain.finished:
-            tick = brain.tick(hal.read())
-            hal.command(tick.voltage_v)
+    flight = fly_simulated("name: h\ncontroller: pi\nsegments:\n  - hold: {depth_m: 1.5, duration_s: 900}\n",
+                           {"sensors": QUIET, "initial": {"depth_m": 1.5, "piston_mm": 3.0},
+                            "neutral_offset_mm": 3.0},
+                           config=FloatConfig.model_validate({"sensors": QUIET}))
+    tick = flight.ticks[-1]
     # The P inner loop's offset is zero here (no pressure load): integrator = x_n.
     assert tick.integrator_mm == pytest.approx(3.0, abs=0.05)
 

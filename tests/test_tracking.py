@@ -3,28 +3,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from profiler.brain import Brain
+from conftest import fly_simulated
+from profiler.cli import compose
 from profiler.config import FloatConfig
 from profiler.mission import parse_mission
 from profiler.runner import fly
 from profiler.sweep import NoLog
 from profiler.tracking import TrackingController
 from common.yamlfile import parse
-from sim import PlantConfig, SimHal
 
 
 def fly_mission(mission_text: str, plant: dict, seed: int = 0, config: FloatConfig | None = None):
     """(outcome, brain, truth depths by segment) of one simulated mission."""
-    config = config or FloatConfig()
-    brain = Brain(parse_mission(parse(mission_text), config), config)
+    flight = fly_simulated(mission_text, plant, config=config, seed=seed)
     depths: dict[int, list[float]] = {}
-
-    with SimHal(PlantConfig.model_validate(plant), seed=seed) as hal:
-        def record(tick):
-            if tick.segment is not None:
-                depths.setdefault(tick.segment, []).append(hal.truth().depth_m)
-        outcome = fly(hal, brain, NoLog(), on_tick=record)
-    return outcome, brain, {k: np.array(v) for k, v in depths.items()}
+    for tick, truth in zip(flight.ticks, flight.truths):
+        if tick.segment is not None:
+            depths.setdefault(tick.segment, []).append(truth.depth_m)
+    return flight.outcome, flight.brain, {k: np.array(v) for k, v in depths.items()}
 
 
 UP_AND_DOWN = """name: up-and-down
@@ -84,9 +80,9 @@ def test_surfacing_at_full_buoyancy_teaches_the_neutral_estimate_nothing():
     # (quadratic drag): learning from it moved the estimate by 5 mm and the next dive ended
     # 8 cm short after 73 s.
     config = FloatConfig()
-    brain = Brain(parse_mission(parse(SURFACE_THEN_DIVE), config), config)
+    brain = compose.build_brain(parse_mission(parse(SURFACE_THEN_DIVE), config), config)
     neutral_by_segment: dict[int, float] = {}
-    with SimHal(PlantConfig.model_validate({"model": "physical"}), seed=0) as hal:
+    with compose.sim_hal(compose.plant_from_data({"model": "physical"}), 0) as hal:
         def record(tick):
             if tick.segment is not None and tick.segment not in neutral_by_segment:
                 neutral_by_segment[tick.segment] = brain.depth_filter.x[2]
