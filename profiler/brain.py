@@ -90,6 +90,9 @@ class Brain:
         # What the brain believes x_n at the surface is before it has seen anything.
         self._neutral0 = config.neutral_offset_mm if neutral_mm is None else neutral_mm
         self._pid = PidState(self._neutral0, None)
+        # is the body flown confirmed by the float's own moves (see _body_confirmed): not
+        # before it has moved, if it learns
+        self._body_known = not config.learning.enabled
         self._tracking = self._new_tracking(config.actuator, config.body, None)
         if self._tracking is not None:
             self._tracking.prepare(planned_moves(mission), self._neutral0)
@@ -127,8 +130,7 @@ class Brain:
         self.model_update_times_s: list[float | None] = []
         self._learnt = None
         self._plan_learnt = None
-        # is the body flown confirmed by the float's own moves (see _body_confirmed), and from what
-        self._body_known = self.learner is None
+        # ... and from what
         self._known_from = self._known_body = None
         self._experiment = False
         self._stop_margin_mm = est.neutral_stop_margin_mm
@@ -224,6 +226,8 @@ class Brain:
         if learner.plan_model is not self._known_from or self.body is not self._known_body:
             self._known_from, self._known_body = learner.plan_model, self.body
             self._body_known = self._body_confirmed()
+            if self._tracking is not None:
+                self._tracking.confirm(self._body_known)
 
     def _body_confirmed(self) -> bool:
         """Is the body the filter flies with (eq. 10's acceleration per mm, K_b / tau_b) what
@@ -356,6 +360,7 @@ class Brain:
         if self.controller != "tracking":
             return None
         tracking = TrackingController(self.config)
+        tracking.confirm(self._body_known)
         if self.config.learning.enabled:
             tracking.set_model(actuator, planning_body(body, tau_sd, self.config.learning, self.config.body))
         return tracking

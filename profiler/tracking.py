@@ -73,6 +73,11 @@ class TrackingController:
         self._smoothed: float | None = None
         self._predive = False
         self._replan_now = False
+        # Is the body planned on confirmed by the float's own moves (the brain says)? Until
+        # then a move aims short (tracking.unconfirmed_aim_short); _short: the plan does.
+        self.confirmed = True
+        self._short = False
+        self._final = False  # the rest of a move that aimed short: to the target
         # plans by (start, target, speed, neutral bucket): (rows, duration s, the neutral mm
         # the plan was solved for), or None for a move that does not fit
         self._cache: dict[tuple, tuple[list, float, float] | None] = {}
@@ -112,6 +117,13 @@ class TrackingController:
         # (Not a profile: its speed limit, not the model, sets its pace.)
         self._replan_now = self._plan_end_s > 0 and not self._predive and self._speed is None
 
+    def confirm(self, confirmed: bool) -> None:
+        """Whether the body planned on is confirmed; a move aiming short is planned again to
+        its target once it is."""
+        if confirmed and not self.confirmed and self._short:
+            self._replan_now = True
+        self.confirmed = confirmed
+
     def interrupt(self) -> None:
         """The brain flew without this controller (full buoyancy, no readings): the next step
         starts a new move, even to the target of the last one (a dive after a surface)."""
@@ -136,6 +148,9 @@ class TrackingController:
             return
         self._predive = False
         near_rest = abs(w) < 0.005 and abs(v) < 0.5 and abs(x - neutral_here) < 0.5
+        aim = self._aim(target_m, speed, z)
+        self._short = aim != target_m
+        target_m = aim
         key = self._key(z, target_m, speed, neutral_mm)
         cached = self._cache.get(key) if near_rest else None
         if cached is None:
@@ -157,6 +172,14 @@ class TrackingController:
         self._plan_neutral = (solved_neutral_mm, drift)
         self._plan_end_s = t_s + duration_s
 
+    def _aim(self, target_m: float, speed: float | None, z: float) -> float:
+        """Where this plan ends: the target, or short of it while the body is not confirmed
+        (a move of more than 0.1 m, not a profile: its speed limit paces it)."""
+        share = self.config.tracking.unconfirmed_aim_short
+        if self.confirmed or speed is not None or share <= 0 or abs(target_m - z) <= 0.1 or self._final:
+            return target_m
+        return target_m - share * (target_m - z)
+
     def _key(self, z: float, target_m: float, speed: float | None, neutral_mm: float) -> tuple:
         # Plans shift with the neutral estimate (see step), so 1 mm buckets are close enough;
         # a start within 1 cm of the planned one is left to the feedback.
@@ -169,6 +192,7 @@ class TrackingController:
         None), so that the tick that starts them does not wait for the LP (on the float a
         tick has 20 ms; the LP takes tens to hundreds)."""
         for z0, target_m, speed in moves:
+            target_m = self._aim(target_m, speed, z0)
             key = self._key(z0, target_m, speed, neutral_mm)
             if key not in self._cache:
                 x0 = neutral_mm + self.drift_mm_per_m * max(z0, 0.0)
@@ -270,6 +294,7 @@ class TrackingController:
         # A new target is a new move; a profile's speed limit ending at its own target is not.
         if target_m != self._target or (speed_m_s is not None and speed_m_s != self._speed):
             self._target, self._speed = target_m, speed_m_s
+            self._final = False
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
         k = round((t_s - self._t0) / self._dt)
         rows = self._rows
@@ -286,6 +311,12 @@ class TrackingController:
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
             k, rows = 0, self._rows
         last = len(rows) - 1
+        if self._short and k >= last:
+            # a plan that aimed short has ended: the rest of the move, to the target
+            self._final = True
+            self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+            k, rows = 0, self._rows
+            last = len(rows) - 1
         if k < last:
             _, x_p, w_p, z_p, u_p = rows[k]
         else:
