@@ -97,9 +97,9 @@ class Tracking(Params):
     replan_interval_s: float = Field(3.0, gt=0, le=600, description="... but not more often than this, s")
     unconfirmed_aim_short: float = Field(
         0.2, ge=0, lt=0.5, description=(
-            "until the float's own moves confirm the body model (profiler.learning), a move from rest aims this share of "
-            "its length short of the target, and the rest is planned once the model is confirmed or the first plan ends:"
-            " what the model got wrong is taken up before the target, not past it"))
+            "until the float's own moves confirm the body model (profiler.learning), a move from rest aims this "
+            "share of its length short of the target, and the rest is planned once the model is confirmed or the "
+            "first plan ends: what the model got wrong is taken up before the target, not past it"))
     replan_overshoot_fraction: float = Field(
         0.02, ge=0, lt=1, description=(
             "when no move without overshoot fits (the float is behind its plan, or a slower float than believed), the"

@@ -285,17 +285,12 @@ class TrackingController:
             return self._hold
         return a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])
 
-    def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
-             neutral_mm: float, x: float, v: float, load_v: float = 0.0) -> TrackingTerms:
-        """One tick: estimates z (m), w (m/s), the neutral position at the surface (mm), the
-        piston x (mm) and its speed v (mm/s), and the voltage the load on the piston takes
-        (V, profiler.estimation.piston_design), which the command pays back."""
+    def _follow(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
+                neutral_mm: float, x: float, v: float) -> tuple[int, list]:
+        """The plan's row index this tick and the rows, planned again where the plan no longer
+        holds: a predive done, the float off its plan (or the model just learnt better), a
+        plan that aimed short ended."""
         tr = self.config.tracking
-        # A new target is a new move; a profile's speed limit ending at its own target is not.
-        if target_m != self._target or (speed_m_s is not None and speed_m_s != self._speed):
-            self._target, self._speed = target_m, speed_m_s
-            self._final = False
-            self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
         k = round((t_s - self._t0) / self._dt)
         rows = self._rows
         if self._predive:
@@ -310,13 +305,25 @@ class TrackingController:
             self.replans += 1
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
             k, rows = 0, self._rows
-        last = len(rows) - 1
-        if self._short and k >= last:
+        if self._short and k >= len(rows) - 1:
             # a plan that aimed short has ended: the rest of the move, to the target
             self._final = True
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
             k, rows = 0, self._rows
-            last = len(rows) - 1
+        return k, rows
+
+    def step(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
+             neutral_mm: float, x: float, v: float, load_v: float = 0.0) -> TrackingTerms:
+        """One tick: estimates z (m), w (m/s), the neutral position at the surface (mm), the
+        piston x (mm) and its speed v (mm/s), and the voltage the load on the piston takes
+        (V, profiler.estimation.piston_design), which the command pays back."""
+        # A new target is a new move; a profile's speed limit ending at its own target is not.
+        if target_m != self._target or (speed_m_s is not None and speed_m_s != self._speed):
+            self._target, self._speed = target_m, speed_m_s
+            self._final = False
+            self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+        k, rows = self._follow(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+        last = len(rows) - 1
         if k < last:
             _, x_p, w_p, z_p, u_p = rows[k]
         else:

@@ -93,3 +93,43 @@ def test_surfacing_at_full_buoyancy_teaches_the_neutral_estimate_nothing():
     dive = outcome.segments[3]
     assert dive.duration_s < 50
     assert abs(dive.final_depth_m - 2.0) < 0.06  # (8 cm short before)
+
+
+def test_until_the_body_is_confirmed_a_move_aims_short_and_then_to_the_target():
+    config = FloatConfig()
+    share = config.tracking.unconfirmed_aim_short
+    tc = TrackingController(config)
+    tc.confirm(False)
+    tc.step(0.0, 2.0, None, 0.5, 0.0, 0.0, 0.0, 0.0)
+    assert abs(tc._rows[-1][3] - (2.0 - share * 1.5)) < 1e-6
+    tc.confirm(True)   # the body is confirmed mid-move: the rest is planned to the target
+    tc.step(0.02, 2.0, None, 0.6, 0.05, 0.0, 0.0, 0.0)
+    assert abs(tc._rows[-1][3] - 2.0) < 1e-6
+    # a confirmed controller, a profile (its speed paces it) and a small move aim at the target
+    for confirmed, target, speed in ((True, 2.0, None), (False, 2.0, 0.05), (False, 0.55, None)):
+        tc = TrackingController(config)
+        tc.confirm(confirmed)
+        tc.step(0.0, target, speed, 0.5, 0.0, 0.0, 0.0, 0.0)
+        assert abs(tc._rows[-1][3] - target) < 1e-6
+
+
+def test_a_plan_that_aimed_short_ends_in_a_plan_to_the_target():
+    tc = TrackingController(FloatConfig())
+    tc.confirm(False)
+    tc.step(0.0, 2.0, None, 0.5, 0.0, 0.0, 0.0, 0.0)
+    end_s = tc._plan_end_s
+    aim = tc._rows[-1]
+    tc.step(end_s + 0.02, 2.0, None, aim[3], 0.0, 0.0, aim[1], 0.0)
+    assert abs(tc._rows[-1][3] - 2.0) < 1e-6
+
+
+def test_a_first_dive_on_a_float_with_half_the_drag_believed_stays_within_5_percent():
+    # tau_b x2 (K_b as believed): half the acceleration per mm of piston, half the drag. The
+    # float's moves confirm the body only when the dive should already be braking; planned to
+    # the target on the believed body, the first dive passed it by 11.6 %.
+    plant = {"actuator": {"gain_mm_per_s_per_v": 0.444, "time_constant_s": 0.09},
+             "body": {"gain_m_per_s_per_mm": 0.0156, "time_constant_s": 20.2}}
+    outcome, _, depths = fly_mission(UP_AND_DOWN, plant)
+    assert outcome.completed
+    overshoot = (depths[0].max() - 1.5) / 1.5
+    assert overshoot < 0.05, f"{100 * overshoot:.1f} %"
