@@ -15,7 +15,7 @@ from profiler.estimation import LinearFilter, depth_design, piston_design
 from profiler.executive import Event, Executive, State
 from profiler.learning import DriftFit, ModelLearner, differs, planning_body
 from profiler.mission import Mission
-from profiler.supervisor import Supervisor
+from profiler.supervisor import Supervisor, SupervisorInput
 from profiler.tracking import TrackingController
 
 # A mission that names no controller gets ours ("tracking"); "pi" and "pid" are the paper's.
@@ -440,10 +440,11 @@ class Brain:
         else:
             self._hold_since = None
         holding = self._hold_since is not None and t_s - self._hold_since > 60.0
-        faults = self.supervisor.check(
-            t_s, depth, piston, self._last_u, state._value_, holding,
-            (self.depth_filter.rejected, self.piston_filter.rejected), z_est, w_est, neutral, x_est,
-            out_of_range)
+        # SupervisorInput's fields in order: t_s, depth_m, piston_mm, voltage_v, state, holding,
+        # depth_rejected, piston_rejected, neutral_mm, piston_est_mm, out_of_range
+        faults = self.supervisor.check(make_record(SupervisorInput, (
+            t_s, depth, piston, self._last_u, state, holding, self.depth_filter.rejected,
+            self.piston_filter.rejected, neutral, x_est, out_of_range)))
         for f in faults:
             if f.abort:
                 self.executive.request_abort(f"{f.kind}: {f.reason}")
