@@ -216,7 +216,7 @@ BOUND_DT_S = 0.1  # the minimum-time LP's step: the bound is within 0.1 s (0.05 
 
 
 def _bound(plant_json: str, start_m: float, target_m: float) -> float:
-    from hal.params import ActuatorParams, BodyParams
+    from common.model_params import ActuatorParams, BodyParams
     from profiler.trajectory import Limits, Model, fastest
     from sim.plant import PlantConfig
 
@@ -292,7 +292,7 @@ def _case_fields(case: dict) -> dict:
 
 def fly_case(case: dict) -> dict:
     """One run as `profiler simulate` flies it; the row of the campaign."""
-    from profiler import yamlfile
+    from common import yamlfile
     from profiler.cli import build_brain
     from profiler.config import FloatConfig
     from profiler.mission import parse_mission

@@ -88,7 +88,7 @@ def phase_starts_s() -> dict[str, float]:
     from profiler.config import FloatConfig
     from profiler.mission import parse_mission
     from profiler.runner import fly
-    from profiler.yamlfile import parse
+    from common.yamlfile import parse
     from profiler.cli import build_brain
     from sim.plant import PlantConfig
     from sim.simhal import SimHal
@@ -158,7 +158,7 @@ def fly_case(case: dict) -> dict:
     from profiler.mission import parse_mission
     from profiler.cli.common import flight_status
     from profiler.runner import fly
-    from profiler.yamlfile import parse
+    from common.yamlfile import parse
     from sim.plant import PlantConfig
     from sim.simhal import SimHal
 

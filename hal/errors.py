@@ -1,13 +1,10 @@
 """The boundary's exceptions: a link that cannot be opened or is lost, a frame that is not valid.
-
-The project's root error and the input errors are common.errors'; they are imported from
-here too by the code written before they moved.
-"""
+They derive from the project's root error (common.errors.ProfilerError)."""
 from __future__ import annotations
 
-from common.errors import InputError, Problem, ProfilerError
+from common.errors import ProfilerError
 
-__all__ = ["FrameError", "HalError", "InputError", "LinkError", "LinkLost", "Problem", "ProfilerError"]
+__all__ = ["FrameError", "HalError", "LinkError", "LinkLost"]
 
 
 class HalError(ProfilerError):

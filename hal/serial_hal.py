@@ -35,22 +35,17 @@ import serial
 from hal.errors import LinkError, LinkLost
 from hal.link_book import LinkBook, Unwrap
 from hal.serial_params import (
-    STANDARD_GRAVITY_M_S2,
     SerialParams,
     counts_from_piston_mm,
     depth_from_pressure,
     duty_from_voltage,
     piston_mm_from_counts,
-    voltage_from_duty,
 )
 from hal.types import LinkStatus, Sample, Truth
 from hal.wire import DUTY_FULL_SCALE, Config, Decoder, Info, Motor, Release, Status, Telemetry, encode
 
-# SerialParams and the conversions are hal.serial_params' (no pyserial there); imported from
-# here too by the code written before the split.
-__all__ = ["STANDARD_GRAVITY_M_S2", "SerialHal", "SerialParams", "counts_from_piston_mm",
-           "depth_from_pressure", "duty_from_voltage", "open_serial", "piston_mm_from_counts",
-           "voltage_from_duty"]
+# SerialParams and the conversions are hal.serial_params' (no pyserial there).
+__all__ = ["SerialHal", "open_serial"]
 
 
 def open_serial(port: str, params: SerialParams) -> serial.Serial:

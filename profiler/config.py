@@ -10,11 +10,11 @@ from typing import Literal
 
 from pydantic import Field
 
-from hal.errors import InputError
-
-from hal.params import ActuatorParams, BodyParams, Params, SensorParams
-from hal.serial_hal import SerialParams
-from profiler import yamlfile
+from common import yamlfile
+from common.errors import InputError
+from common.model_params import ActuatorParams, BodyParams, SensorParams
+from common.params import Params
+from hal.serial_params import SerialParams
 from profiler.learning import LearningParams
 from profiler.link import LinkLimits
 

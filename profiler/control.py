@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from hal.params import ActuatorParams
+from common.model_params import ActuatorParams
 from profiler.config import PaperGains
 
 

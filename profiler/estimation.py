@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from scipy.linalg import expm, solve_discrete_are
 
-from hal.params import ActuatorParams, BodyParams, SensorParams
+from common.model_params import ActuatorParams, BodyParams, SensorParams
 
 if TYPE_CHECKING:
     from filterpy.kalman import KalmanFilter

@@ -31,7 +31,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pydantic import Field
 
-from hal.params import ActuatorParams, BodyParams, Params, SensorParams
+from common.model_params import ActuatorParams, BodyParams, SensorParams
+from common.params import Params
 
 
 class LearningParams(Params):

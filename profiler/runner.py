@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Protocol
 
-from hal.errors import ProfilerError
+from common.errors import ProfilerError
 from hal.types import Hal
 from profiler.brain import TICK_STATE_FIELDS, Brain, Tick
 from profiler.executive import State

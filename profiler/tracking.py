@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from hal.types import make_record
-from hal.params import ActuatorParams, BodyParams
+from common.model_params import ActuatorParams, BodyParams
 from profiler.config import FloatConfig
 from profiler.control import clamp
 from profiler.trajectory import Limits, Model, fastest

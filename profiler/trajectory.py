@@ -18,7 +18,7 @@ import numpy as np
 from scipy.linalg import expm, toeplitz
 from scipy.optimize import linprog
 
-from hal.params import ActuatorParams, BodyParams
+from common.model_params import ActuatorParams, BodyParams
 
 
 @dataclass(frozen=True)

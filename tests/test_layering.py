@@ -26,12 +26,10 @@ def test_the_brain_loads_without_the_simulator():
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
 
 
-# The compatibility re-exports left from the moves (common.yamlfile, common.params and
-# common.model_params, common.errors, hal.serial_params), and the files that still import
-# them from the old place: the modules being rewritten as this was written. The test fails
-# on a new user, and on a listed one that no longer needs them (remove it; once a module has
-# no user left, delete it or its re-exports).
-SHIMS: dict[str, frozenset[str] | None] = {  # the old module, the names it only re-exports (None: all)
+# Where things lived before they moved to common (yamlfile, params, model_params, errors) and
+# to hal.serial_params. The old modules are gone; hal.errors and hal.serial_hal still import
+# some of the moved names for their own use, which must not be imported from there.
+MOVED: dict[str, frozenset[str] | None] = {  # the old module, the names that moved (None: all of it)
     "profiler.yamlfile": None,
     "hal.params": None,
     "hal.errors": frozenset({"InputError", "Problem", "ProfilerError"}),
@@ -39,20 +37,13 @@ SHIMS: dict[str, frozenset[str] | None] = {  # the old module, the names it only
                                  "depth_from_pressure", "duty_from_voltage", "piston_mm_from_counts",
                                  "voltage_from_duty"}),
 }
-KNOWN_SHIM_USERS: dict[str, set[str]] = {
-    "profiler.yamlfile": {"profiler/config.py", "benchmarks/campaign.py", "benchmarks/safety.py"},
-    "hal.params": {"profiler/config.py", "profiler/control.py", "profiler/estimation.py", "profiler/learning.py",
-                   "profiler/tracking.py", "profiler/trajectory.py", "benchmarks/campaign.py"},
-    "hal.errors": {"profiler/config.py", "profiler/runner.py"},
-    "hal.serial_hal": {"profiler/config.py"},
-}
 
 
-def _shim_users() -> dict[str, set[str]]:
+def _old_place_users() -> dict[str, set[str]]:
     import ast
 
-    users: dict[str, set[str]] = {shim: set() for shim in SHIMS}
-    for top in ("profiler", "hal", "sim", "common", "tests", "benchmarks"):
+    users: dict[str, set[str]] = {old: set() for old in MOVED}
+    for top in ("profiler", "hal", "sim", "common", "tests", "benchmarks", "docs"):
         for path in sorted((ROOT / top).rglob("*.py")):
             name = str(path.relative_to(ROOT))
             for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
@@ -64,15 +55,15 @@ def _shim_users() -> dict[str, set[str]]:
                 else:
                     continue
                 for module, what in imported:
-                    names = SHIMS.get(module, frozenset())
-                    if module in SHIMS and (names is None or what in names or what == "*"):
+                    names = MOVED.get(module, frozenset())
+                    if module in MOVED and (names is None or what in names):
                         users[module].add(name)
     return users
 
 
-def test_the_compatibility_re_exports_have_only_their_known_users():
-    users = _shim_users()
-    new = {shim: sorted(u - KNOWN_SHIM_USERS[shim]) for shim, u in users.items() if u - KNOWN_SHIM_USERS[shim]}
-    gone = {shim: sorted(KNOWN_SHIM_USERS[shim] - u) for shim, u in users.items() if KNOWN_SHIM_USERS[shim] - u}
-    assert not new, f"import these from where they live now (common, hal.serial_params), not from: {new}"
-    assert not gone, f"no longer importing the old place: remove from KNOWN_SHIM_USERS: {gone}"
+def test_nothing_imports_from_where_things_used_to_live():
+    users = {old: sorted(u) for old, u in _old_place_users().items() if u}
+    assert not users, f"import these from where they live now (common, hal.serial_params), not from: {users}"
+    back = [old for old, names in MOVED.items()
+            if names is None and (ROOT / (old.replace(".", "/") + ".py")).exists()]
+    assert not back, f"the old modules are back: {back}"
