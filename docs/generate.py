@@ -1,6 +1,8 @@
 """Writes the reference pages in docs/reference/ from the code, so that they cannot drift from it:
-the file models' pydantic fields (key, type, default, bounds, description) and the log's record
-field tables (profiler/log/topics.py).
+the file models' pydantic fields (key, type, default, bounds, description), the log's record
+field tables (profiler/log/topics.py), the command line's argument parser (profiler/cli/) and
+the wire protocol's frame definitions (hal/wire.py: each field's meaning is the comment on
+its line, continued by comment lines right under it).
 
     python docs/generate.py            # rewrite docs/reference/*.md
     python docs/generate.py --check    # only say which pages differ (exit status 1)
@@ -10,9 +12,13 @@ tests/test_docs_generated.py fails when a committed page differs from what this 
 from __future__ import annotations
 
 import argparse
+import ast
 import inspect
+import io
 import re
+import struct
 import sys
+import tokenize
 import types
 import typing
 from collections.abc import Callable, Iterator
@@ -386,6 +392,151 @@ def log_page() -> str:
     return "\n".join(parts)
 
 
+# --------------------------------------------------------------------------- the command line
+
+
+def _invocation(action: argparse.Action, first_only: bool = False) -> str:
+    """An argument as it is typed: `--plant PLANT.yaml`, `-o, --out FIG.png`, `LOG.mcap [LOG.mcap ...]`
+    (`first_only`: `-o FIG.png`)."""
+    options = ", ".join(action.option_strings[:1] if first_only else action.option_strings)
+    if action.nargs == 0:
+        return options
+    if action.metavar is not None:
+        value = str(action.metavar)
+    elif action.choices is not None:
+        value = "|".join(str(c) for c in action.choices)
+    else:
+        value = action.dest.upper()
+    value = {"?": f"[{value}]", "+": f"{value} [{value} ...]", "*": f"[{value} ...]",
+             argparse.PARSER: f"{value} ..."}.get(action.nargs, value)
+    return f"{options} {value}" if options else value
+
+
+def _usage(parser: argparse.ArgumentParser) -> str:
+    """How the command is typed: its options (in brackets unless required), then its positional
+    arguments, as argparse orders them."""
+    words = [parser.prog]
+    for action in parser._actions:
+        if action.option_strings and not isinstance(action, argparse._HelpAction):
+            typed = _invocation(action, first_only=True)
+            words.append(typed if action.required else f"[{typed}]")
+    words += [_invocation(a) for a in parser._actions if not a.option_strings]
+    return " ".join(words)
+
+
+def _commands() -> tuple[argparse.ArgumentParser, list[tuple[str, str, argparse.ArgumentParser]]]:
+    """The top-level parser and each command: (name, its one-line help, its parser)."""
+    from profiler.cli import parser as cli
+
+    top = cli.build()
+    sub = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {a.dest: a.help or "" for a in sub._choices_actions}
+    return top, [(name, helps[name], p) for name, p in sub.choices.items()]
+
+
+def cli_page() -> str:
+    from profiler.cli import common
+
+    top, commands = _commands()
+    names = {value: name for name, value in vars(common).items() if name.startswith("EXIT_") and isinstance(value, int)}
+    parts = [_banner("the argument parser of `profiler.cli` and `profiler.cli.common.EXIT_STATUSES`"),
+             "# Reference: the command line\n",
+             f"`{_usage(top)}`: {top.description} `profiler COMMAND --help` prints a command's own help. "
+             "What the commands do together, the cross-checks before a flight and each exit status in "
+             "detail: [Commands and exit status](docs/commands.md).\n",
+             "## Exit status\n", "The same for every command:\n",
+             _table(("status", "name", "meaning"),
+                    [(str(code), f"`{names[code]}`", text) for code, text in sorted(common.EXIT_STATUSES.items())]),
+             "## Commands\n",
+             _table(("command", "what it does"),
+                    [(f"[`{name}`](#{_slug('profiler ' + name)})", text) for name, text, _ in commands])]
+    for name, text, parser in commands:
+        rows = []
+        for action in parser._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            rows.append((f"`{_invocation(action)}`", _linked(action.help or "")))
+        parts.append(f"## profiler {name}\n\n{text[:1].upper() + text[1:]}.\n\n    {_usage(parser)}\n")
+        parts.append(_table(("argument", "meaning"), rows))
+    return "\n".join(parts)
+
+
+# --------------------------------------------------------------------------- the wire protocol
+
+
+def _comments(module: types.ModuleType) -> dict[tuple[str, str], str]:
+    """The comment on the line of each class attribute of a module, (class, attribute) -> text;
+    comment lines right under it continue it."""
+    source = inspect.getsource(module)
+    comments = {tok.start[0]: tok.string.lstrip("#").strip()
+                for tok in tokenize.generate_tokens(io.StringIO(source).readline) if tok.type == tokenize.COMMENT}
+    lines = source.splitlines()
+    out = {}
+    for cls in (n for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ClassDef)):
+        for node in cls.body:
+            target = node.target if isinstance(node, ast.AnnAssign) else (
+                node.targets[0] if isinstance(node, ast.Assign) and len(node.targets) == 1 else None)
+            line = node.end_lineno
+            if not isinstance(target, ast.Name) or line not in comments:
+                continue
+            text = [comments[line]]
+            while line + 1 in comments and lines[line].lstrip().startswith("#"):
+                line += 1
+                text.append(comments[line])
+            out[cls.name, target.id] = " ".join(text)
+    return out
+
+
+_STRUCT_TYPES = {"B": "u8", "b": "i8", "H": "u16", "h": "i16", "I": "u32", "i": "i32"}
+
+
+def _bytes(n: int) -> str:
+    return f"{n} byte" if n == 1 else f"{n} bytes"
+
+
+def _frame_heading(frame: type) -> str:
+    return f"{frame.TYPE.name} (0x{frame.TYPE.value:02x})"
+
+
+def wire_page() -> str:
+    import dataclasses
+
+    from hal import wire
+
+    notes = _comments(wire)
+    frames = [wire.Telemetry, wire.Info, wire.Motor, wire.Config, wire.Release]
+    parts = [_banner("the frame definitions of `hal.wire`"),
+             "# Reference: the wire protocol's frames\n",
+             f"Protocol version {wire.PROTOCOL_VERSION}. A frame on the wire is `COBS(payload) 0x00`, its payload "
+             f"`version u8 | type u8 | seq u8 | body | crc u16`: {wire.HEADER_BYTES} bytes of header, the body, "
+             f"{wire.CRC_BYTES} of CRC, at most {wire.MAX_PAYLOAD_BYTES} bytes in all ({wire.MAX_FRAME_BYTES} on the "
+             "wire). Every field is little-endian, `u` unsigned, `i` signed; an offset counts bytes from the "
+             "start of the body. The framing, the CRC, the board's behaviour and the host's conversions: "
+             "[The wire protocol](docs/protocol.md).\n",
+             "## Frame types\n",
+             _table(("type", "frame", "body", "sent"),
+                    [(f"`0x{f.TYPE.value:02x}`", f"[{f.TYPE.name}](#{_slug(_frame_heading(f))})",
+                      _bytes(struct.calcsize(f.FORMAT)), notes.get(("FrameType", f.TYPE.name), ""))
+                     for f in frames])]
+    for frame in frames:
+        body = [f.name for f in dataclasses.fields(frame)][1:]  # seq is the header's
+        codes = frame.FORMAT.lstrip("<")
+        rows = [(f"`{name}`", _STRUCT_TYPES[code], str(struct.calcsize("<" + codes[:i])),
+                 notes.get((frame.__name__, name), ""))
+                for i, (name, code) in enumerate(zip(body, codes, strict=True))]
+        parts.append(f"## {_frame_heading(frame)}\n\n`{frame.__name__}` ({_module_of(frame)}): "
+                     f"{_paragraph(frame.__doc__)}\n")
+        parts.append(_table(("field", "type", "offset", "meaning"), rows))
+    parts.append(f"## Status flags\n\nTELEMETRY's `status` (u16), `{wire.Status.__name__}` "
+                 f"({_module_of(wire.Status)}):\n")
+    parts.append(_table(("bit", "flag", "set while"),
+                        [(str(flag.value.bit_length() - 1), f"`{flag.name}`", notes.get(("Status", flag.name), ""))
+                         for flag in wire.Status]))
+    parts.append(f"A duty is in basis points of full PWM: ±{wire.DUTY_FULL_SCALE} is ±100 % (`DUTY_FULL_SCALE`); "
+                 f"a RELEASE carries the key 0x{wire.RELEASE_KEY:02X} (`RELEASE_KEY`).\n")
+    return "\n".join(parts)
+
+
 #: each page's path in the repository and the function that writes it
 PAGES: dict[str, Callable[[], str]] = {
     "docs/reference/float-config.md": float_config_page,
@@ -394,6 +545,8 @@ PAGES: dict[str, Callable[[], str]] = {
     "docs/reference/calibration-file.md": calibration_page,
     "docs/reference/sweep-spec.md": sweep_spec_page,
     "docs/reference/log-topics.md": log_page,
+    "docs/reference/cli.md": cli_page,
+    "docs/reference/wire-frames.md": wire_page,
 }
 
 

@@ -31,10 +31,10 @@ DUTY_FULL_SCALE = 10000         # duty_bp: basis points of full PWM, ±10000 = �
 
 
 class FrameType(IntEnum):
-    TELEMETRY = 0x01   # device -> host, every 20 ms
+    TELEMETRY = 0x01   # device -> host, every 20 ms: a sample and the firmware's state
     INFO = 0x02        # device -> host, once a second and after each CONFIG
     MOTOR = 0x10       # host -> device, every tick: the duty, and the heartbeat
-    CONFIG = 0x11      # host -> device: travel limits, watchdog, failsafe
+    CONFIG = 0x11      # host -> device, at connection and whenever the device is not CONFIGURED
     RELEASE = 0x12     # host -> device: release the drop weight (the last resort)
 
 
@@ -45,10 +45,12 @@ class Status(IntFlag):
     FAILSAFE = 1 << 1         # the watchdog took over: no valid MOTOR for watchdog_ms
     LIMIT_LOW = 1 << 2        # at or below the low travel limit: inward drive blocked
     LIMIT_HIGH = 1 << 3       # at or above the high travel limit: outward drive blocked
-    PRESSURE_FAULT = 1 << 4   # the MS5837 did not answer, bad PROM CRC or empty conversion
-    PISTON_FAULT = 1 << 5     # the position ADC is outside its valid window
+    PRESSURE_FAULT = 1 << 4   # the MS5837 did not answer, bad PROM CRC or empty conversion:
+    # pressure_pa and temperature_centi_c are 0 and meaningless
+    PISTON_FAULT = 1 << 5     # the position ADC is outside 20..1003 counts (an open or shorted
+    # transmitter): the travel limits cannot be enforced
     CONFIG_REJECTED = 1 << 6  # the last CONFIG had impossible values and was ignored
-    RELEASED = 1 << 7         # the drop weight was released (RELEASE received)
+    RELEASED = 1 << 7         # a RELEASE was received: the burn wire was driven (until a restart)
 
 
 # --------------------------------------------------------------------------- CRC and COBS
@@ -127,17 +129,20 @@ class Telemetry:
     TYPE: ClassVar[FrameType] = FrameType.TELEMETRY
     FORMAT: ClassVar[str] = "<IihHhHHHBHB"
     seq: int
-    t_ms: int                  # device clock at the sample (u32, wraps after 49.7 days), ms
-    pressure_pa: int           # absolute pressure, MS5837 second-order compensated, Pa
-    temperature_centi_c: int   # sensor temperature, 0.01 °C
-    piston_counts: int         # position transmitter, 10-bit ADC counts (0..1023)
-    duty_bp: int               # duty applied to the motor driver, basis points; + = piston out
+    t_ms: int                  # device clock at the sample (10 ms slots from boot; wraps after 49.7 days), ms
+    pressure_pa: int           # absolute pressure, the MS5837-30BA's second-order compensated output
+    # (0.1 mbar steps), Pa
+    temperature_centi_c: int   # the sensor's temperature, second-order compensated, 0.01 °C
+    piston_counts: int         # the position transmitter on A0, 10-bit ADC counts (0..1023)
+    duty_bp: int               # duty applied to the motor driver, basis points (±10000 = ±100 %);
+    # + drives the piston out
     status: int                # Status flags
-    rx_bad: int                # bad frames the device received (u16, wraps)
-    rx_ok: int                 # valid frames the device received (u16, wraps)
+    rx_bad: int                # bad frames the device received since boot (wraps)
+    rx_ok: int                 # valid frames the device received since boot (wraps)
     ack_seq: int               # seq of the last valid frame the device received
-    latency_us: int            # device-measured: TELEMETRY ref_seq sent -> its MOTOR received, µs; 0xFFFF unknown
-    watchdog_trips: int        # times the watchdog took over since boot (u8, wraps)
+    latency_us: int            # device-measured loop latency: from sending the TELEMETRY the last
+    # MOTOR answered (its ref_seq) to receiving that MOTOR, µs; 0xFFFF unknown, 65534 or more saturated
+    watchdog_trips: int        # times the watchdog took over since boot (wraps)
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,13 +152,14 @@ class Info:
     TYPE: ClassVar[FrameType] = FrameType.INFO
     FORMAT: ClassVar[str] = "<HHHHhHB"
     seq: int
-    firmware_version: int      # major << 8 | minor
-    limit_low_counts: int
-    limit_high_counts: int
-    watchdog_ms: int
-    failsafe_duty_bp: int
-    full_travel_ms: int
-    reset_cause: int           # MCUSR at boot: 1 power-on, 2 external, 4 brown-out, 8 watchdog
+    firmware_version: int      # major << 8 | minor (1.0 = 0x0100)
+    limit_low_counts: int      # the low travel limit in force, ADC counts
+    limit_high_counts: int     # the high travel limit in force, ADC counts
+    watchdog_ms: int           # the watchdog time in force, ms
+    failsafe_duty_bp: int      # the failsafe's duty, basis points
+    full_travel_ms: int        # the failsafe's open-loop drive time without a position sensor, ms
+    reset_cause: int           # MCUSR at boot: 1 power-on, 2 external (reset pin, DTR), 4 brown-out,
+    # 8 watchdog (optiboot may clear it)
 
 
 @dataclass(frozen=True, slots=True)
@@ -163,7 +169,8 @@ class Motor:
     TYPE: ClassVar[FrameType] = FrameType.MOTOR
     FORMAT: ClassVar[str] = "<hB"
     seq: int
-    duty_bp: int               # ±10000; + drives the piston out (more volume, the float rises)
+    duty_bp: int               # the duty to apply, basis points, ±10000 (clamped); + drives the piston
+    # out (more volume, the float rises)
     ref_seq: int               # seq of the TELEMETRY this command answers (for latency_us)
 
 
@@ -175,10 +182,10 @@ class Config:
     FORMAT: ClassVar[str] = "<HHHhH"
     seq: int
     limit_low_counts: int      # no inward drive at or below this ADC reading
-    limit_high_counts: int     # no outward drive at or above this ADC reading
-    watchdog_ms: int           # no valid MOTOR for this long: failsafe (100..10000)
-    failsafe_duty_bp: int      # duty of the failsafe (+10000: full speed out, full buoyancy)
-    full_travel_ms: int        # failsafe drive time when the position sensor has failed
+    limit_high_counts: int     # no outward drive at or above this ADC reading; low < high <= 1023
+    watchdog_ms: int           # no valid MOTOR for this long and the failsafe takes over (100..10000), ms
+    failsafe_duty_bp: int      # duty of the failsafe, basis points (+10000: full speed out, full buoyancy)
+    full_travel_ms: int        # with PISTON_FAULT, the failsafe drives for this long and then stops, ms
 
 
 #: A RELEASE must carry this key, so that no other byte pattern that passes the CRC releases.
@@ -193,7 +200,7 @@ class Release:
     TYPE: ClassVar[FrameType] = FrameType.RELEASE
     FORMAT: ClassVar[str] = "<B"
     seq: int
-    key: int = RELEASE_KEY
+    key: int = RELEASE_KEY     # RELEASE_KEY; any other value is ignored
 
 
 Frame = Union[Telemetry, Info, Motor, Config, Release]

@@ -61,3 +61,31 @@ def test_every_key_of_the_file_models_is_on_its_page():
     for spec in TOPICS:
         for field in spec.fields:
             assert f"| `{field.name}` |" in pages[Path(log).name], f"{log} lacks {spec.topic} {field.name}"
+
+
+def test_every_command_option_exit_status_and_frame_field_is_on_its_page():
+    import argparse
+    import dataclasses
+
+    from hal import wire
+    from profiler.cli import parser
+    from profiler.cli.common import EXIT_STATUSES
+
+    pages = _generator().render()
+    cli = pages[Path("docs/reference/cli.md").name]
+    sub = next(a for a in parser.build()._actions if isinstance(a, argparse._SubParsersAction))
+    for name, command in sub.choices.items():
+        assert f"## profiler {name}\n" in cli, f"docs/reference/cli.md lacks the command {name}"
+        for action in command._actions:
+            for option in action.option_strings:
+                if option not in ("-h", "--help"):
+                    assert f"`{option}" in cli or f", {option}" in cli, f"docs/reference/cli.md lacks {name} {option}"
+    for status in EXIT_STATUSES:
+        assert f"\n| {status} | " in cli, f"docs/reference/cli.md lacks exit status {status}"
+    frames = pages[Path("docs/reference/wire-frames.md").name]
+    for frame in (wire.Telemetry, wire.Info, wire.Motor, wire.Config, wire.Release):
+        assert f"## {frame.TYPE.name} (0x{frame.TYPE.value:02x})" in frames
+        for field in dataclasses.fields(frame)[1:]:
+            assert f"| `{field.name}` |" in frames, f"docs/reference/wire-frames.md lacks {frame.__name__}.{field.name}"
+    for flag in wire.Status:
+        assert f"| `{flag.name}` |" in frames, f"docs/reference/wire-frames.md lacks the status flag {flag.name}"

@@ -21,6 +21,20 @@ if TYPE_CHECKING:
     from profiler.runner import Outcome
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_ABORTED, EXIT_NO_RESULT, EXIT_NOT_SURFACED = 0, 1, 2, 3, 4, 5
+#: What each exit status means, whatever the command (docs/commands.md has the details).
+EXIT_STATUSES: dict[int, str] = {
+    EXIT_OK: "completed (the mission, or what the command does)",
+    EXIT_INTERNAL: "an internal error (a bug): the HAL's failsafe was commanded first, the traceback is printed",
+    EXIT_INPUT: "bad input, nothing started: a file, key or value (FILE:LINE:COLUMN: message on stderr), a log "
+                "that cannot be written or read, a pre-flight refusal; on the float a port, a board or a "
+                "hardware check that failed, or a run not confirmed",
+    EXIT_ABORTED: "the mission was aborted and the float surfaced (or, on the float, the link was lost for good: "
+                  "the board's own watchdog surfaces it)",
+    EXIT_NO_RESULT: "finished without a result: a calibration that did not converge, a replay whose recorded "
+                    "samples ended before its mission did",
+    EXIT_NOT_SURFACED: "the mission was aborted and no surfacing was confirmed: the float may be lost (the "
+                       "summary says where it was last known)",
+}
 DEFAULT_PORT = "/dev/ttyACM0"  # an Uno on USB (its ATmega16U2 is a CDC ACM device)
 CALIBRATION_HELP = ("start at the neutral position of this calibration file (profiler calibrate; "
                     "default: the float configuration's calibration:, else none)")

@@ -9,7 +9,7 @@ from profiler.cli.common import EXIT_OK, read_run_log
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     e = sub.add_parser("export", help="write one CSV file per topic of a run log")
-    e.add_argument("source", metavar="LOG.mcap")
+    e.add_argument("source", metavar="LOG.mcap", help="the run log")
     e.add_argument("--csv", required=True, metavar="DIR", help="folder for the CSV files (created)")
     e.set_defaults(command_fn=command)
 

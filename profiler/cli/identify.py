@@ -13,7 +13,7 @@ from profiler.cli.common import EXIT_INPUT, EXIT_OK, embedded, matplotlib_missin
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     i = sub.add_parser("identify", help="fit the float's model (eq. 9, 10) to the experiment trials "
                                         "(actuator_step, piston_step) in run logs")
-    i.add_argument("logs", nargs="+", metavar="LOG.mcap")
+    i.add_argument("logs", nargs="+", metavar="LOG.mcap", help="run logs with the experiment trials")
     i.add_argument("--out", metavar="MODEL.yaml",
                    help="write the identified model: a plant file (simulate --plant) and a float "
                         "configuration (--config)")

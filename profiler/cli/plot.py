@@ -10,7 +10,7 @@ from profiler.cli.common import EXIT_INPUT, EXIT_OK, embedded, matplotlib_missin
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     pl = sub.add_parser("plot", help="figures of a run log: depth, piston, voltage, integrator, states")
-    pl.add_argument("source", metavar="LOG.mcap")
+    pl.add_argument("source", metavar="LOG.mcap", help="the run log")
     pl.add_argument("-o", "--out", metavar="FIG.png",
                     help="figure file, format from its suffix (default: LOG.png beside the log)")
     pl.add_argument("--split", action="store_true",

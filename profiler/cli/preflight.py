@@ -22,7 +22,7 @@ from profiler.cli.common import (
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     p = sub.add_parser("preflight", help="check a mission, the float configuration, the calibration (and on the "
                                          "float the board, its readings and a short bench move) before flying")
-    p.add_argument("mission", metavar="MISSION.yaml")
+    p.add_argument("mission", metavar="MISSION.yaml", help="the mission file")
     p.add_argument("--hal", choices=("serial", "sim"),
                    help="serial: also check the float's board (default); sim: the simulator (--plant implies it)")
     p.add_argument("--port", metavar="DEVICE", help=f"the board's serial port (default {DEFAULT_PORT})")

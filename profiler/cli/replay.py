@@ -19,7 +19,7 @@ from profiler.cli.common import (
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     rp = sub.add_parser("replay", help="run today's brain over the samples recorded in a log")
-    rp.add_argument("source", metavar="LOG.mcap")
+    rp.add_argument("source", metavar="LOG.mcap", help="the run log")
     rp.add_argument("--log", metavar="OUT.mcap", help="the replay's log (default: LOG.replay.mcap beside it)")
     rp.add_argument("--quiet", action="store_true", help="print nothing on success")
     rp.set_defaults(command_fn=command)

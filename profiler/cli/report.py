@@ -10,7 +10,7 @@ from profiler.cli.common import EXIT_OK, embedded, print_summary, read_run_log
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     r = sub.add_parser("report", help="per segment, what a logged mission asked and what happened")
-    r.add_argument("source", metavar="LOG.mcap")
+    r.add_argument("source", metavar="LOG.mcap", help="the run log")
     r.add_argument("--json", action="store_true", help="print the report as JSON")
     r.set_defaults(command_fn=command)
 

@@ -34,7 +34,7 @@ _WHAT_NEXT = ("full buoyancy, logging on, until the float has surfaced (the run 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     r = sub.add_parser("run", help="fly a mission in real time: on the float (--hal serial, the default) "
                                    "or on the simulator paced as on the float (--hal sim)")
-    r.add_argument("mission", metavar="MISSION.yaml")
+    r.add_argument("mission", metavar="MISSION.yaml", help="the mission file")
     r.add_argument("--hal", choices=("serial", "sim"),
                    help="serial: the Arduino I/O board (default); sim: the simulator in real time (--plant implies it)")
     r.add_argument("--port", metavar="DEVICE", help=PORT_HELP)

@@ -22,7 +22,7 @@ from profiler.cli.terminal import progress
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     s = sub.add_parser("simulate", help="fly a mission on the simulator, as fast as the CPU allows")
-    s.add_argument("mission", metavar="MISSION.yaml")
+    s.add_argument("mission", metavar="MISSION.yaml", help="the mission file")
     s.add_argument("--plant", metavar="PLANT.yaml", help="the simulated float (default: the paper's)")
     add_config(s)
     add_calibration(s)

@@ -32,7 +32,7 @@ _SHOWN_WORST = 12
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     w = sub.add_parser("sweep", help="fly a mission over many simulated plants drawn from distributions, "
                                      "in parallel (local processes or a Dask cluster), and summarise")
-    w.add_argument("mission", metavar="MISSION.yaml")
+    w.add_argument("mission", metavar="MISSION.yaml", help="the mission file")
     w.add_argument("--plants", required=True, metavar="SPEC.yaml",
                    help="a plant file whose values may be distributions: {uniform: [LOW, HIGH]}, "
                         "{loguniform: [LOW, HIGH]}, {normal: {mean: M, std: S, min: A, max: B}}, {choice: [A, B]}")

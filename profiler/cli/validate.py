@@ -5,13 +5,13 @@ import argparse
 
 from profiler.cli import compose
 from profiler.cli.checks import add_water_depth, plan
-from profiler.cli.common import EXIT_OK
+from profiler.cli.common import EXIT_OK, add_config
 
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
     v = sub.add_parser("validate", help="check a mission file against the float configuration")
-    v.add_argument("mission", metavar="MISSION.yaml")
-    v.add_argument("--config", metavar="FLOAT.yaml")
+    v.add_argument("mission", metavar="MISSION.yaml", help="the mission file")
+    add_config(v)
     v.add_argument("--calibration", metavar="CAL.yaml", help="the calibration the mission would start from")
     add_water_depth(v)
     v.set_defaults(command_fn=command)
