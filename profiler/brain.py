@@ -92,7 +92,7 @@ class Brain:
         self._pid = PidState(self._neutral0, None)
         # is the body flown confirmed by the float's own moves (see _body_confirmed): not
         # before it has moved, if it learns
-        self._body_known = not config.learning.enabled
+        self._body_known = self._confirmed = not config.learning.enabled
         self._tracking = self._new_tracking(config.actuator, config.body, None)
         if self._tracking is not None:
             self._tracking.prepare(planned_moves(mission), self._neutral0)
@@ -226,8 +226,11 @@ class Brain:
         if learner.plan_model is not self._known_from or self.body is not self._known_body:
             self._known_from, self._known_body = learner.plan_model, self.body
             self._body_known = self._body_confirmed()
+            # Once confirmed, the body stays so for planning: what is learnt later is a small
+            # correction, and a later move aiming short would only be slower.
+            self._confirmed = self._confirmed or self._body_known
             if self._tracking is not None:
-                self._tracking.confirm(self._body_known)
+                self._tracking.confirm(self._confirmed)
 
     def _body_confirmed(self) -> bool:
         """Is the body the filter flies with (eq. 10's acceleration per mm, K_b / tau_b) what
@@ -360,7 +363,7 @@ class Brain:
         if self.controller != "tracking":
             return None
         tracking = TrackingController(self.config)
-        tracking.confirm(self._body_known)
+        tracking.confirm(self._confirmed)
         if self.config.learning.enabled:
             tracking.set_model(actuator, planning_body(body, tau_sd, self.config.learning, self.config.body))
         return tracking

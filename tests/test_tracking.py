@@ -133,3 +133,15 @@ def test_a_first_dive_on_a_float_with_half_the_drag_believed_stays_within_5_perc
     assert outcome.completed
     overshoot = (depths[0].max() - 1.5) / 1.5
     assert overshoot < 0.05, f"{100 * overshoot:.1f} %"
+
+
+def test_once_the_body_is_confirmed_later_moves_aim_at_their_target():
+    # after the first dive confirms the body, a later learnt correction (the learner's body
+    # more than 5 % from the one flown for a while) must not make later moves aim short
+    outcome, brain, _ = fly_mission(UP_AND_DOWN, {})
+    assert outcome.completed and brain._tracking.confirmed
+    brain._body_confirmed = lambda: False   # the learner now disagrees with the body flown
+    brain._known_from = None                # ... and the brain looks again on the next tick
+    brain._learn(1.0, 0.0, 0.0)
+    assert not brain._body_known
+    assert brain._tracking.confirmed
