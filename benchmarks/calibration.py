@@ -38,6 +38,7 @@ from profiler.calibration import CalibrationFile, Calibrator, calibration_missio
 from profiler.cli import compose
 from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
+from profiler.sink import NullSink
 from profiler.mission import parse_mission
 from profiler.runner import fly
 from common.yamlfile import parse
@@ -47,14 +48,6 @@ PLANTS = ("identified", "physical")
 DEPTH_M = 2.0
 DRIFT_DEPTHS_M = (1.0, 4.0)
 PI_DURATION_S = 420.0
-
-
-class NullLog:
-    """runner.fly's log, writing nothing (the benchmark reads the ticks directly)."""
-
-    def state(self, *fields: object) -> None: ...
-    def truth(self, *fields: object) -> None: ...
-    def event(self, *fields: object) -> None: ...
 
 
 class Passive:
@@ -89,7 +82,7 @@ def calibrate(plant: PlantConfig, depths_m: tuple[float, ...], seed: int) -> dic
             truth = hal.truth()
             truth_t.append(tick.t_s)
             truth_n.append(truth.neutral_piston_mm)
-        outcome = fly(hal, brain, NullLog(), on_tick=on_tick)
+        outcome = fly(hal, brain, NullSink(), on_tick=on_tick)
     wall = time.perf_counter() - wall0
     file = cal.result() if cal.converged and outcome.completed else None
     return {"cal": cal, "file": file, "outcome": outcome, "wall_s": wall,
@@ -114,7 +107,7 @@ def paper_pi_hold(plant: PlantConfig, seed: int, duration_s: float = PI_DURATION
         def on_tick(tick):
             watcher.on_tick(tick)
             rows.append((tick.t_s, tick.integrator_mm))
-        fly(hal, brain, NullLog(), on_tick=on_tick)
+        fly(hal, brain, NullSink(), on_tick=on_tick)
     a = np.array(rows)
     return {"t_s": a[:, 0], "integrator_mm": a[:, 1], "watcher": watcher}
 
@@ -193,7 +186,7 @@ def figure_11(model: str, seed: int, calibration: CalibrationFile | None, contro
         def on_tick(tick):
             tr = hal.truth()
             rows.append((tick.t_s, tr.depth_m, tick.integrator_mm, tr.neutral_piston_mm))
-        outcome = fly(hal, brain, NullLog(), on_tick=on_tick)
+        outcome = fly(hal, brain, NullSink(), on_tick=on_tick)
     a = np.array(rows)
     m = step_metrics(a[:, 0], a[:, 1], start, 1.5)
     return {"model": model, "controller": controller, "calibrated": calibration is not None,

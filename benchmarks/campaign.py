@@ -39,7 +39,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from anywhere, without installing
 
-from profiler.sweep import LocalRuns, NoLog, RunJob, RunResult, SweepInputs, segment_metrics  # noqa: E402
+from profiler.sink import NullSink  # noqa: E402
+from profiler.sweep import LocalRuns, RunJob, RunResult, SweepInputs, segment_metrics  # noqa: E402
 
 CONTROLLERS = ("tracking", "pi")
 SEEDS = (0, 1, 2)
@@ -185,8 +186,8 @@ def plan(quick: bool = False, controllers: tuple[str, ...] = CONTROLLERS) -> lis
 
 # --------------------------------------------------------------------------- one run
 
-class _Trace(NoLog):
-    """A log that keeps what the campaign needs: each tick's segment and true depth, and the
+class _Trace(NullSink):
+    """A sink that keeps what the campaign needs: each tick's segment and true depth, and the
     events (faults, abort, drop weight)."""
 
     def __init__(self) -> None:
@@ -194,22 +195,19 @@ class _Trace(NoLog):
         self.segment: list[int] = []
         self.depth_m: list[float] = []
         self.events: list[dict] = []
-        self._seg = -1
 
-    def state(self, *fields: Any) -> None:
-        st = fields[11]
-        self._seg = -1 if fields[12] is None or st in ("abort", "aborted") else fields[12]
+    def tick(self, tick: Any, truth: Any = None) -> None:
+        if truth is None:
+            return
+        aborted = tick.segment is None or tick.state in ("abort", "aborted")
+        self.t_s.append(tick.t_s)
+        self.segment.append(-1 if aborted else tick.segment)
+        self.depth_m.append(truth.depth_m)
 
-    def truth(self, t_s: float, depth_m: float, *rest: Any) -> None:
-        self.t_s.append(t_s)
-        self.segment.append(self._seg)
-        self.depth_m.append(depth_m)
-
-    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
-              segment: int | None) -> None:
-        if kind in ("fault", "abort", "drop_weight", "surfaced"):
-            self.events.append({"t_s": round(t_s, 3), "kind": kind, "reason": reason,
-                                "segment": segment})
+    def event(self, event: Any) -> None:
+        if event.kind in ("fault", "abort", "drop_weight", "surfaced"):
+            self.events.append({"t_s": round(event.t_s, 3), "kind": event.kind, "reason": event.reason,
+                                "segment": event.segment})
 
 
 BOUND_DT_S = 0.1  # the minimum-time LP's step: the bound is within 0.1 s (0.05 s: 5-10x slower)

@@ -34,7 +34,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from profiler.sweep import LocalRuns, NoLog, RunJob, RunResult, SweepInputs  # noqa: E402
+from profiler.sink import NullSink  # noqa: E402
+from profiler.sweep import LocalRuns, RunJob, RunResult, SweepInputs  # noqa: E402
 
 RESCUE_DEADLINE_S = 120.0  # the drop weight must go within this of the first sign, s
 SURFACE_M = 0.3            # "at the surface": true depth at most this, m
@@ -96,7 +97,7 @@ def phase_starts_s() -> dict[str, float]:
     config = FloatConfig()
     brain = build_brain(parse_mission(parse(MISSION, "<safety>"), config), config)
     with SimHal(PlantConfig.model_validate(FLOATS["deep nominal"]), seed=0) as hal:
-        outcome = fly(hal, brain, NoLog())
+        outcome = fly(hal, brain, NullSink())
     start = {s.kind: s.start_t_s for s in reversed(outcome.segments)}
     return {p: round(start[kind] + after, 2) for p, (kind, after) in PHASES.items()}
 
@@ -119,7 +120,7 @@ def plan(quick: bool = False) -> list[dict]:
     return cases
 
 
-class _Trace(NoLog):
+class _Trace(NullSink):
     """The first truth tick at which the float cannot rise, and the events."""
 
     def __init__(self, stall_windows: list[tuple[float, float]], hi_mm: float, rising_margin_mm: float):
@@ -128,19 +129,18 @@ class _Trace(NoLog):
         self.events: list[dict] = []
         self.dropped = False
 
-    def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
-              neutral_mm: float, *rest: Any) -> None:
-        if self.first_sign_t_s is not None or depth_m <= SURFACE_M:
+    def tick(self, tick: Any, truth: Any = None) -> None:
+        if truth is None or self.first_sign_t_s is not None or truth.depth_m <= SURFACE_M:
             return
+        t_s = tick.t_s
         stalled = any(a - 1e-9 <= t_s < b for a, b in self.stall_windows)
-        reach_mm = piston_mm if stalled else self.hi_mm
-        if reach_mm < neutral_mm + self.margin_mm:
+        reach_mm = truth.piston_mm if stalled else self.hi_mm
+        if reach_mm < truth.neutral_piston_mm + self.margin_mm:
             self.first_sign_t_s = round(t_s, 3)
 
-    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
-              segment: int | None) -> None:
-        if kind in ("fault", "abort", "drop_weight", "surfaced"):
-            self.events.append({"t_s": round(t_s, 3), "kind": kind, "reason": reason})
+    def event(self, event: Any) -> None:
+        if event.kind in ("fault", "abort", "drop_weight", "surfaced"):
+            self.events.append({"t_s": round(event.t_s, 3), "kind": event.kind, "reason": event.reason})
 
 
 def invariant(surfaced: bool, first_sign_t_s: float | None, drop_t_s: float | None) -> bool:

@@ -4,6 +4,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol, runtime_checkable
 
+from common.frozen import quick_make
+
 
 @dataclass(frozen=True, slots=True)
 class LinkStatus:
@@ -49,8 +51,12 @@ class Sample(NamedTuple):
     link: LinkStatus | None = None
 
 
-class Truth(NamedTuple):
-    """The simulated world at the same instant as the last Sample (simulation only)."""
+@quick_make
+@dataclass(frozen=True, slots=True)
+class Truth:
+    """The simulated world at the same instant as the last Sample (simulation only): the
+    record of /sim/truth, whose field table (profiler.log.topics.TRUTH_FIELDS) describes each
+    field; the log writes it at the tick's t_s."""
 
     t_s: float
     depth_m: float
@@ -60,8 +66,8 @@ class Truth(NamedTuple):
 
 
 #: `make_record(Cls, (all fields in order))` builds a NamedTuple without its own constructor,
-#: a Python function: the records made every tick (samples, states, decisions, ticks) cost
-#: about 0.25 µs less each this way.
+#: a Python function: the records made every tick inside the brain (samples, plant states,
+#: decisions) cost about 0.25 µs less each this way.
 make_record = tuple.__new__
 
 

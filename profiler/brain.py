@@ -12,42 +12,30 @@ from hal.types import Sample, make_record
 from profiler.config import FloatConfig
 from profiler.control import PidState, clamp, inner_voltage, pid_step
 from profiler.estimation import LinearFilter, depth_design, piston_design
-from profiler.executive import Event, Executive, State
+from profiler.executive import Decision, Executive, ExecutiveInput, State
 from profiler.learning import DriftFit, ModelLearner, differs, planning_body
 from profiler.mission import Mission
+from profiler.records import MissionEvent, Tick
 from profiler.supervisor import Supervisor
-from profiler.tracking import TrackingController
+from profiler.tracking import TrackingController, TrackingTerms
+
+__all__ = ["DEFAULT_CONTROLLER", "Brain", "Command", "Tick", "planned_moves"]
 
 # A mission that names no controller gets ours ("tracking"); "pi" and "pid" are the paper's.
 DEFAULT_CONTROLLER = "tracking"
 
 
-class Tick(NamedTuple):
-    """Everything one tick decided, as the log's /float/state shows it."""
+class Command(NamedTuple):
+    """What the controller commands this tick, with its terms (as TrackingTerms names them:
+    `i_mm` is the depth loop's integrator)."""
 
-    t_s: float
-    depth_m: float | None
-    depth_est_m: float | None
-    velocity_est_m_s: float | None
-    piston_mm: float | None
-    piston_est_mm: float | None
-    piston_ref_mm: float
-    voltage_v: float
-    target_depth_m: float | None
-    reference_depth_m: float | None
-    integrator_mm: float
-    state: str
-    segment: int | None
     p_mm: float
     i_mm: float
     d_mm: float
+    piston_ref_mm: float
+    voltage_v: float
+    reference_depth_m: float | None
     saturated: bool
-    events: tuple[Event, ...]
-    drop_weight: bool = False  # release the drop weight now (profiler.supervisor)
-
-
-#: A Tick's first fields are /float/state's, in profiler.log.RunLog.state's order.
-TICK_STATE_FIELDS = 17
 
 
 def planned_moves(mission: Mission) -> list[tuple[float, float, float | None]]:
@@ -240,9 +228,50 @@ class Brain:
         return abs(a_known / a_flown - 1.0) < self.config.learning.min_change
 
     def tick(self, sample: Sample) -> Tick:
-        cfg = self.config
-        t_s, depth, piston = sample.t_s, sample.depth_m, sample.piston_mm
-        # Readings no sensor in working order gives are taken as missing.
+        """One tick: check the readings, estimate, learn, supervise, decide, control."""
+        t_s = sample.t_s
+        depth, piston, out_of_range = self._readings(sample)
+        z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
+        if self.learner is not None:
+            self._learn(depth, piston, x_est)
+        if self._drift_fit is not None and z_est is not None and b_est is not None and x_est is not None:
+            self._learn_drift(z_est, w_est, b_est, x_est)
+            b_est = self.depth_filter.x[2]
+        neutral = (b_est + self._drift_mm_per_m * z_est
+                   if b_est is not None and z_est is not None else None)
+        faults = self._supervise(t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
+        now = ExecutiveInput.make(t_s=t_s, depth_m=z_est, velocity_m_s=w_est, depth_valid=depth is not None,
+                                  piston_mm=x_est, piston_velocity_mm_s=v_est, neutral_mm=neutral,
+                                  piston_reading_mm=piston)
+        decision = self.executive.step(now)
+        dt = t_s - self._last_t if self._last_t is not None else self.config.sensors.dt_s
+        self._last_t = t_s
+        command = self._command(decision, now, depth, b_est, dt)
+        decided = decision.state
+        self._full_buoyancy = ((decision.reference_depth_m is None and not self._experiment)
+                               or decided in (State.ABORT, State.ABORTED, State.DONE))
+        voltage, piston_ref = command.voltage_v, command.piston_ref_mm
+        if decided == State.DONE:
+            voltage = 0.0
+        if self.supervisor.open_loop:
+            voltage, piston_ref = self._open_loop(t_s, decided, voltage, piston_ref)
+        self._last_u = voltage
+        state = decided._value_  # not .value: a property, this runs every tick
+        segment = decision.segment
+        events: tuple[MissionEvent, ...] = ()
+        drop = False
+        if faults or self.executive.events or self.supervisor.drop_weight:
+            events, drop = self._events(t_s, state, segment, faults, decided)
+        return Tick.make(t_s=t_s, depth_m=depth, piston_mm=piston, depth_est_m=z_est, velocity_est_m_s=w_est,
+                         piston_est_mm=x_est, piston_ref_mm=piston_ref, voltage_v=voltage,
+                         target_depth_m=decision.target_depth_m, reference_depth_m=command.reference_depth_m,
+                         integrator_mm=command.i_mm, p_mm=command.p_mm, d_mm=command.d_mm, state=state,
+                         segment=segment, saturated=command.saturated, events=events, drop_weight=drop)
+
+    def _readings(self, sample: Sample) -> tuple[float | None, float | None, str]:
+        """The sample's readings, a reading no sensor in working order gives taken as missing;
+        and what was out of range, in words ("" when nothing was)."""
+        depth, piston = sample.depth_m, sample.piston_mm
         out_of_range = ""
         if depth is not None:
             low, high = self._depth_range_m
@@ -258,97 +287,98 @@ class Brain:
                     out_of_range = (out_of_range + "; " if out_of_range else "") + \
                         f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm"
                 piston = None
-        z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
-        if self.learner is not None:
-            self._learn(depth, piston, x_est)
+        return depth, piston, out_of_range
 
-        if self._drift_fit is not None and z_est is not None and b_est is not None and x_est is not None:
-            self._learn_drift(z_est, w_est, b_est, x_est)
-            b_est = self.depth_filter.x[2]
-        neutral = (b_est + self._drift_mm_per_m * z_est
-                   if b_est is not None and z_est is not None else None)
-        faults = self._supervise(t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
-        decision = self.executive.step(t_s, z_est, w_est, depth is not None, x_est, v_est, neutral, piston)
-        (decided, segment, target_depth, ref, reference_reset, speed_m_s, trial_voltage,
-         trial_piston_ref) = decision
-        dt = t_s - self._last_t if self._last_t is not None else cfg.sensors.dt_s
-        self._last_t = t_s
-        travel = self._travel_mm
-        p = d = 0.0
-        saturated = False
-        full_buoyancy = False
+    def _command(self, decision: Decision, now: ExecutiveInput, depth: float | None,
+                 b_est: float | None, dt: float) -> Command | TrackingTerms:
+        """What the controller commands on the executive's decision: an experiment's, full
+        buoyancy (or nothing to control on), ours (tracking) or the paper's (PI, PID)."""
+        self._experiment = decision.voltage_v is not None or decision.piston_ref_mm is not None
+        if self._experiment:
+            return self._trial_command(decision, now)
         if self._tracking is not None:
             # Ours acts on the estimates only.
-            z, x = z_est, x_est
+            z, x = now.depth_m, now.piston_mm
         else:
             # The paper's acts on the raw readings (§4.1); the estimate stands in for a
             # reading that is missing.
-            z = depth if depth is not None else z_est
-            x = piston if piston is not None else x_est
-        self._experiment = trial_voltage is not None or trial_piston_ref is not None
-        if self._experiment:
-            # An experiment segment (profiler.experiment): no depth loop; an open-loop voltage,
-            # or the inner loop alone on the piston estimate.
-            xi = x_est if x_est is not None else piston
-            if trial_voltage is not None:
-                u_max = cfg.actuator.max_voltage_v
-                voltage = clamp(trial_voltage, -u_max, u_max)
-                piston_ref = xi if xi is not None else 0.0   # no reference: where it is
-            else:
-                piston_ref = trial_piston_ref
-                voltage = inner_voltage(piston_ref, xi, cfg.paper, cfg.actuator) if xi is not None else 0.0
-            self._pid = PidState(self._pid.integral_mm, None)
-            if self._tracking is not None and reference_reset:
-                # a plan from before the trial is stale; what was learnt is not
-                self._tracking = self._new_tracking(self.actuator, self.body, self._tau_sd)
-            integrator = self._pid.integral_mm if self._tracking is None else (
-                neutral if neutral is not None else self._neutral0)
-        elif ref is None or z is None or x is None or dt <= 0:
-            # Full buoyancy (surface, abort) or nothing to control on: the integrator keeps
-            # its value, it is the neutral position the next dive starts from.
-            piston_ref = travel[1]
-            full_buoyancy = ref is None
-            self._pid = PidState(self._pid.integral_mm, None)
-            if self._tracking is not None:
-                self._tracking.interrupt()
-            voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
-            integrator = self._pid.integral_mm if self._tracking is None else (
-                b_est + self._drift_mm_per_m * z_est if b_est is not None and z_est is not None
-                else self._neutral0)
-        elif self._tracking is not None:
-            assert z_est is not None and w_est is not None and b_est is not None and v_est is not None
-            target = target_depth if target_depth is not None else ref
-            p, integrator, d, piston_ref, voltage, ref, saturated = self._tracking.step(
-                t_s, target, speed_m_s, z_est, w_est, b_est, x, v_est, self.load_v)
+            z = depth if depth is not None else now.depth_m
+            x = now.piston_reading_mm if now.piston_reading_mm is not None else now.piston_mm
+        ref = decision.reference_depth_m
+        if ref is None or z is None or x is None or dt <= 0:
+            return self._full_buoyancy_command(ref, x, now.neutral_mm)
+        if self._tracking is not None:
+            assert (now.depth_m is not None and now.velocity_m_s is not None and b_est is not None
+                    and now.piston_velocity_mm_s is not None)
+            target = decision.target_depth_m if decision.target_depth_m is not None else ref
+            return self._tracking.step(now.t_s, target, decision.speed_m_s, now.depth_m, now.velocity_m_s,
+                                       b_est, x, now.piston_velocity_mm_s, self.load_v)
+        return self._pid_command(decision, ref, z, x, dt)
+
+    def _trial_command(self, decision: Decision, now: ExecutiveInput) -> Command:
+        """An experiment segment (profiler.experiment): no depth loop; an open-loop voltage,
+        or the inner loop alone on the piston estimate."""
+        cfg = self.config
+        xi = now.piston_mm if now.piston_mm is not None else now.piston_reading_mm
+        if decision.voltage_v is not None:
+            u_max = cfg.actuator.max_voltage_v
+            voltage = clamp(decision.voltage_v, -u_max, u_max)
+            piston_ref = xi if xi is not None else 0.0   # no reference: where it is
         else:
-            if reference_reset:
-                self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
-            self._pid, terms = pid_step(self._pid, ref - z, cfg.paper, self.controller == "pid",
-                                        travel, dt)
-            p, d, piston_ref, saturated = terms.p_mm, terms.d_mm, terms.piston_ref_mm, terms.saturated
-            voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator)
-            integrator = self._pid.integral_mm
-        self._full_buoyancy = full_buoyancy or decided in (State.ABORT, State.ABORTED, State.DONE)
-        if decided == State.DONE:
-            voltage = 0.0
-        supervisor = self.supervisor
-        if supervisor.open_loop:
-            voltage, piston_ref = self._open_loop(t_s, decided, voltage, piston_ref)
-        self._last_u = voltage
-        state = decided._value_  # not .value: a property, this runs every tick
-        events: tuple[Event, ...] = ()
+            piston_ref = decision.piston_ref_mm
+            voltage = inner_voltage(piston_ref, xi, cfg.paper, cfg.actuator) if xi is not None else 0.0
+        self._pid = PidState(self._pid.integral_mm, None)
+        if self._tracking is not None and decision.reference_reset:
+            # a plan from before the trial is stale; what was learnt is not
+            self._tracking = self._new_tracking(self.actuator, self.body, self._tau_sd)
+        return make_record(Command, (0.0, self._integrator(now.neutral_mm), 0.0, piston_ref, voltage,
+                                     decision.reference_depth_m, False))
+
+    def _full_buoyancy_command(self, ref: float | None, x: float | None,
+                               neutral: float | None) -> Command:
+        """Full buoyancy (surface, abort) or nothing to control on: the integrator keeps its
+        value, it is the neutral position the next dive starts from."""
+        cfg = self.config
+        piston_ref = self._travel_mm[1]
+        self._pid = PidState(self._pid.integral_mm, None)
+        if self._tracking is not None:
+            self._tracking.interrupt()
+        voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
+        return make_record(Command, (0.0, self._integrator(neutral), 0.0, piston_ref, voltage, ref, False))
+
+    def _pid_command(self, decision: Decision, ref: float, z: float, x: float, dt: float) -> Command:
+        """The paper's PI or PID on the depth error, and its inner loop."""
+        cfg = self.config
+        if decision.reference_reset:
+            self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
+        self._pid, terms = pid_step(self._pid, ref - z, cfg.paper, self.controller == "pid",
+                                    self._travel_mm, dt)
+        voltage = inner_voltage(terms.piston_ref_mm, x, cfg.paper, cfg.actuator)
+        return make_record(Command, (terms.p_mm, self._pid.integral_mm, terms.d_mm, terms.piston_ref_mm,
+                                     voltage, ref, terms.saturated))
+
+    def _integrator(self, neutral: float | None) -> float:
+        """The depth loop's integrator when it does not run: the paper's keeps its value, ours
+        is the neutral position believed at the current depth."""
+        if self._tracking is None:
+            return self._pid.integral_mm
+        return neutral if neutral is not None else self._neutral0
+
+    def _events(self, t_s: float, state: str, segment: int | None, faults: list,
+                decided: State) -> tuple[tuple[MissionEvent, ...], bool]:
+        """The tick's events (the supervisor's faults, the executive's, the drop weight's) and
+        whether to release the drop weight now."""
+        events: tuple[MissionEvent, ...] = ()
         if faults or self.executive.events:
-            events = tuple(Event(t_s, "fault", state, state,
-                                 f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
-                                 segment) for f in faults) + tuple(self.executive.events)
+            events = tuple(MissionEvent(t_s, "fault", state, state,
+                                        f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
+                                        segment) for f in faults) + tuple(self.executive.events)
+        supervisor = self.supervisor
         drop = supervisor.drop_weight and not self._dropped and decided in (State.ABORT, State.ABORTED)
         if drop:
             self._dropped = True
-            events += (Event(t_s, "drop_weight", state, state,
-                             supervisor.drop_reason, segment),)
-        return make_record(Tick, (t_s, depth, z_est, w_est, piston, x_est, piston_ref, voltage,
-                           target_depth, ref, integrator, state, segment,
-                           p, integrator, d, saturated, events, drop))
+            events += (MissionEvent(t_s, "drop_weight", state, state, supervisor.drop_reason, segment),)
+        return events, drop
 
     def _new_tracking(self, actuator, body, tau_sd: float | None) -> TrackingController | None:
         """Our controller, planning on `body` with the drag it is least sure of

@@ -12,13 +12,23 @@ abort during a trial ends it with a `trial_end` whose reason says `outcome=abort
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import StrEnum
 from typing import NamedTuple
 
+from common.frozen import quick_make
 from hal.types import make_record
 from profiler.config import FloatConfig
-from profiler.experiment import TRIAL_END, ActuatorTrial, BodyTrial, TrialCommand, aborted_reason
+from profiler.experiment import (
+    TRIAL_END,
+    ActuatorTrial,
+    BodyTrial,
+    TrialCommand,
+    aborted_marks,
+    aborted_reason,
+)
 from profiler.mission import ActuatorStep, Dive, Hold, Mission, PistonStep, Profile, Segment, Surface
+from profiler.records import MissionEvent
 
 
 class State(StrEnum):
@@ -56,13 +66,21 @@ FINAL = (State.DONE, State.ABORTED)
 _NO_TRIAL_COMMAND = TrialCommand()
 
 
-class Event(NamedTuple):
+@quick_make
+@dataclass(frozen=True, slots=True)
+class ExecutiveInput:
+    """What the executive is told each tick: the brain's estimates (None until a first
+    reading). The experiment segments also need the piston's and the believed neutral piston
+    position at the current depth."""
+
     t_s: float
-    kind: str
-    from_state: str
-    to_state: str
-    reason: str
-    segment: int | None
+    depth_m: float | None
+    velocity_m_s: float | None
+    depth_valid: bool                       # this tick has a depth reading
+    piston_mm: float | None = None
+    piston_velocity_mm_s: float | None = None
+    neutral_mm: float | None = None
+    piston_reading_mm: float | None = None  # this tick's reading
 
 
 class Decision(NamedTuple):
@@ -88,7 +106,7 @@ class Executive:
         self.config = config
         self.state = State.IDLE
         self.index: int | None = None
-        self.events: list[Event] = []
+        self.events: list[MissionEvent] = []
         self.abort_reason: str | None = None
         self.surfacing_unconfirmed = False  # aborted, and no surfacing seen by surface_timeout_s
         self._t0 = 0.0
@@ -104,7 +122,7 @@ class Executive:
         self._trial_command = _NO_TRIAL_COMMAND
         self._trial_timeout_s: float | None = None
         self._limit_s: float | None = None      # the segment's timeout (a trial's: its own)
-        self._piston: tuple[float | None, ...] = (None, None, None, None)
+        self._now: ExecutiveInput | None = None   # this tick's input
         self.trials = 0                                         # trials begun so far
         self._abort_limits = (mission.limits.max_depth_m, mission.limits.max_duration_s,
                               config.link_timeout_s)
@@ -127,8 +145,9 @@ class Executive:
             self.state = State(nxt)
             if self.state == State.ABORT:
                 if self._trial is not None and self._trial.started and self._trial.done is None:
-                    self.events.append(Event(t_s, TRIAL_END, from_state.value, from_state.value,
-                                             aborted_reason(self._trial, reason), from_index))
+                    self.events.append(MissionEvent(t_s, TRIAL_END, from_state.value, from_state.value,
+                                             aborted_reason(self._trial, reason), from_index,
+                                             aborted_marks(self._trial)))
                 self._trial = None
                 self.abort_reason = reason
                 self._target = None
@@ -136,7 +155,7 @@ class Executive:
                 self._seg_t0 = t_s
         # A segment_done event names the segment that ended; the others the current one.
         segment = from_index if trigger == Trigger.SEGMENT_DONE else self.index
-        self.events.append(Event(t_s, trigger.value, from_state.value, str(nxt), reason, segment))
+        self.events.append(MissionEvent(t_s, trigger.value, from_state.value, str(nxt), reason, segment))
 
     def _begin(self, seg: Segment, t_s: float, depth_m: float | None) -> None:
         previous = self._target if self._target is not None else depth_m
@@ -202,19 +221,15 @@ class Executive:
             self._since = t_s
         return t_s - self._since >= duration_s
 
-    def step(self, t_s: float, depth_m: float | None, velocity_m_s: float | None,
-             depth_valid: bool, piston_mm: float | None = None,
-             piston_velocity_mm_s: float | None = None, neutral_mm: float | None = None,
-             piston_reading_mm: float | None = None) -> Decision:
-        """Advance with this tick's estimates (depth_m None until a first reading). The
-        experiment segments also need the piston's (mm, mm/s), the believed neutral piston
-        position at the current depth (mm) and this tick's piston reading (mm)."""
+    def step(self, now: ExecutiveInput) -> Decision:
+        """Advance with this tick's estimates."""
         self.events = []
         self._reset = False
-        self._piston = (piston_mm, piston_velocity_mm_s, neutral_mm, piston_reading_mm)
+        self._now = now
         self._trial_command = _NO_TRIAL_COMMAND
         cfg = self.config
-        if depth_valid:
+        t_s, depth_m, velocity_m_s = now.t_s, now.depth_m, now.velocity_m_s
+        if now.depth_valid:
             self._last_depth_t = t_s
         if self.state == State.IDLE:
             self._t0 = t_s
@@ -238,7 +253,7 @@ class Executive:
                                                f"after {limit:g} s", depth_m)
             break
         if self.state == State.ABORT:
-            surfaced = depth_m is not None and depth_valid and self._held(
+            surfaced = depth_m is not None and now.depth_valid and self._held(
                 depth_m < cfg.surface_threshold_m, t_s, cfg.surface_duration_s)
             if surfaced:
                 self._fire(Trigger.SURFACED, t_s, f"surfaced after abort: {self.abort_reason}", depth_m)
@@ -306,15 +321,18 @@ class Executive:
         """Step the experiment segment's trial; its marks become events; done once it is."""
         trial = self._trial
         assert trial is not None
-        x_mm, v_mm_s, neutral_mm, reading_mm = self._piston
+        now = self._now
+        assert now is not None
         if isinstance(trial, ActuatorTrial):
             if self._trial_timeout_s is None:
-                self._trial_timeout_s = 3.0 * trial.expected_duration_s(self.config, x_mm) + 30.0
-            self._trial_command = trial.step(t_s, x_mm, v_mm_s, reading_mm)
+                self._trial_timeout_s = 3.0 * trial.expected_duration_s(self.config, now.piston_mm) + 30.0
+            self._trial_command = trial.step(t_s, now.piston_mm, now.piston_velocity_mm_s,
+                                             now.piston_reading_mm)
         else:
-            self._trial_command = trial.step(t_s, depth_m, x_mm, neutral_mm)
-        for kind, reason in trial.events:
-            self.events.append(Event(t_s, kind, self.state.value, self.state.value, reason, seg.index))
+            self._trial_command = trial.step(t_s, depth_m, now.piston_mm, now.neutral_mm)
+        for kind, reason, marks in trial.events:
+            self.events.append(MissionEvent(t_s, kind, self.state.value, self.state.value, reason, seg.index,
+                                     marks))
         if trial.done is not None:
             self._trial = None
             return trial.done

@@ -13,13 +13,16 @@ piston_step (experiment 2, eq. 10): REST (the inner loop holds from_mm, rest_s),
 from_mm + step_mm) until the estimated depth is beyond stop_depth_m, above surface_stop_m, or
 duration_s has passed. The trial is all of it.
 
-Reasons are words followed by key=value pairs (numbers with their unit in the key's name):
-`actuator_step trial 3: voltage_v=+5 start_mm=-20 travel_mm=40 rest_s=2 tail_s=2`.
+Each mark's parameters are the event's `trial` field (profiler.records.MissionEvent), by name,
+each with its unit in its name: on trial_start the trial's `number` and its settings, on
+trial_end its `number` and `outcome`. The reason says the same in words followed by key=value
+pairs, `actuator_step trial 3: voltage_v=+5 start_mm=-20 travel_mm=40 rest_s=2 tail_s=2`,
+which is all that logs written before the field had (profiler.identify reads either).
 """
 from __future__ import annotations
 
 from collections import deque
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from profiler.config import FloatConfig
 from profiler.control import clamp
@@ -48,6 +51,10 @@ STALL_MIN_WINDOW_S = 0.5
 READINGS_AVERAGED = 5
 
 
+#: a mark's parameters by name (the event's `trial` field): numbers, and a trial_end's outcome
+Marks = dict[str, Any]
+
+
 class TrialCommand(NamedTuple):
     """What the brain does this tick: an open-loop voltage, or the inner loop on a position."""
 
@@ -67,7 +74,7 @@ class ActuatorTrial:
         self.number = number
         self.phase = "move"
         self.done: str | None = None          # why the trial ended, once it has
-        self.events: list[tuple[str, str]] = []  # (kind, reason) since the last step
+        self.events: list[tuple[str, str, Marks]] = []  # (kind, reason, marks) since the last step
         self._start_mm = spec.start_position_mm
         self._lo, self._hi = config.actuator.travel_mm
         self._since: float | None = None
@@ -137,7 +144,9 @@ class ActuatorTrial:
             self._marked = True
             self.events.append((TRIAL_START, (
                 f"{self._label}: voltage_v={_num(spec.voltage_v)} start_mm={_num(self._start_mm)} "
-                f"travel_mm={spec.travel_mm:g} rest_s={spec.rest_s:g} tail_s={spec.tail_s:g}")))
+                f"travel_mm={spec.travel_mm:g} rest_s={spec.rest_s:g} tail_s={spec.tail_s:g}"),
+                {"number": self.number, "voltage_v": spec.voltage_v, "start_mm": self._start_mm,
+                 "travel_mm": spec.travel_mm, "rest_s": spec.rest_s, "tail_s": spec.tail_s}))
         if resting < SETTLE_BEFORE_MARK_S + spec.rest_s or x_mm is None:
             return TrialCommand(voltage_v=0.0)
         self.phase, self._phase_t0 = "step", t_s
@@ -184,7 +193,8 @@ class ActuatorTrial:
             return
         self.phase = "done"
         self.done = f"{self._label}: {self._why}"
-        self.events.append((TRIAL_END, f"{self.done}; outcome={self._outcome}"))
+        self.events.append((TRIAL_END, f"{self.done}; outcome={self._outcome}",
+                            {"number": self.number, "outcome": self._outcome}))
 
     @property
     def started(self) -> bool:
@@ -199,7 +209,7 @@ class BodyTrial:
         self.number = number
         self.phase = "start"
         self.done: str | None = None
-        self.events: list[tuple[str, str]] = []
+        self.events: list[tuple[str, str, Marks]] = []
         lo, hi = config.actuator.travel_mm
         self._lo, self._hi = lo + TRAVEL_MARGIN_MM, hi - TRAVEL_MARGIN_MM
         self._from_mm = 0.0
@@ -222,7 +232,10 @@ class BodyTrial:
             self.events.append((TRIAL_START, (
                 f"{self._label}: step_mm={_num(spec.step_mm)} from_mm={_num(self._from_mm)} "
                 f"to_mm={_num(self._to_mm)} stop_depth_m={spec.stop_depth_m:g} "
-                f"surface_stop_m={spec.surface_stop_m:g} rest_s={spec.rest_s:g}{clamped}")))
+                f"surface_stop_m={spec.surface_stop_m:g} rest_s={spec.rest_s:g}{clamped}"),
+                {"number": self.number, "step_mm": spec.step_mm, "from_mm": self._from_mm,
+                 "to_mm": self._to_mm, "stop_depth_m": spec.stop_depth_m,
+                 "surface_stop_m": spec.surface_stop_m, "rest_s": spec.rest_s}))
         elapsed = t_s - self._t0
         why = outcome = None
         if depth_m is not None and depth_m > spec.stop_depth_m:
@@ -234,7 +247,8 @@ class BodyTrial:
         if why is not None:
             self.phase = "done"
             self.done = f"{self._label}: {why} after {elapsed:.2f} s"
-            self.events.append((TRIAL_END, f"{self.done}; outcome={outcome}"))
+            self.events.append((TRIAL_END, f"{self.done}; outcome={outcome}",
+                                {"number": self.number, "outcome": outcome}))
             return TrialCommand(piston_ref_mm=self._to_mm)
         if elapsed < spec.rest_s:
             return TrialCommand(piston_ref_mm=self._from_mm)
@@ -252,4 +266,10 @@ def aborted_reason(trial: ActuatorTrial | BodyTrial, reason: str) -> str:
     return f"{label} trial {trial.number}: aborted: {reason}; outcome=aborted"
 
 
-__all__ = ["ActuatorTrial", "BodyTrial", "TRIAL_END", "TRIAL_START", "TrialCommand", "aborted_reason"]
+def aborted_marks(trial: ActuatorTrial | BodyTrial) -> Marks:
+    """The trial_end marks of a trial cut short by an abort."""
+    return {"number": trial.number, "outcome": "aborted"}
+
+
+__all__ = ["ActuatorTrial", "BodyTrial", "Marks", "TRIAL_END", "TRIAL_START", "TrialCommand", "aborted_marks",
+           "aborted_reason"]

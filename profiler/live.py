@@ -2,31 +2,27 @@
 protocol (the `live` extra, foxglove-sdk), so the Foxglove app shows the dive as it happens
 with the same layout as a log (foxglove/profiler-layout.json).
 
-`LiveView` is the server (a context manager); `LiveLog` wraps a run log so that every
-message it writes is also published on the topic it is logged on, with the log's JSON
+`LiveView` is the server (a context manager); `LiveLog` is a sink that hands every record
+to a run log and also publishes it on the topic it is logged on, with the log's JSON
 schemas. Messages nobody subscribes to cost a dictionary and a check.
 """
 from __future__ import annotations
 
-import dataclasses
-import inspect
 import math
 import time
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 from common.errors import InputError
 from profiler.log import topics
-from profiler.log.writer import RunLog
+
+if TYPE_CHECKING:
+    from hal.types import LinkStatus, Truth
+    from profiler.records import LoopTiming, MissionEvent, Tick
+    from profiler.sink import Sink
 
 DEFAULT_PORT = 8765  # the Foxglove app's default for a WebSocket connection
 
-# Each call's argument names, in the order RunLog takes them, and the topic's schema.
-_CALLS = {call: (spec.topic, spec.title, spec.fields) for call, spec in (
-    ("state", topics.STATE), ("truth", topics.TRUTH), ("event", topics.EVENT),
-    ("timing", topics.TIMING), ("link", topics.LINK))}
-_NAMES = {call: tuple(inspect.signature(getattr(RunLog, call)).parameters)[1:]
-          for call in ("state", "truth", "event", "timing")}
-TOPICS = tuple(topic for topic, _, _ in _CALLS.values())
+TOPICS = tuple(spec.topic for spec in topics.TOPICS)
 
 
 def _json_value(v: Any) -> Any:
@@ -57,11 +53,11 @@ class LiveView:
         host, port, name = self._want
         self._foxglove = foxglove
         self._context = foxglove.Context()
-        for topic, title, fields in _CALLS.values():
+        for spec in topics.TOPICS:
             # every topic advertised from the start: a layout finds its panels' topics at once
-            self._channels[topic] = foxglove.Channel(
-                topic, schema=foxglove.Schema(name=title, encoding="jsonschema",
-                                              data=topics.schema(title, title, fields)),
+            self._channels[spec.topic] = foxglove.Channel(
+                spec.topic, schema=foxglove.Schema(name=spec.title, encoding="jsonschema",
+                                                   data=topics.schema(spec.title, spec.title, spec.fields)),
                 message_encoding="json", context=self._context)
         try:
             self._server = foxglove.start_server(name=name, host=host, port=port, context=self._context)
@@ -94,11 +90,19 @@ class LiveView:
             channel.log({k: _json_value(v) for k, v in message.items()}, log_time=log_time_ns)
 
 
-class LiveLog:
-    """`log`, whose messages are also published on `view`. log_time: t_s in simulation (as in
-    the file), else the wall clock (UTC ns), which is what a live view plots against."""
+def _message(spec: topics.TopicSpec, record: Any, t_s: float | None = None) -> dict[str, Any]:
+    """A record as its topic's message: its table's fields by name (`t_s` given for the
+    records the log writes at their tick's time)."""
+    return {f.name: t_s if t_s is not None and f.name == "t_s" else getattr(record, f.name)
+            for f in spec.fields}
 
-    def __init__(self, log: Any, view: LiveView, *, simulated: bool = False,
+
+class LiveLog:
+    """A sink (profiler.sink.Sink) that hands every record to `log` and publishes it on
+    `view`. log_time: t_s in simulation (as in the file), else the wall clock (UTC ns),
+    which is what a live view plots against."""
+
+    def __init__(self, log: Sink, view: LiveView, *, simulated: bool = False,
                  clock_ns: Callable[[], int] = time.time_ns):
         self._log = log
         self._view = view
@@ -108,38 +112,27 @@ class LiveLog:
     def _ns(self, t_s: float) -> int:
         return round(t_s * 1e9) if self._simulated else self._clock_ns()
 
-    def _publish(self, call: str, args: tuple) -> None:
-        topic = _CALLS[call][0]
-        self._view.publish(topic, dict(zip(_NAMES[call], args)), self._ns(args[0]))
+    def tick(self, tick: Tick, truth: Truth | None = None) -> None:
+        self._log.tick(tick, truth)
+        ns = self._ns(tick.t_s)
+        self._view.publish(topics.FLOAT_STATE, _message(topics.STATE, tick), ns)
+        if truth is not None:
+            self._view.publish(topics.SIM_TRUTH, _message(topics.TRUTH, truth, tick.t_s), ns)
 
-    def state(self, *args: Any) -> None:
-        self._log.state(*args)
-        self._publish("state", args)
+    def event(self, event: MissionEvent) -> None:
+        self._log.event(event)
+        self._view.publish(topics.MISSION_EVENT, _message(topics.EVENT, event), self._ns(event.t_s))
 
-    def truth(self, *args: Any) -> None:
-        self._log.truth(*args)
-        self._publish("truth", args)
+    def timing(self, timing: LoopTiming) -> None:
+        self._log.timing(timing)
+        self._view.publish(topics.FLOAT_TIMING, _message(topics.TIMING, timing), self._ns(timing.t_s))
 
-    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
-        self._log.ticks(*ticks)
-        for state, truth in ticks:
-            if state is not None:
-                self._publish("state", state)
-            if truth is not None:
-                self._publish("truth", truth)
-
-    def event(self, *args: Any) -> None:
-        self._log.event(*args)
-        self._publish("event", args)
-
-    def timing(self, *args: Any) -> None:
-        self._log.timing(*args)
-        self._publish("timing", args)
-
-    def link(self, t_s: float, status: Any) -> None:
+    def link(self, t_s: float, status: LinkStatus) -> None:
         self._log.link(t_s, status)
-        fields = dataclasses.asdict(status) if dataclasses.is_dataclass(status) else dict(status._asdict())
-        self._view.publish(topics.FLOAT_LINK, {"t_s": t_s, **fields}, self._ns(t_s))
+        self._view.publish(topics.FLOAT_LINK, _message(topics.LINK, status, t_s), self._ns(t_s))
+
+    def close(self) -> None:
+        self._log.close()
 
     def __getattr__(self, name: str) -> Any:
-        return getattr(self._log, name)  # attach, metadata, ...: the log's own
+        return getattr(self._log, name)  # attach, metadata, abandon, ...: the log's own

@@ -11,9 +11,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from hal.types import LinkStatus, Truth
+    from profiler.records import LoopTiming, MissionEvent, Tick
 
 
 @dataclass
@@ -203,65 +207,50 @@ class MissionMetrics:
 
 
 class MetricsRecorder:
-    """MissionMetrics fed by the calls a run log gets (runner.fly): /float/state, /sim/truth
-    and /mission/event, in the order the loop makes them, the way profiler.report feeds them
-    from the log's messages. A tick logs its state, its truth, then its events; the events
-    are recorded at once and the tick once the next one starts (or at `segments()`), so the
-    events come before their tick, as MissionMetrics wants.
-
-    It has the methods of a log (runner.StateLog), so it can ride beside the log's writer in
-    another process (profiler.log.background).
+    """A sink (profiler.sink.Sink) that feeds MissionMetrics from a flight's records, in the
+    order runner.fly hands them over, the way profiler.report feeds them from the log's
+    messages. A tick gives its state and truth, then its events; the events are recorded at
+    once and the tick once the next one starts (or at `segments()`), so the events come
+    before their tick, as MissionMetrics wants.
     """
 
     def __init__(self, metrics: MissionMetrics):
         self.metrics = metrics
-        self._tick: tuple[Any, ...] | None = None   # the last state's fields, until the next
-        self._truth: tuple[Any, ...] | None = None
+        self._tick: Tick | None = None   # the last tick, until the next
+        self._truth: Truth | None = None
 
-    def state(self, *fields: object) -> None:
-        """profiler.log.RunLog.state's fields, in its order."""
+    def tick(self, tick: Tick, truth: Truth | None = None) -> None:
         if self._tick is not None:
             self._record()
-        self._tick = fields
+        self._tick, self._truth = tick, truth
 
-    def truth(self, *fields: object) -> None:
-        """profiler.log.RunLog.truth's fields, in its order."""
-        self._truth = fields
+    def event(self, event: MissionEvent) -> None:
+        self.metrics.record_event(event.kind, event.segment, event.reason)
 
-    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
-        """For each (state, truth): `state(*state)`, then `truth(*truth)`; either may be None
-        (profiler.log.RunLog.ticks)."""
-        for state, truth in ticks:
-            if state is not None:
-                if self._tick is not None:
-                    self._record()
-                self._tick = state
-            if truth is not None:
-                self._truth = truth
-
-    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
-              segment: int | None) -> None:
-        self.metrics.record_event(kind, segment, reason)
-
-    def timing(self, *args: object) -> None:
+    def timing(self, timing: LoopTiming) -> None:
         """Not a metric."""
 
-    def link(self, *args: object) -> None:
+    def link(self, t_s: float, status: LinkStatus) -> None:
         """Not a metric."""
+
+    def close(self) -> None:
+        """The last tick is recorded."""
+        if self._tick is not None:
+            self._record()
 
     def segments(self) -> list[SegmentReport]:
         """Every segment so far, the last tick included."""
-        if self._tick is not None:
-            self._record()
+        self.close()
         return self.metrics.segments
 
     def _record(self) -> None:
-        assert self._tick is not None
-        (t_s, _, depth_est_m, _, _, piston_est_mm, _, _, target_depth_m, reference_depth_m,
-         integrator_mm, state, segment) = self._tick[:13]
-        truth = self._truth
-        true_depth_m, true_piston_mm = (truth[1], truth[3]) if truth is not None else (None, None)
-        self.metrics.record_tick(t_s, state, segment, target_depth_m, reference_depth_m,
-                                 integrator_mm, depth_est_m, piston_est_mm, true_depth_m,
-                                 true_piston_mm)
+        st, truth = self._tick, self._truth
+        assert st is not None
+        if truth is None:
+            true_depth_m = true_piston_mm = None
+        else:
+            true_depth_m, true_piston_mm = truth.depth_m, truth.piston_mm
+        self.metrics.record_tick(st.t_s, st.state, st.segment, st.target_depth_m,
+                                 st.reference_depth_m, st.integrator_mm, st.depth_est_m,
+                                 st.piston_est_mm, true_depth_m, true_piston_mm)
         self._tick = self._truth = None

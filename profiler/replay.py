@@ -14,6 +14,7 @@ from types import TracebackType
 
 from hal.types import Sample, Truth
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, LogContents
+from profiler.log.topics import TRUTH_FIELDS
 from profiler.report import require_topics
 from profiler.runner import EndOfSamples
 
@@ -81,8 +82,7 @@ class LogHal:
         m = self._truth.get(self._states[self._k]["t_s"])
         if m is None:
             return None
-        return Truth(m["t_s"], m["depth_m"], m["velocity_m_s"], m["piston_mm"],
-                     m["neutral_piston_mm"])
+        return Truth(**{f.name: m[f.name] for f in TRUTH_FIELDS})
 
     def differences(self, tolerance_v: float = 1e-9) -> tuple[int, float | None, float]:
         """Ticks whose commanded voltage differs from the recorded one by more than

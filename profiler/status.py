@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from profiler.brain import Tick
+from profiler.records import Tick
 
 __all__ = ["ending", "reading_ages", "status_line"]
 

@@ -14,14 +14,7 @@ from array import array
 from dataclasses import dataclass
 from typing import Callable
 
-
-@dataclass(frozen=True, slots=True)
-class TickTiming:
-    period_s: float | None
-    jitter_s: float | None
-    compute_s: float
-    latency_s: float
-    missed: bool
+from profiler.records import LoopTiming
 
 
 @dataclass(frozen=True)
@@ -78,7 +71,8 @@ class TickTimer:
     def read_returned(self) -> None:
         self._prev_read_s, self._read_s = self._read_s, self._clock()
 
-    def commanded(self, received_s: float | None, missing: bool = False) -> TickTiming:
+    def commanded(self, t_s: float, received_s: float | None, missing: bool = False) -> LoopTiming:
+        """The timing of the tick of sample time `t_s`, whose command has just left."""
         now = self._clock()
         read_s = self._read_s if self._read_s is not None else now
         compute = now - read_s
@@ -93,7 +87,7 @@ class TickTimer:
         self.missing += missing
         self._latency.append(latency)
         self._compute.append(compute)
-        return TickTiming(period, jitter, compute, latency, missed)
+        return LoopTiming(t_s, period, jitter, compute, latency, missed, missing)
 
     def summary(self) -> TimingSummary:
         lat, jit, comp = self._latency, self._jitter, self._compute

@@ -49,6 +49,18 @@ def check_log(path: Path, *flags: str, null_readings_ok: bool = False) -> None:
     assert not problems, r.stdout + r.stderr
 
 
+def tick_record(**fields):
+    """A profiler.records.Tick of plain values (t_s 0, at 1 m, holding in segment 0), with
+    `fields` instead, for a test that writes a log by hand."""
+    from profiler.records import Tick
+
+    values = dict(t_s=0.0, depth_m=1.0, piston_mm=0.0, depth_est_m=1.0, velocity_est_m_s=0.0,
+                  piston_est_mm=0.0, piston_ref_mm=0.0, voltage_v=0.0, target_depth_m=1.0,
+                  reference_depth_m=1.0, integrator_mm=0.0, p_mm=0.0, d_mm=0.0, state="hold",
+                  segment=0, saturated=False)
+    return Tick(**{**values, **fields})
+
+
 def run_plant(p, s, voltage_v: float, n: int, dt_s: float = DT) -> list:
     """n steps of a plant model from state s at a held voltage: the states after each."""
     out = []

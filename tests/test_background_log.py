@@ -1,9 +1,7 @@
 """The log written by a child process (profiler.log.background): the same bytes as a RunLog,
-errors carried back, metrics recorded beside it (a killed loop: tests/test_log.py, beside
-RunLog's)."""
+errors carried back (a killed loop: tests/test_log.py, beside RunLog's)."""
 from __future__ import annotations
 
-import inspect
 import math
 import os
 import signal
@@ -18,11 +16,11 @@ from mcap.records import Chunk
 import profiler.log as log_module
 from hal.types import Truth
 from profiler.log import BackgroundLog, LogError, open_log
-from profiler.brain import TICK_STATE_FIELDS, Brain, Tick
+from profiler.brain import Brain
 from profiler.config import FloatConfig
-from profiler.executive import Event
 from profiler.log import FLOAT_STATE, RunLog, read_log
 from profiler.mission import parse_mission
+from profiler.records import MissionEvent, Tick
 from common.yamlfile import parse
 from profiler.runner import fly
 from sim import PlantConfig, SimHal
@@ -44,12 +42,16 @@ def feed(log, ticks: int = 400) -> None:
         t = k * 0.02
         depth = None if k % 97 == 5 else 1.0 + math.sin(0.01 * k)
         est = math.nan if k == 123 else 1.0 + 0.9 * math.sin(0.01 * k)
-        log.state(t, depth, est, 0.01 * math.cos(k), 1.8 + k / 1e3, 1.8, 2.0, 3.0 * math.sin(k),
-                  None if k < 50 else 1.5, 1.4, 1.8, "dive" if k < 200 else "hold",
-                  None if k < 10 else 0, 0.1, 1.8, 0.01, k % 3 == 0)
-        log.truth(t, 1.0 + math.sin(0.01 * k), 0.01, 1.8 + k / 1e3, 1.83)
+        log.tick(Tick(t_s=t, depth_m=depth, piston_mm=1.8 + k / 1e3, depth_est_m=est,
+                      velocity_est_m_s=0.01 * math.cos(k), piston_est_mm=1.8, piston_ref_mm=2.0,
+                      voltage_v=3.0 * math.sin(k), target_depth_m=None if k < 50 else 1.5,
+                      reference_depth_m=1.4, integrator_mm=1.8, p_mm=0.1, d_mm=0.01,
+                      state="dive" if k < 200 else "hold", segment=None if k < 10 else 0,
+                      saturated=k % 3 == 0),
+                 Truth(t, 1.0 + math.sin(0.01 * k), 0.01, 1.8 + k / 1e3, 1.83))
         if k % 150 == 149:
-            log.event(t, "segment_done", "dive", "hold", f"settled \"{k}\"", 0)
+            log.event(MissionEvent(t, "segment_done", "dive", "hold", f"settled \"{k}\"", 0,
+                                   {"number": k, "outcome": "x"} if k == 149 else None))
 
 
 @needs_fork
@@ -78,15 +80,6 @@ def test_a_simulated_run_gives_the_same_log_and_metrics_either_way(tmp_path: Pat
     assert len(inline.segments) == 3
 
 
-def test_ticks_truths_and_events_open_with_the_log_fields_in_order():
-    """fly hands a Tick, a Truth and an Event to the log as they are (runner.fly)."""
-    def params(method) -> list[str]:
-        return list(inspect.signature(method).parameters)[1:]
-    assert list(Tick._fields[:TICK_STATE_FIELDS]) == params(RunLog.state)
-    assert list(Truth._fields) == params(RunLog.truth)
-    assert list(Event._fields) == params(RunLog.event)
-
-
 def test_a_chunk_record_is_the_one_mcap_writes():
     raw = b"some message records " * 50
     compressed = zstandard.ZstdCompressor(level=3).compress(raw)
@@ -101,7 +94,10 @@ def test_a_chunk_record_is_the_one_mcap_writes():
 @needs_fork
 def test_an_error_in_the_writer_is_raised_in_the_loop(tmp_path: Path):
     log = BackgroundLog(tmp_path / "bad.mcap", simulated=True)
-    log.state(-1.0, 1.0, 1.0, 0.0, 1.8, 1.8, 2.0, 3.0, 1.5, 1.4, 1.8, "hold", 0, 0.1, 1.8, 0.0, False)
+    log.tick(Tick(t_s=-1.0, depth_m=1.0, piston_mm=1.8, depth_est_m=1.0, velocity_est_m_s=0.0,
+                  piston_est_mm=1.8, piston_ref_mm=2.0, voltage_v=3.0, target_depth_m=1.5,
+                  reference_depth_m=1.4, integrator_mm=1.8, p_mm=0.1, d_mm=0.0, state="hold",
+                  segment=0, saturated=False))
     with pytest.raises(LogError, match="t_s must be >= 0"):
         log.close()
     log.close()  # idempotent, even after a failure
@@ -113,7 +109,7 @@ def test_writing_after_close_is_refused(tmp_path: Path):
     log = BackgroundLog(tmp_path / "closed.mcap", simulated=True)
     log.close()
     with pytest.raises(ValueError, match="closed"):
-        log.event(0.0, "start", "idle", "dive", "", None)
+        log.event(MissionEvent(0.0, "start", "idle", "dive", "", None))
 
 
 def test_an_unwritable_path_is_an_input_error_before_any_fork(tmp_path: Path):
@@ -126,6 +122,7 @@ def test_records_built_every_tick_have_all_their_fields():
     """hal.types.make_record skips the NamedTuple constructor's count of fields: check it
     here on every record a simulated tick makes, through every branch of a mission."""
     from hal.types import Sample
+    from profiler.brain import Command
     from profiler.executive import Decision
     from profiler.tracking import TrackingTerms
     from sim.state import PlantState
@@ -143,15 +140,16 @@ def test_records_built_every_tick_have_all_their_fields():
         return wrapped
     brain.executive.step = spy(decide)
     brain._tracking.step = spy(track)
+    for name in ("_trial_command", "_full_buoyancy_command", "_pid_command"):
+        setattr(brain, name, spy(getattr(brain, name)))
     with SimHal(PlantConfig(), seed=1) as hal:
         hal._plant.step = spy(hal._plant.step)
         while not brain.finished:
             sample = hal.read()
             tick = brain.tick(sample)
             hal.command(tick.voltage_v)
-            for record in (sample, tick, hal.truth()):
-                seen[type(record)] = len(record)
-    for cls in (Sample, Tick, Truth, Decision, TrackingTerms, PlantState):
+            seen[type(sample)] = len(sample)
+    for cls in (Sample, Decision, TrackingTerms, Command, PlantState):
         assert seen[cls] == len(cls._fields), cls
 
 
@@ -160,7 +158,7 @@ def test_a_writer_that_dies_is_a_log_error_and_what_it_wrote_stays(tmp_path: Pat
     path = tmp_path / "writer-killed.mcap"
     log = BackgroundLog(path, simulated=True)
     feed(log, ticks=200)  # 4 s
-    assert log.segments() == []  # a round trip: the writer has made every call so far
+    log.sync()  # a round trip: the writer has made every call so far
     os.kill(log._process.pid, signal.SIGKILL)
     log._process.join()
     with pytest.raises(LogError, match="killed by signal 9"):

@@ -13,7 +13,7 @@ from profiler.calibration import (CalibrationFile, CalibrationPoint, apply_calib
                                   write_atomically)
 from profiler.cli import main
 from profiler.config import CalibrateParams, FloatConfig
-from profiler.executive import Executive, State
+from profiler.executive import Executive, ExecutiveInput, State
 from profiler.log import read_log
 from profiler.mission import parse_mission
 from common.yamlfile import parse
@@ -318,13 +318,13 @@ def test_the_executive_ends_a_segment_on_request():
     cfg = FloatConfig()
     m = parse_mission(parse("name: h\nsegments:\n  - hold: {depth_m: 1, duration_s: 100}\n  - surface: {}\n"), cfg)
     ex = Executive(m, cfg)
-    ex.step(0.0, 1.0, 0.0, True)
+    ex.step(ExecutiveInput(0.0, 1.0, 0.0, True))
     assert ex.state == State.HOLD
     ex.request_segment_done("calibrated")
-    d = ex.step(0.02, 1.0, 0.0, True)
+    d = ex.step(ExecutiveInput(0.02, 1.0, 0.0, True))
     assert d.state == State.SURFACE
     assert [(e.kind, e.reason, e.segment) for e in ex.events] == [("segment_done", "calibrated", 0)]
-    assert ex.step(0.04, 1.0, 0.0, True).state == State.SURFACE   # used once
+    assert ex.step(ExecutiveInput(0.04, 1.0, 0.0, True)).state == State.SURFACE   # used once
 
 
 def test_calibrate_writes_what_the_brain_learnt_and_the_next_mission_starts_from_it(tmp_path):

@@ -13,6 +13,7 @@ from profiler.config import FloatConfig
 from profiler.log import read_log
 from profiler.mission import parse_mission
 from profiler.runner import fly
+from profiler.sink import NullSink
 from common.yamlfile import parse
 
 from conftest import ROOT, check_log, write
@@ -161,18 +162,16 @@ class FakeHal:
         return None
 
 
-class ListLog:
+class ListLog(NullSink):
     def __init__(self):
         self.states, self.events = [], []
 
-    def state(self, *fields):
-        self.states.append(fields)
+    def tick(self, tick, truth=None):
+        assert truth is None, "no truth on hardware"
+        self.states.append(tick)
 
-    def truth(self, *fields):
-        raise AssertionError("no truth on hardware")
-
-    def event(self, *fields):
-        self.events.append(fields)
+    def event(self, event):
+        self.events.append(event)
 
 
 def brain(text="name: a\nsegments:\n  - hold: {depth_m: 1.0, duration_s: 5}\n"):
@@ -182,7 +181,7 @@ def brain(text="name: a\nsegments:\n  - hold: {depth_m: 1.0, duration_s: 5}\n"):
 def test_fly_rebases_time_and_completes():
     hal, log = FakeHal(), ListLog()
     outcome = fly(hal, brain(), log)
-    assert outcome.completed and log.states[0][0] == 0.0
+    assert outcome.completed and log.states[0].t_s == 0.0
     assert outcome.duration_s == pytest.approx(5.0)
     assert not hal.failsafe_called and len(hal.voltages) == len(log.states)
     assert not hal.dropped  # never on a healthy float
@@ -203,10 +202,10 @@ def test_a_stop_request_aborts_to_the_surface():
     outcome = fly(hal, b, log, stop_requested=lambda: next(calls))
     # The fake float never rises, so the abort ends when surfacing is not confirmed.
     assert not outcome.completed
-    assert log.events[1][1] == "abort" and log.events[1][4] == "stopped by SIGINT"
-    assert log.events[-1][1] == "surfaced"
+    assert log.events[1].kind == "abort" and log.events[1].reason == "stopped by SIGINT"
+    assert log.events[-1].kind == "surfaced"
     # ... and since it does not rise at full buoyancy, the supervisor lets the weight go.
-    assert hal.dropped and any(e[1] == "drop_weight" for e in log.events)
+    assert hal.dropped and any(e.kind == "drop_weight" for e in log.events)
 
 
 def test_sigint_on_a_running_simulation_surfaces_and_exits_3(tmp_path):

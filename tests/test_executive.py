@@ -2,7 +2,7 @@
 import pytest
 
 from profiler.config import FloatConfig
-from profiler.executive import NEXT, TRANSITIONS, Executive, State
+from profiler.executive import NEXT, TRANSITIONS, Executive, ExecutiveInput, State
 from profiler.mission import parse_mission
 from common.yamlfile import parse
 
@@ -19,7 +19,7 @@ def run(ex: Executive, depth_of_t, until_s: float, velocity=0.0, valid=lambda t:
     k = 0
     while not ex.finished and k * DT <= until_s:
         t = k * DT
-        d = ex.step(t, depth_of_t(t), velocity, valid(t))
+        d = ex.step(ExecutiveInput(t, depth_of_t(t), velocity, valid(t)))
         events += ex.events
         decisions.append(d)
         k += 1
@@ -84,7 +84,7 @@ def test_profile_moves_the_reference_at_its_speed_then_settles():
     events, decisions = [], []
     k = 0
     while not ex.finished and k < 100000:
-        d = ex.step(k * DT, depth(k * DT), 0.0, True)
+        d = ex.step(ExecutiveInput(k * DT, depth(k * DT), 0.0, True))
         track["ref"] = d.reference_depth_m
         events += ex.events
         decisions.append(d)
@@ -135,9 +135,9 @@ def test_abort_on_silence_and_give_up_surfacing_without_readings():
 def test_stop_request_aborts_at_next_tick():
     m = mission("name: a\nsegments:\n  - hold: {depth_m: 1, duration_s: 100}\n")
     ex = Executive(m, FloatConfig())
-    ex.step(0.0, 1.0, 0.0, True)
+    ex.step(ExecutiveInput(0.0, 1.0, 0.0, True))
     ex.request_abort("stopped by SIGINT")
-    ex.step(DT, 1.0, 0.0, True)
+    ex.step(ExecutiveInput(DT, 1.0, 0.0, True))
     assert [(e.kind, e.reason) for e in ex.events] == [("abort", "stopped by SIGINT")]
 
 
@@ -146,3 +146,16 @@ def test_surface_segment_timeout_aborts():
     ex = Executive(m, FloatConfig())
     events, _ = run(ex, lambda t: 2.0, 25)
     assert events[-1].kind == "abort" and "timed out after 20 s" in events[-1].reason
+
+
+def test_the_input_record_is_frozen_and_read_by_name():
+    import dataclasses
+
+    now = ExecutiveInput(t_s=1.0, depth_m=2.0, velocity_m_s=0.0, depth_valid=True, neutral_mm=3.0)
+    assert ExecutiveInput.make(t_s=1.0, depth_m=2.0, velocity_m_s=0.0, depth_valid=True,
+                               neutral_mm=3.0) == now
+    assert type(ExecutiveInput.make(1.0, 2.0, 0.0, True)) is ExecutiveInput
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        now.depth_m = 1.0
+    with pytest.raises(TypeError):
+        now[0]  # no reading by position

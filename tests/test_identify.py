@@ -15,14 +15,14 @@ from common.errors import InputError
 from profiler import identify as ident
 from profiler.cli import main
 from profiler.config import FloatConfig, load_config
-from profiler.executive import TRANSITIONS, Executive, State
-from profiler.log import RunLog, read_log
+from profiler.executive import TRANSITIONS, Executive, ExecutiveInput, State
+from profiler.log import LogContents, RunLog, read_log
 from profiler.mission import load_mission, parse_mission
 from profiler.report import embedded_config
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 
-from conftest import ROOT, check_log, write
+from conftest import ROOT, check_log, tick_record, write
 
 MISSIONS = ROOT / "missions"
 ACTUATOR_MISSION = MISSIONS / "experiment-actuator.yaml"
@@ -108,16 +108,64 @@ def test_an_abort_during_a_trial_ends_it_with_a_mark():
     mission = parse_mission(parse("name: a\nlimits: {max_depth_m: 6}\nsegments:\n"
                                   "  - piston_step: {step_mm: -9, stop_depth_m: 4}\n", "m.yaml"), FloatConfig())
     ex = Executive(mission, FloatConfig())
-    d = ex.step(0.0, 1.0, 0.0, True, piston_mm=0.0, piston_velocity_mm_s=0.0, neutral_mm=0.5)
+    d = ex.step(ExecutiveInput(0.0, 1.0, 0.0, True, piston_mm=0.0, piston_velocity_mm_s=0.0, neutral_mm=0.5))
     kinds = [e.kind for e in ex.events]
     assert kinds == ["start", "trial_start"] and d.piston_ref_mm == 0.5 and d.voltage_v is None
     assert "from_mm=+0.5 to_mm=-8.5" in ex.events[1].reason
-    d = ex.step(3.0, 1.1, 0.0, True, piston_mm=0.5, piston_velocity_mm_s=0.0, neutral_mm=0.5)
+    d = ex.step(ExecutiveInput(3.0, 1.1, 0.0, True, piston_mm=0.5, piston_velocity_mm_s=0.0, neutral_mm=0.5))
     assert d.piston_ref_mm == -8.5                      # after rest_s (2 s): the step
     ex.request_abort("stopped by SIGINT")
-    ex.step(3.02, 1.1, 0.0, True, piston_mm=-8.0, piston_velocity_mm_s=0.0, neutral_mm=0.5)
+    ex.step(ExecutiveInput(3.02, 1.1, 0.0, True, piston_mm=-8.0, piston_velocity_mm_s=0.0, neutral_mm=0.5))
     assert [e.kind for e in ex.events] == ["trial_end", "abort"]
     assert "outcome=aborted" in ex.events[0].reason and ex.state == State.ABORT
+    assert ex.events[0].trial == {"number": 0, "outcome": "aborted"}
+
+
+def test_a_trial_event_round_trips_its_parameters_by_name(tmp_path):
+    """The executive's marks carry the trial's parameters in the event's `trial` field; the
+    log writes it and identify reads it back by name, unrounded (the reason has 4 digits)."""
+    mission = parse_mission(parse("name: a\nlimits: {max_depth_m: 6}\nsegments:\n"
+                                  "  - piston_step: {step_mm: -9, stop_depth_m: 4}\n", "m.yaml"), FloatConfig())
+    ex = Executive(mission, FloatConfig())
+    neutral = 0.123456789
+    ex.step(ExecutiveInput(0.0, 1.0, 0.0, True, piston_mm=0.0, piston_velocity_mm_s=0.0, neutral_mm=neutral))
+    start = ex.events[1]
+    assert start.trial == {"number": 0, "step_mm": -9.0, "from_mm": neutral, "to_mm": neutral - 9.0,
+                           "stop_depth_m": 4.0, "surface_stop_m": 0.3, "rest_s": 2.0}
+    ex.step(ExecutiveInput(3.0, 4.5, 0.0, True, piston_mm=-8.0, piston_velocity_mm_s=0.0, neutral_mm=neutral))
+    end = next(e for e in ex.events if e.kind == "trial_end")
+    assert end.trial == {"number": 0, "outcome": "stop_depth"}
+    path = tmp_path / "trial.mcap"
+    with RunLog(path, simulated=True) as log:
+        log.event(start)
+        for k in range(151):
+            log.tick(tick_record(t_s=k * 0.02, state="piston_step"))
+        log.event(end)
+    contents = read_log(path)
+    assert [e["trial"] for e in contents.topic("/mission/event")] == [start.trial, end.trial]
+    trial, = ident.find_trials(contents).trials
+    assert trial.number == 0 and trial.experiment == ident.BODY
+    assert trial.params == {k: v for k, v in start.trial.items() if k != "number"}
+    assert trial.params["from_mm"] == neutral   # by name, not the reason's "+0.1235"
+
+
+def test_a_log_written_before_the_trial_field_still_identifies(tmp_path):
+    """Without the `trial` field (older logs), the marks' reasons say the same."""
+    states = [{"t_s": k * 0.02, "voltage_v": 0.0, "piston_mm": 0.0, "depth_m": 1.0} for k in range(151)]
+    start = {"t_s": 0.0, "kind": "trial_start", "from_state": "piston_step", "to_state": "piston_step",
+             "segment": 0, "reason": "piston_step trial 3: step_mm=-9 from_mm=+0.5 to_mm=-8.5 "
+                                     "stop_depth_m=4 surface_stop_m=0.5 rest_s=2"}
+    end = {**start, "t_s": 3.0, "kind": "trial_end",
+           "reason": "piston_step trial 3: deeper than 4 m after 3.00 s; outcome=stop_depth"}
+    for marks in ({}, {"trial": None}):   # absent, or null
+        contents = LogContents(str(tmp_path / "old.mcap"), messages={
+            "/float/state": states, "/mission/event": [{**start, **marks}, {**end, **marks}]})
+        trial, = ident.find_trials(contents).trials
+        assert trial.number == 3 and trial.params["from_mm"] == 0.5 and trial.params["to_mm"] == -8.5
+        aborted = {**end, "reason": "piston_step trial 3: aborted: x; outcome=aborted", **marks}
+        contents.messages["/mission/event"] = [{**start, **marks}, aborted]
+        found = ident.find_trials(contents)
+        assert not found.trials and "aborted" in found.left_out[0].message
 
 
 # --------------------------------------------------------------------------- the runs
@@ -261,7 +309,7 @@ def test_a_log_without_experiments_or_topics_is_bad_input(tmp_path, capsys):
     assert status == 2 and f"{log}: no experiment trials" in err and out == ""
     empty = tmp_path / "empty.mcap"
     with RunLog(empty, simulated=True) as w:
-        w.state(0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, None, None, 0.0, "hold", 0, 0.0, 0.0, 0.0, False)
+        w.tick(tick_record(target_depth_m=None, reference_depth_m=None))
     status, _, err = identify_cli(capsys, empty)
     assert status == 2 and f"{empty}: no /mission/event messages" in err
     junk = write(tmp_path, "junk.mcap", "not a log")

@@ -16,7 +16,10 @@ import pytest
 pytest.importorskip("foxglove", reason="the live extra: pip install 'profiler[live]'")
 websockets = pytest.importorskip("websockets")
 
+from conftest import tick_record  # noqa: E402
+from hal.types import Truth  # noqa: E402
 from profiler import live  # noqa: E402
+from profiler.records import MissionEvent  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SUBPROTOCOL = "foxglove.sdk.v1"
@@ -63,9 +66,11 @@ def test_the_server_advertises_every_topic_and_sends_a_subscriber_its_messages()
         tee = live.LiveLog(log, view, simulated=True)
 
         def publish():
-            tee.ticks(((1.5, 2.0, 2.01, 0.0, 1.0, 1.1, 1.2, 0.5, 2.0, None, 1.3, "hold", 1, 0.1, 1.3, 0.0, False),
-                       (1.5, 2.0, 0.0, 1.0, float("nan"))))
-            tee.event(1.5, "fault", "hold", "hold", "a reason", 1)
+            tee.tick(tick_record(t_s=1.5, depth_m=2.0, depth_est_m=2.01, piston_mm=1.0, piston_est_mm=1.1,
+                                 piston_ref_mm=1.2, voltage_v=0.5, target_depth_m=2.0, reference_depth_m=None,
+                                 integrator_mm=1.3, segment=1, p_mm=0.1),
+                     Truth(1.5, 2.0, 0.0, 1.0, float("nan")))
+            tee.event(MissionEvent(1.5, "fault", "hold", "hold", "a reason", 1))
 
         channels, got = asyncio.run(_subscribe(view.url, "/float/state", 1, publish))
     assert set(live.TOPICS) <= set(channels)
@@ -75,7 +80,7 @@ def test_the_server_advertises_every_topic_and_sends_a_subscriber_its_messages()
     assert state["t_s"] == 1.5 and state["depth_est_m"] == 2.01 and state["reference_depth_m"] is None
     assert state["state"] == "hold" and state["segment"] == 1 and state["saturated"] is False
     # the log got everything too
-    assert [c[0] for c in log.calls] == ["ticks", "event"]
+    assert [c[0] for c in log.calls] == ["tick", "event"]
 
 
 def test_the_layout_covers_every_topic():

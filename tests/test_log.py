@@ -14,7 +14,9 @@ from mcap.reader import NonSeekingReader, make_reader
 
 import profiler.log as log_module
 from common.errors import InputError
+from hal.types import Truth
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
+from profiler.records import MissionEvent, Tick
 
 REPO = Path(__file__).resolve().parents[1]
 CHECK_LOG = Path(__file__).resolve().parents[2] / "shared" / "tools" / "check_log.py"
@@ -25,7 +27,7 @@ STATE_FIELDS = ["t_s", "depth_m", "depth_est_m", "velocity_est_m_s", "piston_mm"
                 "reference_depth_m", "integrator_mm", "state", "segment", "p_mm", "i_mm",
                 "d_mm", "saturated"]
 TRUTH_FIELDS = ["t_s", "depth_m", "velocity_m_s", "piston_mm", "neutral_piston_mm"]
-EVENT_FIELDS = ["t_s", "kind", "from_state", "to_state", "reason", "segment"]
+EVENT_FIELDS = ["t_s", "kind", "from_state", "to_state", "reason", "segment", "trial"]
 MISSION_YAML = "name: pool-step\nsegments:\n  - {hold: 1.0, duration_s: 60}\n"
 
 
@@ -38,8 +40,18 @@ def state_args(k: int) -> dict:
                 piston_ref_mm=2.0 + math.cos(0.05 * k) / 7, voltage_v=12.0 * math.sin(0.2 * k),
                 target_depth_m=1.5, reference_depth_m=1.0 + k / 300,
                 integrator_mm=1.8 + k / 7000, state="hold", segment=0,
-                p_mm=math.sin(k) / 3, i_mm=math.cos(k) / 3, d_mm=-math.sin(k) / 11,
-                saturated=k % 10 == 0)
+                p_mm=math.sin(k) / 3, d_mm=-math.sin(k) / 11, saturated=k % 10 == 0)
+
+
+def tick(k: int, **changes) -> Tick:
+    """Tick k's record (state_args), with `changes`."""
+    return Tick(**{**state_args(k), **changes})
+
+
+def logged_state(k: int) -> dict:
+    """What /float/state logs of tick k: its fields, and i_mm (its integrator)."""
+    args = state_args(k)
+    return {**args, "i_mm": args["integrator_mm"]}
 
 
 def truth_args(k: int) -> dict:
@@ -48,18 +60,25 @@ def truth_args(k: int) -> dict:
                 neutral_piston_mm=1.83 + k / 1e5)
 
 
+def truth(k: int) -> Truth:
+    return Truth(**truth_args(k))
+
+
+def event(*fields) -> MissionEvent:
+    return MissionEvent(*fields)
+
+
 def write_sim(path: Path, ticks: int = 200, **kwargs) -> None:
     """A short simulated run: attachments, metadata, two topics every tick, two events."""
     with RunLog(path, simulated=True, **kwargs) as log:
         log.metadata("run", {"seed": "7", "command": "profiler simulate m.yaml", "profiler": "0.1.0"})
         log.attach("mission.yaml", MISSION_YAML)
         log.attach("plant.yaml", "body: {}\n")
-        log.event(0.0, "start", "", "descend", "mission started", None)
+        log.event(event(0.0, "start", "", "descend", "mission started", None))
         for k in range(ticks):
-            log.state(**state_args(k))
-            log.truth(**truth_args(k))
+            log.tick(tick(k), truth(k))
             if k == ticks // 2:
-                log.event(k * TICK_S, "transition", "descend", "hold", "reached 1.5 m", 0)
+                log.event(event(k * TICK_S, "transition", "descend", "hold", "reached 1.5 m", 0))
 
 
 @pytest.fixture
@@ -141,7 +160,7 @@ def test_fields_and_types(sim_log: Path):
     start, transition = contents.topic(MISSION_EVENT)
     assert set(start) == set(EVENT_FIELDS)
     assert start == {"t_s": 0.0, "kind": "start", "from_state": "", "to_state": "descend",
-                     "reason": "mission started", "segment": None}
+                     "reason": "mission started", "segment": None, "trial": None}
     assert transition["segment"] == 0 and transition["to_state"] == "hold"
     assert contents.topic(FLOAT_STATE)[0]["saturated"] is True
     assert set(contents.schemas) == {FLOAT_STATE, SIM_TRUTH, MISSION_EVENT}
@@ -162,7 +181,7 @@ def test_float_digits_none_round_trips_everything(tmp_path: Path):
     write_sim(path, ticks=20, float_digits=None)
     contents = read_log(path)
     for k, logged in enumerate(contents.topic(FLOAT_STATE)):
-        assert logged == state_args(k)
+        assert logged == logged_state(k)
     for k, logged in enumerate(contents.topic(SIM_TRUTH)):
         assert logged == truth_args(k)
 
@@ -173,9 +192,8 @@ def test_none_nan_and_infinity_are_null(tmp_path: Path):
         args = state_args(1)
         args.update(depth_m=None, piston_mm=math.nan, target_depth_m=None,
                     reference_depth_m=math.inf, d_mm=-math.inf, segment=None)
-        log.state(**args)
-        log.truth(0.02, math.nan, None, 1.0, math.inf)
-        log.event(0.02, "fault", "hold", "abort", "depth reading is NaN", None)
+        log.tick(Tick(**args), Truth(0.02, math.nan, None, 1.0, math.inf))
+        log.event(event(0.02, "fault", "hold", "abort", "depth reading is NaN", None))
     with open(path, "rb") as f:
         raw = [m.data for _, _, m in NonSeekingReader(f).iter_messages(log_time_order=False)]
     state, truth, _ = (strict_json(d) for d in raw)  # strict: NaN/Infinity would raise here
@@ -199,8 +217,8 @@ def test_odd_inputs_still_give_valid_json(tmp_path: Path, float_digits: int | No
                         velocity_est_m_s=-0.0, piston_est_mm=1e300, piston_ref_mm=1e-300,
                         voltage_v=np.float32(2.5), target_depth_m=10**400, state=s,
                         segment=np.int64(2), saturated=np.bool_(True), integrator_mm=2 ** 60)
-            log.state(**args)
-            log.event(i * TICK_S, s, s, s, s, i)
+            log.tick(Tick(**args))
+            log.event(event(i * TICK_S, s, s, s, s, i))
     contents = read_log(path, check=False)  # the values are odd on purpose: no schema check
     states, events = contents.topic(FLOAT_STATE), contents.topic(MISSION_EVENT)
     assert [s["state"] for s in states] == odd_strings
@@ -219,7 +237,7 @@ def test_a_string_in_a_number_field_is_a_type_error(tmp_path: Path):
         args = state_args(0)
         args["voltage_v"] = "12"
         with pytest.raises(TypeError, match="voltage_v"):
-            log.state(**args)
+            log.tick(Tick(**args))
 
 
 def test_messages_match_their_jsonschema(sim_log: Path):
@@ -274,7 +292,7 @@ def test_float_log_uses_utc_for_log_and_publish_time(tmp_path: Path, monkeypatch
         log.attach("float.yaml", "gains: {}\n")
         for k in range(10):
             monotonic[0] += 20_000_000
-            log.state(**state_args(k))
+            log.tick(tick(k))
     with open(path, "rb") as f:
         reader = make_reader(f)
         times = [(m.log_time, m.publish_time) for _, _, m in reader.iter_messages()]
@@ -287,8 +305,7 @@ def test_float_log_uses_utc_for_log_and_publish_time(tmp_path: Path, monkeypatch
 def test_truth_on_a_float_time_log_registers_its_channel(tmp_path: Path):
     path = tmp_path / "hal-sim.mcap"
     with RunLog(path, simulated=False) as log:  # profiler run --hal sim: real time, sim plant
-        log.state(**state_args(0))
-        log.truth(**truth_args(0))
+        log.tick(tick(0), truth(0))
     assert read_log(path).topic(SIM_TRUTH) == [truth_args(0)]
 
 
@@ -299,11 +316,11 @@ def test_flushes_every_flush_period_of_log_time_and_at_events(tmp_path: Path):
     with RunLog(path, simulated=True, flush_period_s=0.5) as log:
         log.attach("mission.yaml", MISSION_YAML)
         for k in range(40):  # 0.00 .. 0.78 s: one flush, before the message at 0.5 s
-            log.state(**state_args(k))
+            log.tick(tick(k))
         seen = read_log(path)  # what a kill now would leave
         assert seen.truncated and seen.attachments == {"mission.yaml": MISSION_YAML}
         assert [s["t_s"] for s in seen.topic(FLOAT_STATE)] == [k * TICK_S for k in range(25)]
-        log.event(0.79, "fault", "hold", "abort", "test", 0)
+        log.event(event(0.79, "fault", "hold", "abort", "test", 0))
         seen = read_log(path)
         assert len(seen.topic(FLOAT_STATE)) == 40 and len(seen.topic(MISSION_EVENT)) == 1
     assert not read_log(path).truncated
@@ -315,10 +332,10 @@ def test_float_time_log_flushes_on_wall_time(tmp_path: Path, monkeypatch):
     with RunLog(path, simulated=False, flush_period_s=0.5) as log:
         for _ in range(24):  # up to 0.48 s after opening: nothing flushed yet
             monotonic[0] += 20_000_000
-            log.state(**state_args(0))
+            log.tick(tick(0))
         assert read_log(path).message_count == 0
         monotonic[0] += 20_000_000  # 0.5 s after opening: the 24 go to the OS
-        log.state(**state_args(0))
+        log.tick(tick(0))
         assert read_log(path).message_count == 24
 
 
@@ -328,11 +345,15 @@ module, name = sys.argv[3].split(":")
 log = getattr(importlib.import_module(module), name)(sys.argv[1], simulated=True)
 log.metadata("run", {"seed": "3"})
 log.attach("mission.yaml", "name: killed\\n")
+from hal.types import Truth
+from profiler.records import Tick
 for k in range(int(sys.argv[2])):
     t = k * 0.02
-    log.state(t, 1.0 + math.sin(k), 1.0, 0.0, 1.8, 1.8, 2.0, 3.0, 1.5, 1.2, 1.8, "hold", 0,
-              0.1, 0.2, 0.3, False)
-    log.truth(t, 1.0, 0.0, 1.8, 1.83)
+    log.tick(Tick(t_s=t, depth_m=1.0 + math.sin(k), piston_mm=1.8, depth_est_m=1.0, velocity_est_m_s=0.0,
+                  piston_est_mm=1.8, piston_ref_mm=2.0, voltage_v=3.0, target_depth_m=1.5,
+                  reference_depth_m=1.2, integrator_mm=1.8, p_mm=0.1, d_mm=0.3, state="hold", segment=0,
+                  saturated=False),
+             Truth(t, 1.0, 0.0, 1.8, 1.83))
 os.kill(os.getpid(), signal.SIGKILL)
 """
 
@@ -384,12 +405,12 @@ def test_any_cut_reads_back_the_complete_chunks_before_it(sim_log: Path, tmp_pat
 def test_log_is_complete_when_the_run_raises(tmp_path: Path):
     path = tmp_path / "raised.mcap"
     with pytest.raises(RuntimeError), RunLog(path, simulated=True) as log:
-        log.state(**state_args(0))
+        log.tick(tick(0))
         raise RuntimeError("a bug in the brain")
     contents = read_log(path)
     assert not contents.truncated and len(contents.topic(FLOAT_STATE)) == 1
     with pytest.raises(ValueError, match="closed"):
-        log.state(**state_args(1))
+        log.tick(tick(1))
     log.close()  # idempotent
 
 

@@ -14,7 +14,7 @@ import pytest
 
 import profiler
 from profiler.cli import compose
-from profiler.brain import Brain, Tick
+from profiler.brain import Brain
 from profiler.cli import build_brain, main
 from profiler.config import FloatConfig
 from profiler.export import csv_name
@@ -27,6 +27,10 @@ from profiler.status import status_line
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
+
+from conftest import tick_record
+from profiler.records import Tick
+from profiler.sink import NullSink
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -214,12 +218,6 @@ def test_csv_round_trips(run, tmp_path, capsys):
 
 # -- replay ------------------------------------------------------------------------------------
 
-class NullLog:
-    def state(self, *fields): pass
-    def truth(self, *fields): pass
-    def event(self, *fields): pass
-
-
 def simulate_in_process(path: Path, stop_at_tick: int | None = None) -> list[Tick]:
     """As `profiler simulate` does, keeping every Tick in memory at full precision."""
     config = FloatConfig()
@@ -246,7 +244,7 @@ def replay_in_process(path: Path) -> tuple[list[Tick], LogHal]:
     brain = build_brain(embedded_mission(contents, config), config)
     ticks: list[Tick] = []
     with LogHal(contents) as hal:
-        fly(hal, brain, NullLog(), stop_requested=hal.stop_request, on_tick=ticks.append)
+        fly(hal, brain, NullSink(), stop_requested=hal.stop_request, on_tick=ticks.append)
     return ticks, hal
 
 
@@ -333,7 +331,7 @@ def test_bad_logs_exit_2_with_the_file_name(tmp_path, monkeypatch, capsys, comma
 def test_replay_needs_the_embedded_mission(tmp_path, capsys):
     path = tmp_path / "bare.mcap"
     with RunLog(path, simulated=True) as log:
-        log.state(0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, "hold", 0, 0.0, 0.0, 0.0, False)
+        log.tick(tick_record())
     assert main(["replay", str(path)]) == 2
     assert capsys.readouterr().err.startswith(f"{path}: no mission.yaml attachment")
     assert main(["report", str(path)]) == 0  # a report goes on, naming segments by state

@@ -237,12 +237,12 @@ segments:
 # -- honest status: estimates marked, events printed, Ctrl-C acknowledged --------------------
 
 def _tick(**kw):
-    from profiler.brain import Tick
+    from profiler.records import Tick
 
     base = dict(t_s=42.0, depth_m=None, depth_est_m=0.0, velocity_est_m_s=0.0, piston_mm=None,
                 piston_est_mm=25.0, piston_ref_mm=25.0, voltage_v=0.0, target_depth_m=None,
                 reference_depth_m=None, integrator_mm=0.0, state="abort", segment=1, p_mm=0.0,
-                i_mm=0.0, d_mm=0.0, saturated=False, events=())
+                d_mm=0.0, saturated=False, events=())
     base.update(kw)
     return Tick(**base)
 
@@ -259,8 +259,8 @@ def test_a_link_loss_shows_estimates_not_a_surfacing():
 
 def test_run_prints_a_line_for_each_event(capsys):
     from profiler.cli import terminal
-    from profiler.executive import Event
     from profiler.mission import load_mission
+    from profiler.records import MissionEvent as Event
     from profiler.config import FloatConfig
 
     mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())

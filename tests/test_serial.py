@@ -380,7 +380,7 @@ def test_tick_timer_latency_jitter_and_deadlines():
         now[0] = arrive + 0.0002
         timer.read_returned()
         now[0] = arrive + late
-        t = timer.commanded(received_s=arrive)
+        t = timer.commanded(k * 0.02, received_s=arrive)
         assert t.latency_s == pytest.approx(late) and t.missed == (late > 0.02)
     s = timer.summary()
     assert s.ticks == 4 and s.missed == 1 and s.latency_max_s == pytest.approx(0.025)

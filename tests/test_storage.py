@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from conftest import tick_record
 from profiler.cli import main
+from profiler.records import MissionEvent
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = "name: storage\nsegments:\n  - dive: {depth_m: 2.0, timeout_s: 300}\n  - hold: {duration_s: 60}\n" \
@@ -136,10 +138,10 @@ def test_an_abandoned_log_takes_every_call_and_raises_nothing(tmp_path, backgrou
     """Others holding the log (the calibrator writes events) go on once it is abandoned."""
     from profiler.log import open_log
     log = open_log(tmp_path / "x.mcap", simulated=True, background=background)
-    log.event(0.0, "transition", "idle", "dive", "start", 0)
+    log.event(MissionEvent(0.0, "transition", "idle", "dive", "start", 0))
     log.abandon()
-    log.event(0.02, "fault", "dive", "abort", "x", 0)
-    log.state(0.04, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, None, None, 0.0, 0.0, 0.0, 0.0, "dive", 0, False)
+    log.event(MissionEvent(0.02, "fault", "dive", "abort", "x", 0))
+    log.tick(tick_record(t_s=0.04, state="dive"))
     log.metadata("run", {})
     log.close()
     log.abandon()

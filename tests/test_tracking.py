@@ -7,7 +7,7 @@ from profiler.brain import Brain
 from profiler.config import FloatConfig
 from profiler.mission import parse_mission
 from profiler.runner import fly
-from profiler.sweep import NoLog
+from profiler.sink import NullSink
 from profiler.tracking import TrackingController
 from common.yamlfile import parse
 from sim import PlantConfig, SimHal
@@ -23,7 +23,7 @@ def fly_mission(mission_text: str, plant: dict, seed: int = 0, config: FloatConf
         def record(tick):
             if tick.segment is not None:
                 depths.setdefault(tick.segment, []).append(hal.truth().depth_m)
-        outcome = fly(hal, brain, NoLog(), on_tick=record)
+        outcome = fly(hal, brain, NullSink(), on_tick=record)
     return outcome, brain, {k: np.array(v) for k, v in depths.items()}
 
 
@@ -90,7 +90,7 @@ def test_surfacing_at_full_buoyancy_teaches_the_neutral_estimate_nothing():
         def record(tick):
             if tick.segment is not None and tick.segment not in neutral_by_segment:
                 neutral_by_segment[tick.segment] = brain.depth_filter.x[2]
-        outcome = fly(hal, brain, NoLog(), on_tick=record)
+        outcome = fly(hal, brain, NullSink(), on_tick=record)
     assert outcome.completed
     # from the start of the surface segment to the start of the next dive
     assert abs(neutral_by_segment[3] - neutral_by_segment[2]) < 0.5

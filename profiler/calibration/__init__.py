@@ -23,9 +23,9 @@ from profiler.calibration.file import (
     parse_calibration,
     write_atomically,
 )
-from profiler.calibration.routine import Calibrator, EventLog, PointResult, Supervised, calibration_mission_text
+from profiler.calibration.routine import Calibrator, PointResult, Supervised, calibration_mission_text
 
-__all__ = ["CalibrationFile", "CalibrationPoint", "Calibrator", "EventLog", "HoldEstimator", "LearntParams",
+__all__ = ["CalibrationFile", "CalibrationPoint", "Calibrator", "HoldEstimator", "LearntParams",
            "NeutralEstimate", "PointResult", "Supervised", "apply_calibration", "calibration_mission_text",
            "calibration_text", "fit_line", "load_calibration", "neutral_from_hold", "parse_calibration",
            "window_mean", "write_atomically"]

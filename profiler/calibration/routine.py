@@ -9,11 +9,14 @@ from typing import TYPE_CHECKING, Protocol, Sequence
 from profiler.calibration.estimator import HoldEstimator, NeutralEstimate, fit_line
 from profiler.calibration.file import CalibrationFile, CalibrationPoint, LearntParams
 
-if TYPE_CHECKING:
-    from profiler.brain import Tick
-    from profiler.config import CalibrateParams, FloatConfig
+from profiler.records import MissionEvent
 
-__all__ = ["Calibrator", "EventLog", "PointResult", "Supervised", "calibration_mission_text"]
+if TYPE_CHECKING:
+    from profiler.config import CalibrateParams, FloatConfig
+    from profiler.records import Tick
+    from profiler.sink import Sink
+
+__all__ = ["Calibrator", "PointResult", "Supervised", "calibration_mission_text"]
 
 
 def calibration_mission_text(depths_m: Sequence[float], params: CalibrateParams,
@@ -42,11 +45,6 @@ class Supervised(Protocol):
     def request_segment_done(self, reason: str) -> None: ...
 
 
-class EventLog(Protocol):
-    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
-              segment: int | None) -> None: ...
-
-
 @dataclass(frozen=True, slots=True)
 class PointResult:
     """A converged depth: the estimate, and the controller's own neutral estimate then."""
@@ -73,7 +71,7 @@ class Calibrator:
     FAILED = "calibration_failed"
 
     def __init__(self, config: FloatConfig, depths_m: Sequence[float], brain: Supervised,
-                 log: EventLog | None = None, hold_segments: Sequence[int] | None = None):
+                 log: Sink | None = None, hold_segments: Sequence[int] | None = None):
         self.config = config
         self.params = config.calibrate
         self.depths_m = tuple(depths_m)
@@ -103,7 +101,7 @@ class Calibrator:
     def _fail(self, tick: Tick, reason: str) -> None:
         self.failure = reason
         if self.log is not None:
-            self.log.event(tick.t_s, self.FAILED, tick.state, tick.state, reason, tick.segment)
+            self.log.event(MissionEvent(tick.t_s, self.FAILED, tick.state, tick.state, reason, tick.segment))
         self.brain.request_abort(f"calibration failed: {reason}")
 
     def on_tick(self, tick: Tick) -> None:
@@ -202,7 +200,7 @@ class Calibrator:
         reason = (f"neutral piston {e.neutral_mm:+.3f} mm ± {e.uncertainty_mm:.3f} mm at "
                   f"{e.depth_m:.3f} m after {held_s:.1f} s of hold (window {e.window_s:.1f} s)")
         if self.log is not None:
-            self.log.event(tick.t_s, self.KIND, tick.state, tick.state, reason, tick.segment)
+            self.log.event(MissionEvent(tick.t_s, self.KIND, tick.state, tick.state, reason, tick.segment))
         self.brain.request_segment_done(f"calibrated: {reason}")
         return True
 

@@ -34,7 +34,7 @@ from profiler.cli.terminal import progress
 from profiler.config import FloatConfig, load_config
 
 if TYPE_CHECKING:
-    from profiler.brain import Tick
+    from profiler.records import Tick
     from profiler.calibration import Calibrator
 
 

@@ -17,7 +17,8 @@ from pathlib import Path
 
 from profiler.cli import compose
 from profiler.cli.common import package_version
-from profiler.sweep import NoLog, RunJob, RunResult, failed_result, segment_metrics
+from profiler.sink import NullSink
+from profiler.sweep import RunJob, RunResult, failed_result, segment_metrics
 
 
 def run_one(job: RunJob) -> RunResult:
@@ -75,7 +76,7 @@ def _fly(job: RunJob, wall0: float) -> RunResult:
     log_bytes = None
     with compose.sim_hal(plant, job.sensor_seed) as hal:
         if job.log_path is None and not job.return_log:
-            outcome = fly(hal, brain, NoLog())
+            outcome = fly(hal, brain, NullSink())
         elif not job.return_log:
             outcome = _fly_logged(job, hal, mission, brain, Path(job.log_path))  # type: ignore[arg-type]
         else:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Callable, Iterator
 from profiler.mission import Mission
 
 if TYPE_CHECKING:
-    from profiler.brain import Tick
+    from profiler.records import Tick
 
 _LOUD_EVENTS = ("fault", "abort", "drop_weight")
 

@@ -1,9 +1,9 @@
 """The identification trials in a run log: where each begins and ends, and its samples.
 
 The logs' /mission/event `trial_start` and `trial_end` marks (profiler.experiment) delimit
-each trial, and the trial's parameters are the key=value numbers of its `trial_start`
-reason; /float/state gives its input and output at every tick, /sim/truth (in simulation)
-what really happened.
+each trial; the trial's number, parameters and outcome are the marks' `trial` field, by name
+(in a log written before that field, the key=value numbers of their reasons); /float/state
+gives its input and output at every tick, /sim/truth (in simulation) what really happened.
 """
 from __future__ import annotations
 
@@ -68,7 +68,7 @@ class Trial:
     segment: int | None
     experiment: str              # ACTUATOR or BODY
     label: str                   # e.g. "u = +2.5 V from -20 mm"
-    params: dict[str, float]     # key=value pairs of the trial_start reason
+    params: dict[str, float]     # the trial_start mark's parameters (its `trial` field)
     t_s: np.ndarray
     voltage_v: np.ndarray
     piston_mm: np.ndarray        # measured (NaN where null)
@@ -108,12 +108,33 @@ _PAIRS = re.compile(r"([A-Za-z_]+)=([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)")
 
 
 def parse_reason(reason: str) -> dict[str, float]:
-    """The key=value numbers of a trial event's reason."""
+    """The key=value numbers of a trial event's reason (what a log written before the
+    event's `trial` field has of the trial's parameters)."""
     return {k: float(v) for k, v in _PAIRS.findall(reason)}
 
 
-def _outcome(reason: str) -> str:
-    m = re.search(r"outcome=(\w+)", reason)
+def _marks(event: dict) -> dict | None:
+    """The event's `trial` field, None in a log written before it."""
+    marks = event.get("trial")
+    return marks if isinstance(marks, dict) else None
+
+
+def _params(event: dict) -> dict[str, float]:
+    """A trial_start mark's parameters by name: its `trial` field's numbers (but the trial's
+    number), else its reason's key=value numbers."""
+    marks = _marks(event)
+    if marks is None:
+        return parse_reason(event.get("reason", ""))
+    return {k: float(v) for k, v in marks.items()
+            if k != "number" and isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def _outcome(event: dict) -> str:
+    """How a trial_end mark says the trial ended ("" when it does not say)."""
+    marks = _marks(event)
+    if marks is not None and isinstance(marks.get("outcome"), str):
+        return marks["outcome"]
+    m = re.search(r"outcome=(\w+)", event.get("reason", ""))
     return m.group(1) if m else ""
 
 
@@ -168,7 +189,7 @@ def _close(found: Found, rows: _Rows, start: dict, end: dict) -> None:
     """The trial from the `start` mark to the `end` mark into `found`: a Trial, or why not."""
     path = rows.path
     reason = end.get("reason", "")
-    outcome = _outcome(reason)
+    outcome = _outcome(end)
     if outcome == "aborted":
         found.left_out.append(_named(path, start, f"aborted: {reason}"))
         return
@@ -193,7 +214,7 @@ def _close(found: Found, rows: _Rows, start: dict, end: dict) -> None:
 def _trial(path: str, start: dict, experiment: str, samples: list[dict],
            truth_by_t: dict | None) -> Trial:
     """The Trial of these samples (with their truth, when every one has it)."""
-    params = parse_reason(start.get("reason", ""))
+    params = _params(start)
     true = [truth_by_t.get(r["t_s"]) for r in samples] if truth_by_t is not None else None
     have_truth = true is not None and all(m is not None for m in true)
 
@@ -208,13 +229,17 @@ def _trial(path: str, start: dict, experiment: str, samples: list[dict],
 
 
 def _trial_number(event: dict) -> int:
+    """The mark's trial number (-1 when it does not say)."""
+    marks = _marks(event)
+    if marks is not None and isinstance(marks.get("number"), int) and not isinstance(marks["number"], bool):
+        return marks["number"]
     m = re.search(r"trial (\d+)", event.get("reason", ""))
     return int(m.group(1)) if m else -1
 
 
 def _named(path: str, start: dict, message: str) -> Problem:
     experiment = _KIND_OF_STATE.get(start.get("from_state", ""), "?")
-    label = _label(experiment, parse_reason(start.get("reason", ""))) if experiment != "?" else ""
+    label = _label(experiment, _params(start)) if experiment != "?" else ""
     seg = start.get("segment")
     where = f"trial {_trial_number(start)} ({label}{', segment ' + str(seg) if seg is not None else ''})"
     return Problem(f"{where} at t = {start.get('t_s', math.nan):.2f} s: left out: {message}", path)

@@ -28,19 +28,31 @@ import pickle
 import signal
 from multiprocessing.connection import Connection
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from profiler.log.errors import LogError
-from profiler.log.writer import RunLog, disable
-from profiler.metrics import MetricsRecorder, SegmentReport
+from profiler.log.writer import (
+    EVENT_VALUES,
+    LINK_VALUES,
+    STATE_VALUES,
+    TIMING_VALUES,
+    TRUTH_VALUES,
+    RunLog,
+    disable,
+)
+
+if TYPE_CHECKING:
+    from hal.types import LinkStatus, Truth
+    from profiler.records import LoopTiming, MissionEvent, Tick
 
 __all__ = ["BackgroundLog", "LogError", "open_log"]
 
 
-# Calls the child makes on its RunLog, by the numbers the loop sends. _TICKS carries
-# (state's fields, truth's fields) pairs: a run of ticks in one call (RunLog.ticks).
+# Calls the child makes on its RunLog, by the numbers the loop sends, with the records as
+# their values (profiler.log.writer's STATE_VALUES etc.): plain numbers and strings, which
+# marshal carries. _TICKS carries a run of consecutive ticks in one call (RunLog.write_ticks).
 _TICKS, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(6)
-_CLOSE, _RECORD, _SEGMENTS = -1, -2, -3
+_CLOSE, _SYNC = -1, -2
 
 
 def open_log(path: str | os.PathLike[str], *, simulated: bool, background: bool = False,
@@ -71,6 +83,7 @@ class BackgroundLog:
         self._period_s = handover_s
         self._send_at_s = handover_s
         self._calls: list[tuple[int, Any]] = []
+        self._ticks: list | None = None   # the run of ticks the last call in _calls carries
         self._closed = False
         ctx = multiprocessing.get_context("fork")
         self._conn, child_end = ctx.Pipe(duplex=True)
@@ -91,59 +104,50 @@ class BackgroundLog:
                  tb: TracebackType | None) -> None:
         self.close()
 
-    # -- RunLog's calls ----------------------------------------------------------------------
+    # -- the sink's calls (profiler.sink.Sink), as RunLog's ----------------------------------
 
-    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
-        """RunLog.ticks: consecutive ticks go over as one call."""
-        first = ticks[0][0]
-        if first is not None and first[0] >= self._send_at_s:
+    def tick(self, tick: Tick, truth: Truth | None = None) -> None:
+        """RunLog.tick: consecutive ticks go over as one call."""
+        t_s = tick.t_s
+        if t_s >= self._send_at_s:
             # before this tick: its state and truth go over together, as a RunLog flushes
-            self._send(first[0])
-        calls = self._calls
-        if calls and calls[-1][0] == _TICKS:
-            calls[-1][1].extend(ticks)
-        else:
-            calls.append((_TICKS, list(ticks)))
+            self._send(t_s)
+        ticks = self._ticks
+        if ticks is None:
+            ticks = self._ticks = []
+            self._calls.append((_TICKS, (ticks,)))
+        ticks.append((STATE_VALUES(tick), None if truth is None else TRUTH_VALUES(truth)))
 
-    def state(self, *args: Any) -> None:
-        """RunLog.state."""
-        self.ticks((args, None))
-
-    def truth(self, *args: Any) -> None:
-        """RunLog.truth."""
-        self.ticks((None, args))
-
-    def timing(self, *args: Any) -> None:
+    def timing(self, timing: LoopTiming) -> None:
         """RunLog.timing."""
-        self._calls.append((_TIMING, args))
+        self._call(_TIMING, (TIMING_VALUES(timing),))
 
-    def link(self, *args: Any) -> None:
+    def link(self, t_s: float, status: LinkStatus) -> None:
         """RunLog.link."""
-        self._calls.append((_LINK, args))
+        self._call(_LINK, (t_s, LINK_VALUES(status)))
 
-    def event(self, *args: Any) -> None:
+    def event(self, event: MissionEvent) -> None:
         """RunLog.event: handed over at once, as the RunLog hands it to the OS at once."""
-        self._calls.append((_EVENT, args))
-        self._send(args[0])
+        self._call(_EVENT, (EVENT_VALUES(event),))
+        self._send(event.t_s)
 
     def attach(self, *args: Any) -> None:
         """RunLog.attach."""
-        self._calls.append((_ATTACH, args))
+        self._call(_ATTACH, args)
         self._send()
 
     def metadata(self, name: str, values: dict[str, str]) -> None:
         """RunLog.metadata."""
-        self._calls.append((_METADATA, (name, dict(values))))
+        self._call(_METADATA, (name, dict(values)))
         self._send()
 
-    def start_recording(self, recorder: MetricsRecorder) -> None:
-        """Feed (a copy of) `recorder` with every call from now on, in the child, beside the
-        writer: the tick loop does not spend time on metrics either (runner.fly)."""
-        self._calls.append((_RECORD, (recorder,)))
+    def _call(self, op: int, args: tuple) -> None:
+        self._calls.append((op, args))
+        self._ticks = None  # the next tick starts a new run of ticks
 
-    def segments(self) -> list[SegmentReport]:
-        """The recorder's segments after every call so far (start_recording first)."""
-        self._calls.append((_SEGMENTS, ()))
+    def sync(self) -> None:
+        """Wait until the writer has made every call so far (LogError if it failed)."""
+        self._call(_SYNC, ())
         self._send()
         try:
             reply = self._conn.recv()
@@ -152,7 +156,6 @@ class BackgroundLog:
         if isinstance(reply, BaseException):
             self._release()
             raise reply
-        return reply
 
     def abandon(self) -> None:
         """Give up a log that cannot be written (the child failed): wait for the child,
@@ -163,14 +166,13 @@ class BackgroundLog:
             except OSError:
                 pass
         disable(self)
-        self.segments = lambda: []  # type: ignore[method-assign]
 
     def close(self) -> None:
         """Hand over what is left, let the child write the summary, wait for it (idempotent)."""
         if self._closed:
             return
         try:
-            self._calls.append((_CLOSE, ()))
+            self._call(_CLOSE, ())
             self._send()
             try:
                 reply = self._conn.recv()
@@ -190,7 +192,7 @@ class BackgroundLog:
             raise ValueError(f"{self.path}: the log is closed")
         if t_s is not None:
             self._send_at_s = t_s + self._period_s
-        calls, self._calls = self._calls, []
+        calls, self._calls, self._ticks = self._calls, [], None
         # No poll for a failure here (a syscall each time): a child that failed has said why
         # and closed the pipe, so this write fails and _failed reads the reason.
         try:
@@ -219,8 +221,8 @@ class BackgroundLog:
 
 def _encode(calls: list[tuple[int, tuple]]) -> bytes:
     """The calls as bytes: marshal (exact floats, and several times cheaper than
-    Connection.send's pickling) for the usual plain values, pickle for anything else (the
-    metrics recorder, a numpy number)."""
+    Connection.send's pickling) for the usual plain values, pickle for anything else (a
+    numpy number)."""
     try:
         return b"m" + marshal.dumps(calls)
     except ValueError:
@@ -238,9 +240,8 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     # SIGTERM to the process group, must not cut the writer short.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    calls = (log.ticks, log.event, log.timing, log.link, log.attach, log.metadata)
-    recorder: MetricsRecorder | None = None
-    recorded: tuple = ()  # the recorder's calls for the ops it reads (ticks, events)
+    calls = (log.write_ticks, log.write_event, log.write_timing, log.write_link, log.attach,
+             log.metadata)
     try:
         while True:
             try:
@@ -251,13 +252,8 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
             for op, args in batch:
                 if op >= 0:
                     calls[op](*args)
-                    if op < len(recorded):
-                        recorded[op](*args)
-                elif op == _RECORD:
-                    recorder = args[0]
-                    recorded = (recorder.ticks, recorder.event)
-                elif op == _SEGMENTS:
-                    conn.send(recorder.segments() if recorder is not None else [])
+                elif op == _SYNC:
+                    conn.send(None)
                 else:  # _CLOSE
                     log.close()
                     conn.send(None)

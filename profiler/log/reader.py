@@ -52,14 +52,16 @@ def _short(value: Any) -> str:
     return text if len(text) <= 60 else text[:60] + "..."
 
 
-def _kind_problem(kind: str, value: Any) -> str | None:
+def _kind_problem(kind: str, nullable: bool, value: Any) -> str | None:
     """What is wrong with a logged value of this field kind, or None."""
     if value is None:
-        return None if kind in ("nullable", "segment") else "null"
+        return None if nullable else "null"
     if kind == "string":
         return None if isinstance(value, str) else "not a string"
     if kind == "bool":
         return None if isinstance(value, bool) else "not true or false"
+    if kind == "object":
+        return None if isinstance(value, dict) else "not a JSON object"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return "not a number"
     if kind == "segment" and (not isinstance(value, int) or not 0 <= value < 1_000_000):
@@ -75,18 +77,18 @@ def _check_records(out: LogContents) -> None:
     for spec in TOPICS:
         topic = spec.topic
         required = REQUIRED[topic]
-        kinds = [(f.name, f.kind) for f in spec.fields]
+        kinds = [(f.name, f.kind, f.nullable) for f in spec.fields]
         last_t = -math.inf
         for i, msg in enumerate(out.messages.get(topic, ())):
             where = f"{topic}: record {i + 1}"
             if not isinstance(msg, dict):
                 raise InputError(Problem(f"{where} is not a JSON object", out.path))
-            for name, kind in kinds:
+            for name, kind, nullable in kinds:
                 if name not in msg:
                     if name in required:
                         raise InputError(Problem(f"{where}: {name}: no such field", out.path))
                     continue
-                wrong = _kind_problem(kind, msg[name])
+                wrong = _kind_problem(kind, nullable, msg[name])
                 if wrong:
                     raise InputError(Problem(f"{where}: {name} = {_short(msg[name])} is {wrong}", out.path))
             t = msg["t_s"]

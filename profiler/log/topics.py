@@ -24,94 +24,110 @@ FLOAT_LINK = "/float/link"       # serial runs only: the link's counters, once a
 
 
 class Field(NamedTuple):
+    """One field of a record: the log's JSON key, and the record's attribute of that name."""
+
     name: str
-    kind: str  # number | nullable | string | segment | bool
+    kind: str         # number | segment (a segment index, an integer) | string | bool | object
+    unit: str         # "" when it has none (a count, a flag, a text)
+    nullable: bool    # null by contract (a missing reading, no target); else null only if non-finite
     description: str
     exact: bool = False  # a replay input: always written so that it round-trips
 
 
-JSON_TYPES = {"number": "number", "nullable": ["number", "null"], "string": "string",
-              "segment": ["integer", "null"], "bool": "boolean"}
-T_S = Field("t_s", "number", "HAL sample time since the first sample, s", exact=True)
+#: the JSON schema type of each kind
+JSON_TYPES = {"number": "number", "segment": "integer", "string": "string", "bool": "boolean",
+              "object": "object"}
+
+def json_type(f: Field) -> str | list[str]:
+    """The field's JSON schema type: its kind's, or [that, "null"] when it is nullable."""
+    return [JSON_TYPES[f.kind], "null"] if f.nullable else JSON_TYPES[f.kind]
+
+
+T_S = Field("t_s", "number", "s", False, "HAL sample time since the first sample, s", exact=True)
 
 # Order is JSON order: exact numbers, other numbers, then the rest (the writer's templates
 # depend on it).
 STATE_FIELDS = (
     T_S,
-    Field("depth_m", "nullable", "measured depth (positive down), m; null when missing or "
+    Field("depth_m", "number", "m", True, "measured depth (positive down), m; null when missing or "
            "invalid", exact=True),
-    Field("piston_mm", "nullable", "measured piston position, mm; null when missing or invalid",
+    Field("piston_mm", "number", "mm", True, "measured piston position, mm; null when missing or invalid",
            exact=True),
-    Field("depth_est_m", "number", "estimated depth, m"),
-    Field("velocity_est_m_s", "number", "estimated vertical velocity (positive down), m/s"),
-    Field("piston_est_mm", "number", "estimated piston position, mm"),
-    Field("piston_ref_mm", "number", "piston position the depth controller asks for, mm"),
-    Field("voltage_v", "number", "voltage commanded to the piston motor, V"),
-    Field("target_depth_m", "nullable", "the segment's goal depth, m; null when none"),
-    Field("reference_depth_m", "nullable",
+    Field("depth_est_m", "number", "m", False, "estimated depth, m"),
+    Field("velocity_est_m_s", "number", "m/s", False, "estimated vertical velocity (positive down), m/s"),
+    Field("piston_est_mm", "number", "mm", False, "estimated piston position, mm"),
+    Field("piston_ref_mm", "number", "mm", False, "piston position the depth controller asks for, mm"),
+    Field("voltage_v", "number", "V", False, "voltage commanded to the piston motor, V"),
+    Field("target_depth_m", "number", "m", True, "the segment's goal depth, m; null when none"),
+    Field("reference_depth_m", "number", "m", True,
            "the moving reference depth the controller tracks, m; null when none"),
-    Field("integrator_mm", "number", "depth controller integrator (neutral piston estimate), mm"),
-    Field("p_mm", "number", "depth controller proportional term, mm"),
-    Field("i_mm", "number", "depth controller integral term, mm"),
-    Field("d_mm", "number", "depth controller derivative term, mm"),
-    Field("state", "string", "executive state"),
-    Field("segment", "segment", "index of the mission segment (0-based); null when none"),
-    Field("saturated", "bool", "the controller output was clipped to its limits"),
+    Field("integrator_mm", "number", "mm", False, "depth controller integrator (neutral piston estimate), mm"),
+    Field("p_mm", "number", "mm", False, "depth controller proportional term, mm"),
+    Field("i_mm", "number", "mm", False, "depth controller integral term, mm"),
+    Field("d_mm", "number", "mm", False, "depth controller derivative term, mm"),
+    Field("state", "string", "", False, "executive state"),
+    Field("segment", "segment", "", True, "index of the mission segment (0-based); null when none"),
+    Field("saturated", "bool", "", False, "the controller output was clipped to its limits"),
 )
 TRUTH_FIELDS = (
     T_S,
-    Field("depth_m", "number", "true depth (positive down), m"),
-    Field("velocity_m_s", "number", "true vertical velocity (positive down), m/s"),
-    Field("piston_mm", "number", "true piston position, mm"),
-    Field("neutral_piston_mm", "number",
+    Field("depth_m", "number", "m", False, "true depth (positive down), m"),
+    Field("velocity_m_s", "number", "m/s", False, "true vertical velocity (positive down), m/s"),
+    Field("piston_mm", "number", "mm", False, "true piston position, mm"),
+    Field("neutral_piston_mm", "number", "mm", False,
            "piston position of neutral buoyancy at the true depth (drift and leak included), mm"),
 )
 TIMING_FIELDS = (
     T_S,
-    Field("period_s", "nullable", "host time between this sample and the previous one, s"),
-    Field("jitter_s", "nullable", "period_s minus the sample period, s"),
-    Field("compute_s", "number", "host time from read() returning to command() returning, s"),
-    Field("latency_s", "number", "host time from the sample's arrival to its command leaving, s"),
-    Field("missed", "bool", "latency_s was over the deadline (one sample period)"),
-    Field("missing", "bool", "the sample did not arrive in its period"),
+    Field("period_s", "number", "s", True, "host time between this sample and the previous one, s"),
+    Field("jitter_s", "number", "s", True, "period_s minus the sample period, s"),
+    Field("compute_s", "number", "s", False, "host time from read() returning to command() returning, s"),
+    Field("latency_s", "number", "s", False, "host time from the sample's arrival to its command leaving, s"),
+    Field("missed", "bool", "", False, "latency_s was over the deadline (one sample period)"),
+    Field("missing", "bool", "", False, "the sample did not arrive in its period"),
 )
 LINK_FIELDS = (
     T_S,
-    Field("frames_ok", "number", "valid frames received (telemetry and info)"),
-    Field("frames_bad", "number", "corrupted frames received (CRC, COBS, length, version)"),
-    Field("frames_lost", "number", "frames the board sent that never arrived intact (sequence gaps)"),
-    Field("frames_late", "number", "telemetry that came after its sample was declared missing"),
-    Field("samples_missing", "number", "samples returned as missing"),
-    Field("remote_bad", "number", "bad frames the board received"),
-    Field("remote_ok", "number", "valid frames the board received"),
-    Field("commands_sent", "number", "MOTOR frames written"),
-    Field("write_errors", "number", "writes that failed or timed out"),
-    Field("device_resets", "number", "firmware restarts seen"),
-    Field("reconnects", "number", "times the port was opened again"),
-    Field("watchdog_trips", "number", "times the firmware's watchdog took over"),
-    Field("device_status", "number", "status flags of the last telemetry (docs/protocol.md)"),
-    Field("loop_latency_s", "nullable",
+    Field("frames_ok", "number", "", False, "valid frames received (telemetry and info)"),
+    Field("frames_bad", "number", "", False, "corrupted frames received (CRC, COBS, length, version)"),
+    Field("frames_lost", "number", "", False, "frames the board sent that never arrived intact (sequence gaps)"),
+    Field("frames_late", "number", "", False, "telemetry that came after its sample was declared missing"),
+    Field("samples_missing", "number", "", False, "samples returned as missing"),
+    Field("remote_bad", "number", "", False, "bad frames the board received"),
+    Field("remote_ok", "number", "", False, "valid frames the board received"),
+    Field("commands_sent", "number", "", False, "MOTOR frames written"),
+    Field("write_errors", "number", "", False, "writes that failed or timed out"),
+    Field("device_resets", "number", "", False, "firmware restarts seen"),
+    Field("reconnects", "number", "", False, "times the port was opened again"),
+    Field("watchdog_trips", "number", "", False, "times the firmware's watchdog took over"),
+    Field("device_status", "number", "", False, "status flags of the last telemetry (docs/protocol.md)"),
+    Field("loop_latency_s", "number", "s", True,
            "board-measured: telemetry sent to the command answering it received, s; null unknown"),
-    Field("temperature_c", "nullable", "pressure sensor temperature, degC; null unknown"),
-    Field("frames_rejected", "number", "valid frames dropped: duplicates, stale or replayed, the host's own types"),
-    Field("clock_jumps", "number", "telemetry whose clock leapt ahead of the host's (a fault)"),
-    Field("connected", "bool", "the port is open"),
-    Field("failsafe", "bool", "the firmware's watchdog has the motor"),
+    Field("temperature_c", "number", "degC", True, "pressure sensor temperature, degC; null unknown"),
+    Field("frames_rejected", "number", "", False,
+          "valid frames dropped: duplicates, stale or replayed, the host's own types"),
+    Field("clock_jumps", "number", "", False, "telemetry whose clock leapt ahead of the host's (a fault)"),
+    Field("connected", "bool", "", False, "the port is open"),
+    Field("failsafe", "bool", "", False, "the firmware's watchdog has the motor"),
 )
 EVENT_FIELDS = (
     T_S,
-    Field("kind", "string", "what happened (transition, fault, abort, ...)"),
-    Field("from_state", "string", "executive state before the event"),
-    Field("to_state", "string", "executive state after the event"),
-    Field("reason", "string", "why, in words"),
-    Field("segment", "segment", "index of the mission segment (0-based); null when none"),
+    Field("kind", "string", "", False, "what happened (transition, fault, abort, ...)"),
+    Field("from_state", "string", "", False, "executive state before the event"),
+    Field("to_state", "string", "", False, "executive state after the event"),
+    Field("reason", "string", "", False, "why, in words"),
+    Field("segment", "segment", "", True, "index of the mission segment (0-based); null when none"),
+    Field("trial", "object", "", True,
+          "an identification trial's parameters by name, each with its unit in its name "
+          "(profiler.experiment): on trial_start the trial's `number` and settings, on trial_end "
+          "its `number` and `outcome`; null on every other event"),
 )
 
 
 def schema(title: str, description: str, fields: tuple[Field, ...]) -> bytes:
     """The JSON schema (jsonschema) of a record with these fields, as the log stores it."""
     doc = {"title": title, "description": description, "type": "object",
-           "properties": {f.name: {"type": JSON_TYPES[f.kind], "description": f.description}
+           "properties": {f.name: {"type": json_type(f), "description": f.description}
                           for f in fields},
            "required": [f.name for f in fields]}
     return json.dumps(doc, indent=1).encode()

@@ -23,15 +23,21 @@ import json
 import os
 import stat
 import time
+from collections.abc import Callable, Iterable
+from operator import attrgetter
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from common.errors import InputError, Problem
 from profiler.log.errors import LogError, os_cause
 from profiler.log.mcap_file import McapFile
 from profiler.log.topics import EVENT, LINK, STATE, TIMING, TRUTH, TopicSpec, schema
 from profiler.outfile import stat_or_none
+
+if TYPE_CHECKING:
+    from hal.types import LinkStatus, Truth
+    from profiler.records import LoopTiming, MissionEvent, Tick
 
 __all__ = ["WRITING_CALLS", "RunLog", "check_log_path", "disable"]
 
@@ -63,14 +69,30 @@ def check_log_path(path: str | os.PathLike[str], create_folder: bool = True) -> 
         raise InputError(Problem("cannot write the log (permission denied)", str(path)))
 
 
-class _Topic:
-    """One topic's schema and its precompiled JSON templates.
+def values_of(spec: TopicSpec, after_t_s: bool = False) -> Callable[[Any], tuple]:
+    """A function that takes a record's values by name, in its table's order, in one call
+    (those after t_s, for the records the log gives the tick's t_s)."""
+    return attrgetter(*(f.name for f in spec.fields if not (after_t_s and f.name == "t_s")))
 
-    The numbers open the object and are formatted in one `%` operation: exact fields with
-    `%.17g` (always enough to round-trip a double), the others with `%.<digits>g`. `%g`
-    takes anything float() takes, so no input can print as e.g. "True" or "np.float64(..)".
-    `tail` holds the strings, segment and flags: `fast` is the whole object in one `%`
-    when every number is finite, `slow` + `tail` the same with numbers formatted one by one.
+
+#: what the writer takes of each record: its values in its table's order
+STATE_VALUES = values_of(STATE)
+TRUTH_VALUES = values_of(TRUTH, after_t_s=True)   # logged at its tick's t_s
+EVENT_VALUES = values_of(EVENT)
+TIMING_VALUES = values_of(TIMING)
+LINK_VALUES = values_of(LINK, after_t_s=True)     # logged at the t_s it is given
+
+
+class _Topic:
+    """One topic's schema and its JSON templates, built from its field table.
+
+    A record's values come in the table's order (`values_of`). The numbers open the object
+    and are formatted in one `%` operation: exact fields with `%.17g` (always enough to
+    round-trip a double), the others with `%.<digits>g`. `%g` takes anything float() takes,
+    so no input can print as e.g. "True" or "np.float64(..)". `tail` holds the rest
+    (strings, segment, flags, objects), each made text by its kind (RunLog._tail_texts):
+    `fast` is the whole object in one `%` when every number is finite, `slow` + `tail` the
+    same with numbers formatted one by one.
     """
 
     def __init__(self, spec: TopicSpec, float_digits: int | None):
@@ -78,11 +100,14 @@ class _Topic:
         self.topic = topic
         self.schema_name = spec.title
         self.schema = schema(spec.title, spec.description, fields)
-        numbers = [f for f in fields if f.kind in ("number", "nullable")]
+        numbers = [f for f in fields if f.kind == "number"]
         others = fields[len(numbers):]
-        if any(f.kind in ("number", "nullable") for f in others):
+        if any(f.kind == "number" for f in others):
             raise AssertionError(f"{topic}: numbers must come first")
+        self.count = len(numbers)                  # how many of a record's values are numbers
+        self.t_index = [f.name for f in fields].index("t_s")
         self.number_names = tuple(f.name for f in numbers)
+        self.tail_kinds = tuple(f.kind for f in others)
         self.specs = tuple("%.17g" if f.exact or float_digits is None else f"%.{float_digits}g"
                            for f in numbers)
         self.slow = "{" + ",".join(f"{json.dumps(f.name)}:%s" for f in numbers)
@@ -204,76 +229,58 @@ class RunLog:
             return
         self.hand_over()
 
-    def state(self, t_s: float, depth_m: float | None, depth_est_m: float,
-              velocity_est_m_s: float, piston_mm: float | None, piston_est_mm: float,
-              piston_ref_mm: float, voltage_v: float, target_depth_m: float | None,
-              reference_depth_m: float | None, integrator_mm: float, state: str,
-              segment: int | None, p_mm: float, i_mm: float, d_mm: float,
-              saturated: bool) -> None:
-        """Log one tick on /float/state (None or a non-finite float is written as null)."""
-        self.ticks(((t_s, depth_m, depth_est_m, velocity_est_m_s, piston_mm, piston_est_mm,
-                     piston_ref_mm, voltage_v, target_depth_m, reference_depth_m, integrator_mm,
-                     state, segment, p_mm, i_mm, d_mm, saturated), None),)
+    # -- the sink's calls (profiler.sink.Sink) ------------------------------------------------
 
-    def truth(self, t_s: float, depth_m: float, velocity_m_s: float, piston_mm: float,
-              neutral_piston_mm: float) -> None:
-        """Log the simulated plant's true state on /sim/truth."""
-        self.ticks((None, (t_s, depth_m, velocity_m_s, piston_mm, neutral_piston_mm)),)
+    def tick(self, tick: Tick, truth: Truth | None = None) -> None:
+        """Log one tick on /float/state and, in simulation, its truth on /sim/truth at the
+        same t_s (None or a non-finite float is written as null)."""
+        self.write_ticks(((STATE_VALUES(tick), None if truth is None else TRUTH_VALUES(truth)),))
 
-    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
-        """For each (state, truth): `state(*state)`, then `truth(*truth)`; either may be None.
-        The per-tick path of a simulation in one call (profiler.log.background)."""
+    def write_ticks(self, ticks: Iterable[tuple[tuple, tuple | None]]) -> None:
+        """Ticks as values: for each, the state's values (STATE_VALUES) and the truth's
+        (TRUTH_VALUES) or None. The per-tick path of a simulation in one call
+        (profiler.log.background sends ticks so)."""
         st, tt = self._state_topic, self._truth_topic
-        strings, text, put = self._strings, self._text, self._put
-        for fields, truth in ticks:
-            if fields is not None:
-                (t_s, depth_m, depth_est_m, velocity_est_m_s, piston_mm, piston_est_mm,
-                 piston_ref_mm, voltage_v, target_depth_m, reference_depth_m, integrator_mm, state,
-                 segment, p_mm, i_mm, d_mm, saturated) = fields
-                put(st.channel_id, t_s, text(
-                    st, (t_s, depth_m, piston_mm, depth_est_m, velocity_est_m_s, piston_est_mm,
-                         piston_ref_mm, voltage_v, target_depth_m, reference_depth_m,
-                         integrator_mm, p_mm, i_mm, d_mm),
-                    (strings.get(state) or self._string(state),
-                     "null" if segment is None else "%d" % segment,
-                     "true" if saturated else "false")).encode())
+        text, put = self._text, self._put
+        t_index = st.t_index
+        for state, truth in ticks:
+            t_s = state[t_index]
+            put(st.channel_id, t_s, text(st, state).encode())
             if truth is not None:
                 if not tt.channel_id:  # a float-time run on a simulated plant (run --hal sim)
                     self._register(tt)
-                put(tt.channel_id, truth[0], text(tt, tuple(truth), ()).encode())
+                put(tt.channel_id, t_s, text(tt, (t_s, *truth)).encode())
 
-    def timing(self, t_s: float, period_s: float | None, jitter_s: float | None,
-               compute_s: float, latency_s: float, missed: bool, missing: bool) -> None:
+    def timing(self, timing: LoopTiming) -> None:
         """Log one tick's real-time timing on /float/timing (registered on first use)."""
+        self.write_timing(TIMING_VALUES(timing))
+
+    def write_timing(self, values: tuple) -> None:
+        """A timing as values (TIMING_VALUES)."""
         topic = self._timing_topic
         if not topic.channel_id:
             self._register(topic)
-        text = self._text(topic, (t_s, period_s, jitter_s, compute_s, latency_s),
-                          ("true" if missed else "false", "true" if missing else "false"))
-        self._put(topic.channel_id, t_s, text.encode())
+        self._put(topic.channel_id, values[topic.t_index], self._text(topic, values).encode())
 
-    def link(self, t_s: float, status: Any) -> None:
-        """Log a hal.types.LinkStatus on /float/link (registered on first use)."""
+    def link(self, t_s: float, status: LinkStatus) -> None:
+        """Log a hal.types.LinkStatus on /float/link at `t_s` (registered on first use)."""
+        self.write_link(t_s, LINK_VALUES(status))
+
+    def write_link(self, t_s: float, values: tuple) -> None:
+        """A link status as values (LINK_VALUES), at `t_s`."""
         topic = self._link_topic
         if not topic.channel_id:
             self._register(topic)
-        st = status
-        text = self._text(topic, (t_s, st.frames_ok, st.frames_bad, st.frames_lost, st.frames_late,
-                                  st.samples_missing, st.remote_bad, st.remote_ok, st.commands_sent,
-                                  st.write_errors, st.device_resets, st.reconnects,
-                                  st.watchdog_trips, st.device_status, st.loop_latency_s,
-                                  st.temperature_c, st.frames_rejected, st.clock_jumps),
-                          ("true" if st.connected else "false", "true" if st.failsafe else "false"))
-        self._put(topic.channel_id, t_s, text.encode())
+        self._put(topic.channel_id, t_s, self._text(topic, (t_s, *values)).encode())
 
-    def event(self, t_s: float, kind: str, from_state: str, to_state: str, reason: str,
-              segment: int | None) -> None:
+    def event(self, event: MissionEvent) -> None:
         """Log a transition or fault on /mission/event and hand it to the OS at once."""
+        self.write_event(EVENT_VALUES(event))
+
+    def write_event(self, values: tuple) -> None:
+        """An event as values (EVENT_VALUES)."""
         topic = self._event_topic
-        text = self._text(topic, (t_s,), (self._string(kind), self._string(from_state),
-                                          self._string(to_state), json.dumps(_as_text(reason)),
-                                          "null" if segment is None else "%d" % segment))
-        ns = self._put(topic.channel_id, t_s, text.encode())
+        ns = self._put(topic.channel_id, values[topic.t_index], self._text(topic, values).encode())
         self._flush(ns)
 
     def attach(self, name: str, text: str | bytes, media_type: str = "application/yaml") -> None:
@@ -293,8 +300,10 @@ class RunLog:
 
     # -- the per-message path --------------------------------------------------------------
 
-    def _text(self, topic: _Topic, numbers: tuple, rest: tuple) -> str:
-        """The whole JSON object: the numbers, then the rest (texts for the tail's %s)."""
+    def _text(self, topic: _Topic, values: tuple) -> str:
+        """The whole JSON object of a record's values (its numbers, then the rest)."""
+        count = topic.count
+        numbers, rest = values[:count], self._tail_texts(topic.tail_kinds, values[count:])
         try:
             # One C-level sum screens the whole tuple: None or a string raises TypeError, and
             # a NaN or infinity anywhere makes the sum non-finite (an overflowing sum of
@@ -305,6 +314,21 @@ class RunLog:
         except (TypeError, OverflowError):
             pass
         return topic.slow % self._number_texts(topic, numbers) + topic.tail % rest
+
+    def _tail_texts(self, kinds: tuple[str, ...], values: tuple) -> tuple[str, ...]:
+        """The JSON text of each value that is not a number, by its field's kind."""
+        strings = self._strings
+        out = []
+        for kind, v in zip(kinds, values):
+            if kind == "string":
+                out.append(strings.get(v) or self._string(v))
+            elif kind == "segment":
+                out.append("null" if v is None else "%d" % v)
+            elif kind == "bool":
+                out.append("true" if v else "false")
+            else:  # an object: its numbers finite or null, as everywhere in the log
+                out.append("null" if v is None else json.dumps(_finite(v), allow_nan=False))
+        return tuple(out)
 
     @staticmethod
     def _number_texts(topic: _Topic, values: tuple) -> tuple[str, ...]:
@@ -364,7 +388,8 @@ class RunLog:
 
 
 #: the calls an abandoned log takes without writing
-WRITING_CALLS = ("state", "truth", "ticks", "timing", "link", "event", "attach", "metadata", "close")
+WRITING_CALLS = ("tick", "write_ticks", "timing", "write_timing", "link", "write_link", "event",
+                 "write_event", "attach", "metadata", "close")
 
 
 def _ignore(*_: Any, **__: Any) -> None:
@@ -379,6 +404,17 @@ def disable(log: Any) -> None:
 
 def _closed_add(*_: Any) -> None:
     raise ValueError("the log is closed")
+
+
+def _finite(value: Any) -> Any:
+    """`value` (a JSON object's contents) with every non-finite float as None."""
+    if isinstance(value, float):
+        return value if value - value == 0.0 else None
+    if isinstance(value, dict):
+        return {str(k): _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
 
 
 def _as_text(s: object) -> str:

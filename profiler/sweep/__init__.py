@@ -20,7 +20,6 @@ from profiler.sweep.files import SWEEP_FILES, prepare_out, run_name, runs_csv, w
 from profiler.sweep.runs import (
     DaskRuns,
     LocalRuns,
-    NoLog,
     RunJob,
     RunResult,
     SweepInputs,
@@ -51,7 +50,7 @@ from profiler.sweep.summary import (
 )
 
 __all__ = ["DISTRIBUTIONS", "MAX_LISTED_PER_KIND", "PERCENTILES", "SEGMENT_METRICS", "SWEEP_FILES",
-           "WORST_CRITERIA", "Choice", "DaskRuns", "Draw", "LocalRuns", "LogUniform", "NoLog", "Normal",
+           "WORST_CRITERIA", "Choice", "DaskRuns", "Draw", "LocalRuns", "LogUniform", "Normal",
            "PlantSpec", "RunJob", "RunPlan", "RunResult", "SweepInputs", "Uniform", "Worker",
            "check_plants", "dotted", "failed_result", "format_summary", "load_spec", "parse_spec",
            "plan_runs", "plant_yaml", "prepare_out", "reason_group", "run_name", "runs_csv",

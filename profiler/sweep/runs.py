@@ -12,7 +12,7 @@ from typing import Any, Literal
 
 from profiler.metrics import SegmentReport
 
-__all__ = ["DaskRuns", "LocalRuns", "NoLog", "RunJob", "RunResult", "SweepInputs", "Worker",
+__all__ = ["DaskRuns", "LocalRuns", "RunJob", "RunResult", "SweepInputs", "Worker",
            "failed_result", "segment_metrics"]
 
 
@@ -76,25 +76,6 @@ def segment_metrics(s: SegmentReport) -> dict[str, Any]:
 def failed_result(job: RunJob, error: str, trace: str = "", wall_s: float = math.nan) -> RunResult:
     return RunResult(job.index, job.sensor_seed, "failed", reason=error, error=trace or error,
                      wall_s=wall_s)
-
-
-class NoLog:
-    """A run log that keeps nothing (runner.fly's StateLog): a sweep's runs without --logs."""
-
-    def state(self, *fields: object) -> None:
-        pass
-
-    def truth(self, *fields: object) -> None:
-        pass
-
-    def event(self, *fields: object) -> None:
-        pass
-
-    def timing(self, *fields: object) -> None:
-        pass
-
-    def link(self, *fields: object) -> None:
-        pass
 
 
 Worker = Callable[[RunJob], RunResult]

@@ -1,0 +1,90 @@
+"""The tick's records (profiler.records): each holds to its topic's field table, is frozen,
+and `make` builds the same record as the constructor."""
+from __future__ import annotations
+
+import dataclasses
+import pickle
+
+import pytest
+
+from hal.types import LinkStatus, Truth
+from profiler.executive import ExecutiveInput
+from profiler.log import topics
+from profiler.records import RECORDS, LoopTiming, MissionEvent, Tick
+
+# The records' fields that no topic logs, and the topics whose records do not carry t_s
+# (the log gives them the t_s of their tick).
+NOT_LOGGED = {Tick: set(Tick.NOT_LOGGED)}
+LOGGED_WITH_A_T_S = {topics.FLOAT_LINK}
+
+
+@pytest.mark.parametrize("spec", topics.TOPICS, ids=lambda spec: spec.topic)
+def test_every_record_has_the_fields_of_its_table(spec):
+    record = RECORDS[spec.topic]
+    table = [f.name for f in spec.fields]
+    if spec.topic in LOGGED_WITH_A_T_S:
+        table.remove("t_s")
+    fields = [f.name for f in dataclasses.fields(record)]
+    logged = [name for name in fields if name not in NOT_LOGGED.get(record, set())]
+    # every field the record logs is in the table, and every name of the table is the
+    # record's, a field or a property (Tick.i_mm)
+    assert set(logged) <= set(table), set(logged) - set(table)
+    for name in set(table) - set(logged):
+        assert isinstance(getattr(record, name, None), property), f"{record.__name__} lacks {name}"
+    if spec.topic not in LOGGED_WITH_A_T_S:  # the link status keeps hal's order
+        assert logged == [name for name in table if name in logged], "the table's order"
+
+
+@pytest.mark.parametrize("spec", topics.TOPICS, ids=lambda spec: spec.topic)
+def test_every_field_of_a_table_is_described(spec):
+    names = [f.name for f in spec.fields]
+    assert len(names) == len(set(names))
+    for f in spec.fields:
+        assert f.kind in topics.JSON_TYPES and isinstance(f.nullable, bool) and f.description, f
+        assert f.unit or f.kind != "number" or f.name in _COUNTS, f"{spec.topic} {f.name}: no unit"
+    assert topics.REQUIRED[spec.topic] <= set(names)
+
+
+# the numbers that are counts (no unit)
+_COUNTS = {f.name for f in topics.LINK_FIELDS if f.name not in ("t_s", "loop_latency_s", "temperature_c")}
+
+
+@pytest.mark.parametrize("record", [Tick, MissionEvent, LoopTiming, Truth, ExecutiveInput, LinkStatus])
+def test_records_are_frozen_dataclasses_with_slots(record):
+    assert dataclasses.is_dataclass(record) and record.__dataclass_params__.frozen
+    assert vars(record).get("__slots__") and "__dict__" not in vars(record)
+
+
+def _tick(**changes) -> dict:
+    values = dict(t_s=1.0, depth_m=None, piston_mm=2.0, depth_est_m=1.5, velocity_est_m_s=0.01,
+                  piston_est_mm=2.1, piston_ref_mm=2.2, voltage_v=-3.0, target_depth_m=2.0,
+                  reference_depth_m=1.9, integrator_mm=0.4, p_mm=0.1, d_mm=-0.2, state="dive",
+                  segment=0, saturated=True)
+    return {**values, **changes}
+
+
+@pytest.mark.parametrize("record, values", [
+    (Tick, _tick()),
+    (Tick, _tick(events=(MissionEvent(1.0, "fault", "dive", "dive", "x", 0),), drop_weight=True)),
+    (Truth, dict(t_s=1.0, depth_m=1.5, velocity_m_s=0.0, piston_mm=2.0, neutral_piston_mm=1.8)),
+    (ExecutiveInput, dict(t_s=1.0, depth_m=None, velocity_m_s=None, depth_valid=False)),
+])
+def test_make_builds_what_the_constructor_builds(record, values):
+    made, built = record.make(**values), record(**values)
+    assert type(made) is record and made == built and repr(made) == repr(built)
+    assert hash(made) == hash(built)
+    assert pickle.loads(pickle.dumps(made)) == built
+    assert record.make(*values.values()) == built  # by position too, as the constructor
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        made.t_s = 2.0
+    with pytest.raises(TypeError):
+        record.make(**values, no_such_field=1)
+
+
+def test_a_tick_is_read_by_name_only():
+    tick = Tick(**_tick())
+    assert tick.i_mm == tick.integrator_mm and tick.events == () and tick.drop_weight is False
+    with pytest.raises(TypeError):
+        tick[0]  # no reading by position
+    with pytest.raises(TypeError):
+        tuple(tick)
