@@ -1,6 +1,6 @@
 """Writes the reference pages in docs/reference/ from the code, so that they cannot drift from it:
 the file models' pydantic fields (key, type, default, bounds, description) and the log's record
-field tables (profiler/log/topics.py).
+field tables (profiler/log/topics.py), which the records of profiler/records.py are held to.
 
     python docs/generate.py            # rewrite docs/reference/*.md
     python docs/generate.py --check    # only say which pages differ (exit status 1)
@@ -358,8 +358,6 @@ def sweep_spec_page() -> str:
     return "\n".join(parts)
 
 
-_LOG_TYPES = {"number": ("number", "no"), "nullable": ("number", "yes"), "string": ("string", "no"),
-              "segment": ("integer", "yes"), "bool": ("boolean", "no")}
 
 
 def log_page() -> str:
@@ -379,10 +377,11 @@ def log_page() -> str:
         parts.append(f"## {spec.topic}\n\nSchema `{spec.title}`: {spec.description}\n")
         rows = []
         for f in spec.fields:
-            kind, nullable = _LOG_TYPES[f.kind]
             marks = ", ".join(m for m, on in (("required", f.name in required), ("exact", f.exact)) if on)
-            rows.append((f"`{f.name}`", kind, nullable, marks, _linked(f.description)))
-        parts.append(_table(("field", "type", "nullable", "contract", "description"), rows))
+            description = _linked(f.description) + (f" (the value of `{f.source}`)" if f.source else "")
+            rows.append((f"`{f.name}`", topics.JSON_TYPES[f.kind], f.unit or "-", "yes" if f.nullable else "no",
+                         marks, description))
+        parts.append(_table(("field", "type", "unit", "nullable", "contract", "description"), rows))
     return "\n".join(parts)
 
 

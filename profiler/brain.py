@@ -259,7 +259,7 @@ class Brain:
         state = decided._value_  # not .value: a property, this runs every tick
         segment = decision.segment
         events: tuple[MissionEvent, ...] = ()
-        drop = False
+        drop = False  # events, and the drop weight, are rare
         if faults or self.executive.events or self.supervisor.drop_weight:
             events, drop = self._events(t_s, state, segment, faults, decided)
         return Tick.make(t_s=t_s, depth_m=depth, piston_mm=piston, depth_est_m=z_est, velocity_est_m_s=w_est,
@@ -296,23 +296,24 @@ class Brain:
         self._experiment = decision.voltage_v is not None or decision.piston_ref_mm is not None
         if self._experiment:
             return self._trial_command(decision, now)
-        if self._tracking is not None:
-            # Ours acts on the estimates only.
-            z, x = now.depth_m, now.piston_mm
-        else:
+        z, x = now.depth_m, now.piston_mm
+        tracking = self._tracking
+        if tracking is None:
             # The paper's acts on the raw readings (§4.1); the estimate stands in for a
-            # reading that is missing.
-            z = depth if depth is not None else now.depth_m
-            x = now.piston_reading_mm if now.piston_reading_mm is not None else now.piston_mm
+            # reading that is missing. Ours acts on the estimates only.
+            if depth is not None:
+                z = depth
+            if now.piston_reading_mm is not None:
+                x = now.piston_reading_mm
         ref = decision.reference_depth_m
         if ref is None or z is None or x is None or dt <= 0:
             return self._full_buoyancy_command(ref, x, now.neutral_mm)
-        if self._tracking is not None:
-            assert (now.depth_m is not None and now.velocity_m_s is not None and b_est is not None
-                    and now.piston_velocity_mm_s is not None)
-            target = decision.target_depth_m if decision.target_depth_m is not None else ref
-            return self._tracking.step(now.t_s, target, decision.speed_m_s, now.depth_m, now.velocity_m_s,
-                                       b_est, x, now.piston_velocity_mm_s, self.load_v)
+        if tracking is not None:
+            # z and x are set: so are the velocities and the neutral position, which each
+            # filter gives with them
+            target = decision.target_depth_m
+            return tracking.step(now.t_s, ref if target is None else target, decision.speed_m_s, z,
+                                 now.velocity_m_s, b_est, x, now.piston_velocity_mm_s, self.load_v)
         return self._pid_command(decision, ref, z, x, dt)
 
     def _trial_command(self, decision: Decision, now: ExecutiveInput) -> Command:
@@ -338,12 +339,11 @@ class Brain:
                                neutral: float | None) -> Command:
         """Full buoyancy (surface, abort) or nothing to control on: the integrator keeps its
         value, it is the neutral position the next dive starts from."""
-        cfg = self.config
         piston_ref = self._travel_mm[1]
         self._pid = PidState(self._pid.integral_mm, None)
         if self._tracking is not None:
             self._tracking.interrupt()
-        voltage = inner_voltage(piston_ref, x, cfg.paper, cfg.actuator) if x is not None else 0.0
+        voltage = inner_voltage(piston_ref, x, self.config.paper, self.config.actuator) if x is not None else 0.0
         return make_record(Command, (0.0, self._integrator(neutral), 0.0, piston_ref, voltage, ref, False))
 
     def _pid_command(self, decision: Decision, ref: float, z: float, x: float, dt: float) -> Command:
@@ -362,7 +362,7 @@ class Brain:
         is the neutral position believed at the current depth."""
         if self._tracking is None:
             return self._pid.integral_mm
-        return neutral if neutral is not None else self._neutral0
+        return self._neutral0 if neutral is None else neutral
 
     def _events(self, t_s: float, state: str, segment: int | None, faults: list,
                 decided: State) -> tuple[tuple[MissionEvent, ...], bool]:

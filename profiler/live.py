@@ -93,7 +93,7 @@ class LiveView:
 def _message(spec: topics.TopicSpec, record: Any, t_s: float | None = None) -> dict[str, Any]:
     """A record as its topic's message: its table's fields by name (`t_s` given for the
     records the log writes at their tick's time)."""
-    return {f.name: t_s if t_s is not None and f.name == "t_s" else getattr(record, f.name)
+    return {f.name: t_s if t_s is not None and f.name == "t_s" else getattr(record, f.source or f.name)
             for f in spec.fields}
 
 

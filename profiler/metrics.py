@@ -137,7 +137,7 @@ class MissionMetrics:
                  segments: Sequence[tuple[str, str]] = ()):
         self.band_fraction = band_fraction
         self.segments: list[SegmentReport] = []
-        self._names = tuple(segments)
+        self.names = tuple(segments)
         self._step: StepMetrics | None = None
 
     def record_event(self, kind: str, segment: int | None, reason: str) -> None:
@@ -162,7 +162,7 @@ class MissionMetrics:
         else:
             depth = depth_est_m if depth_est_m is not None else 0.0
             piston = piston_est_mm if piston_est_mm is not None else 0.0
-        kind, description = (self._names[segment] if 0 <= segment < len(self._names)
+        kind, description = (self.names[segment] if 0 <= segment < len(self.names)
                              else (state, f"{state} (segment {segment})"))
         self.update(t_s, segment, kind, description, target_depth_m, reference_depth_m, depth,
                     piston, integrator_mm)

@@ -53,11 +53,6 @@ class Tick:
     events: tuple[MissionEvent, ...] = ()
     drop_weight: bool = False
 
-    @property
-    def i_mm(self) -> float:
-        """The depth controller's integral term: its integrator (the log keeps both columns)."""
-        return self.integrator_mm
-
     #: the fields that are not /float/state's
     NOT_LOGGED = ("events", "drop_weight")
 

@@ -62,7 +62,9 @@ def fly(hal: Hal, brain: Brain, sink: Sink, *,
             sample = flight.read()
             if sample is None:
                 break
-            flight.check(sample, stop_requested())
+            reason = stop_requested()
+            if reason or sample.link is not None:
+                flight.check(sample, reason)
             tick = brain.tick(sample)
             hal.command(tick.voltage_v)
             if tick.drop_weight:
@@ -81,10 +83,18 @@ class _Flight:
 
     def __init__(self, hal: Hal, brain: Brain, sink: Sink, timer: TickTimer | None):
         self.hal, self.brain, self.sink, self.timer = hal, brain, sink, timer
-        # The metrics read the same records the log gets, as a report reads the log.
+        # The metrics read the same records the log gets, as a report reads the log: beside
+        # a background log's writer, off the tick loop, where the sink offers (about 1 µs of
+        # a tick's 11), else here.
         self.recorder = MetricsRecorder(MissionMetrics(
             brain.config.settle.band_fraction, [(s.kind, s.describe()) for s in brain.mission.segments]))
-        self.out: Sink = Tee(sink, self.recorder)
+        beside = getattr(sink, "beside", None)
+        if beside is not None:
+            beside(self.recorder)
+            self.out: Sink = sink
+        else:
+            self.out = Tee(sink, self.recorder)
+        self.recorded_beside = beside is not None
         self.log_error: str | None = None
         self.link_monitor: LinkMonitor | None = None
         self.t0: float | None = None
@@ -143,10 +153,26 @@ class _Flight:
         abandon = getattr(self.sink, "abandon", None)
         if abandon is not None:
             abandon()
+        if self.recorded_beside:  # what the writer's recorder had is lost with it
+            self.recorder = MetricsRecorder(MissionMetrics(self.recorder.metrics.band_fraction,
+                                                           self.recorder.metrics.names))
+            self.recorded_beside = False
         self.out = Tee(NullSink(), self.recorder)
         self.brain.request_abort(f"log: cannot write the log: {self.log_error}")
 
+    def segments(self) -> list[SegmentReport]:
+        """How each segment went: from the recorder here, or the copy beside the writer."""
+        if not self.recorded_beside:
+            return self.recorder.segments()
+        try:
+            recorder, = self.sink.fetch_beside()  # type: ignore[attr-defined]
+        except (LogError, OSError) as e:
+            self.log_error = self.log_error or (e.cause if isinstance(e, LogError) else f"{type(e).__name__}: {e}")
+            return []
+        return recorder.segments()
+
     def outcome(self, tick: Tick | None) -> Outcome:
         brain = self.brain
+        segments = self.segments()
         return Outcome(brain.state, self.last_reason, tick.t_s if tick else 0.0, self.ticks,
-                       self.recorder.segments(), self.log_error)
+                       segments, self.log_error)

@@ -344,7 +344,7 @@ def tick(**kw) -> Tick:
     base = dict(t_s=12.0, depth_m=1.49, depth_est_m=1.5021, velocity_est_m_s=0.0, piston_mm=2.3,
                 piston_est_mm=2.314, piston_ref_mm=2.0, voltage_v=0.0, target_depth_m=1.5,
                 reference_depth_m=1.5, integrator_mm=2.0, state="hold", segment=2, p_mm=0.0,
-                i_mm=2.0, d_mm=0.0, saturated=False, events=())
+                d_mm=0.0, saturated=False, events=())
     return Tick(**{**base, **kw})
 
 

@@ -21,18 +21,18 @@ LOGGED_WITH_A_T_S = {topics.FLOAT_LINK}
 @pytest.mark.parametrize("spec", topics.TOPICS, ids=lambda spec: spec.topic)
 def test_every_record_has_the_fields_of_its_table(spec):
     record = RECORDS[spec.topic]
-    table = [f.name for f in spec.fields]
+    # the record's fields are the table's (but those written from another field, i_mm)
+    table = [f.name for f in spec.fields if not f.source]
     if spec.topic in LOGGED_WITH_A_T_S:
         table.remove("t_s")
     fields = [f.name for f in dataclasses.fields(record)]
     logged = [name for name in fields if name not in NOT_LOGGED.get(record, set())]
-    # every field the record logs is in the table, and every name of the table is the
-    # record's, a field or a property (Tick.i_mm)
-    assert set(logged) <= set(table), set(logged) - set(table)
-    for name in set(table) - set(logged):
-        assert isinstance(getattr(record, name, None), property), f"{record.__name__} lacks {name}"
-    if spec.topic not in LOGGED_WITH_A_T_S:  # the link status keeps hal's order
-        assert logged == [name for name in table if name in logged], "the table's order"
+    if spec.topic in LOGGED_WITH_A_T_S:  # the link status keeps hal's order
+        assert set(logged) == set(table)
+    else:
+        assert logged == table
+    for f in spec.fields:
+        assert not f.source or f.source in fields, f
 
 
 @pytest.mark.parametrize("spec", topics.TOPICS, ids=lambda spec: spec.topic)
@@ -83,7 +83,7 @@ def test_make_builds_what_the_constructor_builds(record, values):
 
 def test_a_tick_is_read_by_name_only():
     tick = Tick(**_tick())
-    assert tick.i_mm == tick.integrator_mm and tick.events == () and tick.drop_weight is False
+    assert tick.events == () and tick.drop_weight is False
     with pytest.raises(TypeError):
         tick[0]  # no reading by position
     with pytest.raises(TypeError):

@@ -15,14 +15,12 @@ MAX_COMPLEXITY = 20
 MAX_README_CHARS = 20_000
 
 # Functions still over MAX_COMPLEXITY, with their complexity when this list was last measured:
-# all of them in modules being rewritten as this was written (the brain's tick, the safety
-# supervisor, the tracking controller, the runner's loop), to be split there. The test fails
+# all of them in modules being rewritten as this was written (the safety supervisor), to be
+# split there. The test fails
 # when one grows, and when one is at MAX_COMPLEXITY or under (remove it from the list then);
 # nothing else may be over.
 KNOWN_OVER: dict[str, int] = {
-    "profiler.brain.Brain.tick": 52,                   # the tick: estimate, supervise, decide, control
     "profiler.supervisor.Supervisor.check": 35,        # the safety supervisor's checks of one tick
-    "profiler.runner.fly": 30,                         # the flight's loop
     "profiler.supervisor.PistonStall.update": 25,      # the piston stall detector
 }
 

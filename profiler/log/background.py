@@ -1,11 +1,12 @@
 """A run log written by a child process, so that the tick loop does not wait for it.
 
 Formatting JSON, compressing chunks and writing the file cost about as much per tick as the
-brain itself. `BackgroundLog` opens a `profiler.log.RunLog` and forks: the child
-owns the file and makes exactly the calls the loop made, in the same order, so the file is
-byte for byte the one the RunLog would have written in the loop's own process. The loop only
-appends each call to a list and hands the list over once every `handover_s` of log time (a
-second), and at once for an event, an attachment or metadata, so:
+brain itself. `BackgroundLog` is a sink (profiler.sink.Sink) that opens a
+`profiler.log.RunLog` and forks: the child owns the file and writes exactly the records the
+loop was given, in the same order, so the file is byte for byte the one the RunLog would have
+written in the loop's own process. The loop only appends each record's values (by name, in
+its table's order: plain numbers and strings) to a list and hands the list over once every
+`handover_s` of log time (a second), and at once for an event, an attachment or metadata, so:
 
 - a SIGKILL of the loop loses at most the last second of log (docs/design.md, Safety): the
   child sees the pipe close, hands everything it has to the OS and leaves the file without
@@ -15,6 +16,9 @@ second), and at once for an event, an attachment or metadata, so:
   the log): the child ignores them and writes until it is told to close;
 - an error in the child (a full disk, a value the log refuses) is raised in the loop as a
   `LogError` at the next hand-over or at `close()`.
+
+Other sinks can ride in the child beside the writer (`beside`, `fetch_beside`): runner.fly
+runs its metrics recorder there, off the tick loop.
 
 Where fork does not exist (Windows), `open_log(..., background=True)` gives the RunLog
 itself: the same file, written in the loop's process.
@@ -31,11 +35,17 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 from profiler.log.errors import LogError
+from hal.types import make_record
 from profiler.log.writer import (
+    EVENT_ROW,
     EVENT_VALUES,
+    LINK_ROW,
     LINK_VALUES,
+    STATE_ROW,
     STATE_VALUES,
+    TIMING_ROW,
     TIMING_VALUES,
+    TRUTH_ROW,
     TRUTH_VALUES,
     RunLog,
     disable,
@@ -44,6 +54,7 @@ from profiler.log.writer import (
 if TYPE_CHECKING:
     from hal.types import LinkStatus, Truth
     from profiler.records import LoopTiming, MissionEvent, Tick
+    from profiler.sink import Sink
 
 __all__ = ["BackgroundLog", "LogError", "open_log"]
 
@@ -52,7 +63,7 @@ __all__ = ["BackgroundLog", "LogError", "open_log"]
 # their values (profiler.log.writer's STATE_VALUES etc.): plain numbers and strings, which
 # marshal carries. _TICKS carries a run of consecutive ticks in one call (RunLog.write_ticks).
 _TICKS, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(6)
-_CLOSE, _SYNC = -1, -2
+_CLOSE, _SYNC, _BESIDE, _FETCH = -1, -2, -3, -4
 
 
 def open_log(path: str | os.PathLike[str], *, simulated: bool, background: bool = False,
@@ -145,9 +156,25 @@ class BackgroundLog:
         self._calls.append((op, args))
         self._ticks = None  # the next tick starts a new run of ticks
 
+    def beside(self, sink: Sink) -> None:
+        """From now on hand every record to (a copy of) `sink` too, in the writer process:
+        the tick loop does not spend its time on it (runner.fly runs its metrics recorder
+        so). There the records are rows: named tuples of their tables' fields, which the
+        sink reads by name as it would the records. `fetch_beside` brings the copies back."""
+        self._call(_BESIDE, (sink,))
+
+    def fetch_beside(self) -> list[Sink]:
+        """Close the writer process's copies of the sinks given to `beside` and bring them
+        back, after every record so far (LogError if the writer failed)."""
+        self._call(_FETCH, ())
+        return self._round_trip()
+
     def sync(self) -> None:
         """Wait until the writer has made every call so far (LogError if it failed)."""
         self._call(_SYNC, ())
+        self._round_trip()
+
+    def _round_trip(self) -> Any:
         self._send()
         try:
             reply = self._conn.recv()
@@ -156,6 +183,7 @@ class BackgroundLog:
         if isinstance(reply, BaseException):
             self._release()
             raise reply
+        return reply
 
     def abandon(self) -> None:
         """Give up a log that cannot be written (the child failed): wait for the child,
@@ -222,7 +250,7 @@ class BackgroundLog:
 def _encode(calls: list[tuple[int, tuple]]) -> bytes:
     """The calls as bytes: marshal (exact floats, and several times cheaper than
     Connection.send's pickling) for the usual plain values, pickle for anything else (a
-    numpy number)."""
+    sink for `beside`, a numpy number)."""
     try:
         return b"m" + marshal.dumps(calls)
     except ValueError:
@@ -231,6 +259,38 @@ def _encode(calls: list[tuple[int, tuple]]) -> bytes:
 
 def _decode(data: bytes) -> list[tuple[int, tuple]]:
     return marshal.loads(data[1:]) if data[:1] == b"m" else pickle.loads(data[1:])
+
+
+_T_S = STATE_ROW._fields.index("t_s")  # where a state's values have its t_s (its truth's too)
+
+
+class _Beside:
+    """The sinks the writer process feeds beside the log (BackgroundLog.beside), with the
+    records as rows of their tables' fields, read by name."""
+
+    def __init__(self) -> None:
+        self.sinks: list[Sink] = []
+
+    def feed(self, op: int, args: tuple) -> None:
+        if op == _TICKS:
+            rows = [(make_record(STATE_ROW, state),
+                     None if truth is None else make_record(TRUTH_ROW, (state[_T_S], *truth)))
+                    for state, truth in args[0]]
+            for sink in self.sinks:
+                for state_row, truth_row in rows:
+                    sink.tick(state_row, truth_row)  # type: ignore[arg-type]
+        elif op == _EVENT:
+            event = make_record(EVENT_ROW, args[0])
+            for sink in self.sinks:
+                sink.event(event)  # type: ignore[arg-type]
+        elif op == _TIMING:
+            timing = make_record(TIMING_ROW, args[0])
+            for sink in self.sinks:
+                sink.timing(timing)  # type: ignore[arg-type]
+        elif op == _LINK:
+            status = make_record(LINK_ROW, args[1])
+            for sink in self.sinks:
+                sink.link(args[0], status)  # type: ignore[arg-type]
 
 
 def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
@@ -242,6 +302,7 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     calls = (log.write_ticks, log.write_event, log.write_timing, log.write_link, log.attach,
              log.metadata)
+    beside = _Beside()
     try:
         while True:
             try:
@@ -252,6 +313,14 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
             for op, args in batch:
                 if op >= 0:
                     calls[op](*args)
+                    if beside.sinks:
+                        beside.feed(op, args)
+                elif op == _BESIDE:
+                    beside.sinks.append(args[0])
+                elif op == _FETCH:
+                    for sink in beside.sinks:
+                        sink.close()
+                    conn.send(beside.sinks)
                 elif op == _SYNC:
                     conn.send(None)
                 else:  # _CLOSE

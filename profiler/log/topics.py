@@ -32,6 +32,7 @@ class Field(NamedTuple):
     nullable: bool    # null by contract (a missing reading, no target); else null only if non-finite
     description: str
     exact: bool = False  # a replay input: always written so that it round-trips
+    source: str = ""     # the record's attribute it is written from, when not `name`
 
 
 #: the JSON schema type of each kind
@@ -63,7 +64,8 @@ STATE_FIELDS = (
            "the moving reference depth the controller tracks, m; null when none"),
     Field("integrator_mm", "number", "mm", False, "depth controller integrator (neutral piston estimate), mm"),
     Field("p_mm", "number", "mm", False, "depth controller proportional term, mm"),
-    Field("i_mm", "number", "mm", False, "depth controller integral term, mm"),
+    Field("i_mm", "number", "mm", False, "depth controller integral term, mm",
+          source="integrator_mm"),  # the integrator is the integral term
     Field("d_mm", "number", "mm", False, "depth controller derivative term, mm"),
     Field("state", "string", "", False, "executive state"),
     Field("segment", "segment", "", True, "index of the mission segment (0-based); null when none"),

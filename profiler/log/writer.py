@@ -14,13 +14,16 @@ and metadata record, so a SIGKILL loses at most about `flush_period_s` of log.
 
 Speed: the file is written by `McapFile` (profiler.log.mcap_file), whose per-message cost is
 one struct.pack, and the JSON text comes from precompiled format strings, not dicts and
-json.dumps; `ticks()` is the per-tick path in one call. `profiler simulate` runs all of it in
+json.dumps; `write_ticks()` is the per-tick path in one call. `RunLog` is a sink
+(profiler.sink.Sink): it takes the records of profiler.records and writes their fields by
+name, in their tables' order. `profiler simulate` runs all of it in
 a second process (profiler.log.background), same bytes.
 """
 from __future__ import annotations
 
 import json
 import os
+from collections import namedtuple
 import stat
 import time
 from collections.abc import Callable, Iterable
@@ -72,7 +75,7 @@ def check_log_path(path: str | os.PathLike[str], create_folder: bool = True) -> 
 def values_of(spec: TopicSpec, after_t_s: bool = False) -> Callable[[Any], tuple]:
     """A function that takes a record's values by name, in its table's order, in one call
     (those after t_s, for the records the log gives the tick's t_s)."""
-    return attrgetter(*(f.name for f in spec.fields if not (after_t_s and f.name == "t_s")))
+    return attrgetter(*(f.source or f.name for f in spec.fields if not (after_t_s and f.name == "t_s")))
 
 
 #: what the writer takes of each record: its values in its table's order
@@ -81,6 +84,21 @@ TRUTH_VALUES = values_of(TRUTH, after_t_s=True)   # logged at its tick's t_s
 EVENT_VALUES = values_of(EVENT)
 TIMING_VALUES = values_of(TIMING)
 LINK_VALUES = values_of(LINK, after_t_s=True)     # logged at the t_s it is given
+
+
+def row_of(spec: TopicSpec, after_t_s: bool = False) -> type:
+    """A named tuple of a record's values (`values_of`), which reads by name as the record
+    does (profiler.log.background hands such rows to the sinks beside its writer)."""
+    title = spec.title.rsplit(".", 1)[-1]
+    return namedtuple(f"{title}Row", [f.name for f in spec.fields if not (after_t_s and f.name == "t_s")])
+
+
+# named as their classes are, so that they pickle
+FloatStateRow = STATE_ROW = row_of(STATE)
+SimTruthRow = TRUTH_ROW = row_of(TRUTH)
+MissionEventRow = EVENT_ROW = row_of(EVENT)
+LoopTimingRow = TIMING_ROW = row_of(TIMING)
+LinkStatusRow = LINK_ROW = row_of(LINK, after_t_s=True)
 
 
 class _Topic:
