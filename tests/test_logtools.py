@@ -400,9 +400,9 @@ def test_the_foxglove_layout_names_logged_fields(run):
         paths += [p["value"] for p in config.get("paths", [])]
         if "topicPath" in config:
             paths.append(config["topicPath"])
-    from profiler.live import _CALLS  # every topic's fields, those of real-time runs too
+    from profiler.log.topics import TOPICS  # every topic's fields, those of real-time runs too
 
-    fields = {topic: {f.name for f in spec} for topic, _, spec in _CALLS.values()}
+    fields = {spec.topic: {f.name for f in spec.fields} for spec in TOPICS}
     for path in paths:
         topic, _, field = path.partition(".")
         if topic in contents.schemas:  # a simulation's log: it has these topics

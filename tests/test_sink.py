@@ -72,8 +72,8 @@ def test_the_tee_closes_every_sink_when_one_fails():
 
 
 def test_every_sink_takes_the_protocols_calls(tmp_path: Path):
-    sinks = [NullSink(), Tee(), MetricsRecorder(MissionMetrics()),
-             RunLog(tmp_path / "a.mcap", simulated=True), open_log(tmp_path / "b.mcap", simulated=True, background=True)]
+    sinks = [NullSink(), Tee(), MetricsRecorder(MissionMetrics()), RunLog(tmp_path / "a.mcap", simulated=True),
+             open_log(tmp_path / "b.mcap", simulated=True, background=True)]
     for sink in sinks:
         assert isinstance(sink, Sink), sink
         sink.tick(tick_record(), Truth(0.0, 1.0, 0.0, 0.0, 0.0))
