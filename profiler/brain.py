@@ -92,8 +92,9 @@ class Brain:
         lo, hi = config.actuator.travel_mm
         safety = config.safety
         self._travel_mm = (lo, hi)
-        self._depth_range_m = (-safety.depth_range_margin_m, 2 * config.limits.max_depth_m + 10)
-        self._piston_range_mm = (lo - safety.piston_range_margin_mm, hi + safety.piston_range_margin_mm)
+        # the readings a sensor in working order gives: depth, then piston (low, high)
+        self._reading_ranges = (-safety.depth_range_margin_m, 2 * config.limits.max_depth_m + 10,
+                                lo - safety.piston_range_margin_mm, hi + safety.piston_range_margin_mm)
         self._neutral_min_depth_m = est.neutral_min_depth_m
         # With a load state (estimation.piston_load_psd_v2_s) the piston filter has a third
         # state: the voltage the load on the piston takes; our controller pays it back.
@@ -272,22 +273,21 @@ class Brain:
         """The sample's readings, a reading no sensor in working order gives taken as missing;
         and what was out of range, in words ("" when nothing was)."""
         depth, piston = sample.depth_m, sample.piston_mm
-        out_of_range = ""
-        if depth is not None:
-            low, high = self._depth_range_m
-            if not low <= depth <= high:  # NaN too
-                if math.isfinite(depth):
-                    out_of_range = f"depth reading {depth:.3f} m is out of range"
-                depth = None
-        if piston is not None:
-            low, high = self._piston_range_mm
-            if not low <= piston <= high:
-                if math.isfinite(piston):
-                    lo, hi = self._travel_mm
-                    out_of_range = (out_of_range + "; " if out_of_range else "") + \
-                        f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm"
-                piston = None
-        return depth, piston, out_of_range
+        depth_low, depth_high, piston_low, piston_high = self._reading_ranges
+        if (depth is None or depth_low <= depth <= depth_high) and (
+                piston is None or piston_low <= piston <= piston_high):
+            return depth, piston, ""
+        out_of_range = []
+        if depth is not None and not depth_low <= depth <= depth_high:  # NaN too
+            if math.isfinite(depth):
+                out_of_range.append(f"depth reading {depth:.3f} m is out of range")
+            depth = None
+        if piston is not None and not piston_low <= piston <= piston_high:
+            if math.isfinite(piston):
+                lo, hi = self._travel_mm
+                out_of_range.append(f"piston reading {piston:.2f} mm is outside the travel [{lo:g}, {hi:g}] mm")
+            piston = None
+        return depth, piston, "; ".join(out_of_range)
 
     def _command(self, decision: Decision, now: ExecutiveInput, depth: float | None,
                  b_est: float | None, dt: float) -> Command | TrackingTerms:

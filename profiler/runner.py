@@ -1,10 +1,11 @@
-"""The tick loop: HAL -> brain -> HAL -> log, until the mission ends (docs/design.md#the-tick).
+"""The tick loop: HAL -> brain -> HAL -> sink, until the mission ends (docs/design.md#the-tick).
 
-`fly` owns no resources: the caller opens the HAL and the log as context managers, so both
-are released on every path. On any exception inside the loop the HAL's failsafe is
-commanded before the exception goes on. A log that cannot be written (LogError, or an
-OSError from a writer of another kind) is not such an exception: the run goes on without
-it, the mission is aborted to the surface under full supervision, and the Outcome says why.
+`fly` owns no resources: the caller opens the HAL and the sink (the log) as context
+managers, so both are released on every path. On any exception inside the loop the HAL's
+failsafe is commanded before the exception goes on. A sink that cannot be written
+(LogError, or an OSError from a writer of another kind) is not such an exception: the run
+goes on without it, the mission is aborted to the surface under full supervision, and the
+Outcome says why.
 """
 from __future__ import annotations
 

@@ -142,9 +142,9 @@ class BackgroundLog:
         self._call(_EVENT, (EVENT_VALUES(event),))
         self._send(event.t_s)
 
-    def attach(self, *args: Any) -> None:
+    def attach(self, name: str, text: str | bytes, media_type: str = "application/yaml") -> None:
         """RunLog.attach."""
-        self._call(_ATTACH, args)
+        self._call(_ATTACH, (name, text, media_type))
         self._send()
 
     def metadata(self, name: str, values: dict[str, str]) -> None:

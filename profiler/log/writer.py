@@ -339,7 +339,7 @@ class RunLog:
         out = []
         for kind, v in zip(kinds, values):
             if kind == "string":
-                out.append(strings.get(v) or self._string(v))
+                out.append(strings.get(v) or self._string(v) if v.__class__ is str else self._string(v))
             elif kind == "segment":
                 out.append("null" if v is None else "%d" % v)
             elif kind == "bool":
@@ -366,7 +366,11 @@ class RunLog:
         return tuple(out)
 
     def _string(self, s: object) -> str:
-        text = self._strings.get(s)
+        """A string's JSON text, cached (states, kinds and reasons repeat)."""
+        try:
+            text = self._strings.get(s)
+        except TypeError:  # not hashable: not a string, written as its str()
+            return json.dumps(_as_text(s))
         if text is None:
             text = json.dumps(_as_text(s))
             if len(self._strings) < _STRING_CACHE_SIZE:
