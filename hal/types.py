@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol, runtime_checkable
 
-from common.frozen import quick_make
+from common.records import by_name
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,12 +51,11 @@ class Sample(NamedTuple):
     link: LinkStatus | None = None
 
 
-@quick_make
-@dataclass(frozen=True, slots=True)
-class Truth:
+@by_name
+class Truth(NamedTuple):
     """The simulated world at the same instant as the last Sample (simulation only): the
     record of /sim/truth, whose field table (profiler.log.topics.TRUTH_FIELDS) describes each
-    field; the log writes it at the tick's t_s."""
+    field; the log writes it at the tick's t_s. Read by name only (common.records)."""
 
     t_s: float
     depth_m: float
@@ -66,8 +65,8 @@ class Truth:
 
 
 #: `make_record(Cls, (all fields in order))` builds a NamedTuple without its own constructor,
-#: a Python function: the records made every tick inside the brain (samples, plant states,
-#: decisions) cost about 0.25 µs less each this way.
+#: a Python function: the records made every tick (samples, plant states, decisions, ticks,
+#: truths) cost about 0.25 µs less each this way.
 make_record = tuple.__new__
 
 

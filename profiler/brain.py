@@ -241,9 +241,8 @@ class Brain:
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
         faults = self._supervise(t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
-        now = ExecutiveInput.make(t_s=t_s, depth_m=z_est, velocity_m_s=w_est, depth_valid=depth is not None,
-                                  piston_mm=x_est, piston_velocity_mm_s=v_est, neutral_mm=neutral,
-                                  piston_reading_mm=piston)
+        # ExecutiveInput's fields, in its order (t_s, depth_m, velocity_m_s, depth_valid, ...)
+        now = make_record(ExecutiveInput, (t_s, z_est, w_est, depth is not None, x_est, v_est, neutral, piston))
         decision = self.executive.step(now)
         dt = t_s - self._last_t if self._last_t is not None else self.config.sensors.dt_s
         self._last_t = t_s
@@ -263,11 +262,10 @@ class Brain:
         drop = False  # events, and the drop weight, are rare
         if faults or self.executive.events or self.supervisor.drop_weight:
             events, drop = self._events(t_s, state, segment, faults, decided)
-        return Tick.make(t_s=t_s, depth_m=depth, piston_mm=piston, depth_est_m=z_est, velocity_est_m_s=w_est,
-                         piston_est_mm=x_est, piston_ref_mm=piston_ref, voltage_v=voltage,
-                         target_depth_m=decision.target_depth_m, reference_depth_m=command.reference_depth_m,
-                         integrator_mm=command.i_mm, p_mm=command.p_mm, d_mm=command.d_mm, state=state,
-                         segment=segment, saturated=command.saturated, events=events, drop_weight=drop)
+        # Tick's fields, in its order (the reference simulation's test checks every one)
+        return make_record(Tick, (t_s, depth, piston, z_est, w_est, x_est, piston_ref, voltage,
+                                  decision.target_depth_m, command.reference_depth_m, command.i_mm,
+                                  command.p_mm, command.d_mm, state, segment, command.saturated, events, drop))
 
     def _readings(self, sample: Sample) -> tuple[float | None, float | None, str]:
         """The sample's readings, a reading no sensor in working order gives taken as missing;

@@ -12,11 +12,10 @@ abort during a trial ends it with a `trial_end` whose reason says `outcome=abort
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from enum import StrEnum
 from typing import NamedTuple
 
-from common.frozen import quick_make
+from common.records import by_name
 from hal.types import make_record
 from profiler.config import FloatConfig
 from profiler.experiment import (
@@ -66,12 +65,12 @@ FINAL = (State.DONE, State.ABORTED)
 _NO_TRIAL_COMMAND = TrialCommand()
 
 
-@quick_make
-@dataclass(frozen=True, slots=True)
-class ExecutiveInput:
+@by_name
+class ExecutiveInput(NamedTuple):
     """What the executive is told each tick: the brain's estimates (None until a first
     reading). The experiment segments also need the piston's and the believed neutral piston
-    position at the current depth."""
+    position at the current depth. Made every tick, so a named tuple read by name only
+    (common.records)."""
 
     t_s: float
     depth_m: float | None

@@ -8,7 +8,9 @@
 - `Truth`        /sim/truth: the simulator's truth (hal.types, the HAL gives it)
 - `LinkStatus`   /float/link: the serial link's counters (hal.types), logged with a t_s
 
-Each field is named, described and given its unit once, in its topic's field table
+A record made every tick (the tick, the truth) is a named tuple read by name only
+(common.records: making a frozen dataclass costs ten times as much), the others are frozen
+dataclasses. Each field is named, described and given its unit once, in its topic's field table
 (profiler.log.topics); the log's JSON schemas and the writer's templates are built from the
 same tables, and a test holds every record to its table, so a field is added by adding it to
 the table, to the record and to the code that produces its value. Nothing reads a record
@@ -17,22 +19,22 @@ by position.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
-from common.frozen import quick_make
+from common.records import by_name
 from hal.types import LinkStatus, Truth
 from profiler.log import topics
 
-__all__ = ["RECORDS", "LinkStatus", "LoopTiming", "MissionEvent", "Tick", "Truth"]
+__all__ = ["NOT_LOGGED", "RECORDS", "LinkStatus", "LoopTiming", "MissionEvent", "Tick", "Truth"]
 
 
-@quick_make
-@dataclass(frozen=True, slots=True)
-class Tick:
+@by_name
+class Tick(NamedTuple):
     """What one `Brain.tick` decided: the record of /float/state (topics.STATE_FIELDS, in
     the same order), then what the log does not show as state: the tick's events (logged
     after it on /mission/event) and whether to release the drop weight now
-    (profiler.supervisor). Made every tick with `Tick.make` (common.frozen)."""
+    (profiler.supervisor). Made every tick, so a named tuple read by name only
+    (common.records)."""
 
     t_s: float
     depth_m: float | None              # the reading, None when missing or out of range
@@ -53,8 +55,9 @@ class Tick:
     events: tuple[MissionEvent, ...] = ()
     drop_weight: bool = False
 
-    #: the fields that are not /float/state's
-    NOT_LOGGED = ("events", "drop_weight")
+
+#: the fields of a Tick that are not /float/state's
+NOT_LOGGED = ("events", "drop_weight")
 
 
 @dataclass(frozen=True, slots=True)

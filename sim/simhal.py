@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from hal.errors import HalError
-from hal.types import Sample, Truth
+from hal.types import Sample, Truth, make_record
 from sim.faults import TIME_TOLERANCE_S, DensityLayer
 from sim.plant import PlantConfig, PlantState, make_plant
 from sim.sensors import Sensors
@@ -97,8 +97,7 @@ class SimHal:
     def truth(self) -> Truth:
         """The true float at the instant of the last sample (the initial state before any)."""
         s = self._state
-        return Truth.make(t_s=s.t_s, depth_m=s.depth_m, velocity_m_s=s.velocity_m_s, piston_mm=s.piston_mm,
-                          neutral_piston_mm=self._neutral_at(s))
+        return make_record(Truth, (s.t_s, s.depth_m, s.velocity_m_s, s.piston_mm, self._neutral_at(s)))
 
     def close(self) -> None:
         """Idempotent."""

@@ -123,7 +123,7 @@ def test_records_built_every_tick_have_all_their_fields():
     here on every record a simulated tick makes, through every branch of a mission."""
     from hal.types import Sample
     from profiler.brain import Command
-    from profiler.executive import Decision
+    from profiler.executive import Decision, ExecutiveInput
     from profiler.tracking import TrackingTerms
     from sim.state import PlantState
 
@@ -138,7 +138,12 @@ def test_records_built_every_tick_have_all_their_fields():
             seen[type(record)] = len(record)
             return record
         return wrapped
-    brain.executive.step = spy(decide)
+    def spy_input(f):
+        def wrapped(now):
+            seen[type(now)] = len(now)
+            return f(now)
+        return wrapped
+    brain.executive.step = spy_input(spy(decide))
     brain._tracking.step = spy(track)
     for name in ("_trial_command", "_full_buoyancy_command", "_pid_command"):
         setattr(brain, name, spy(getattr(brain, name)))
@@ -148,8 +153,9 @@ def test_records_built_every_tick_have_all_their_fields():
             sample = hal.read()
             tick = brain.tick(sample)
             hal.command(tick.voltage_v)
-            seen[type(sample)] = len(sample)
-    for cls in (Sample, Decision, TrackingTerms, Command, PlantState):
+            for record in (sample, tick, hal.truth()):
+                seen[type(record)] = len(record)
+    for cls in (Sample, Tick, Truth, ExecutiveInput, Decision, TrackingTerms, Command, PlantState):
         assert seen[cls] == len(cls._fields), cls
 
 

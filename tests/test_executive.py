@@ -148,14 +148,10 @@ def test_surface_segment_timeout_aborts():
     assert events[-1].kind == "abort" and "timed out after 20 s" in events[-1].reason
 
 
-def test_the_input_record_is_frozen_and_read_by_name():
-    import dataclasses
-
+def test_the_input_record_is_read_by_name():
     now = ExecutiveInput(t_s=1.0, depth_m=2.0, velocity_m_s=0.0, depth_valid=True, neutral_mm=3.0)
-    assert ExecutiveInput.make(t_s=1.0, depth_m=2.0, velocity_m_s=0.0, depth_valid=True,
-                               neutral_mm=3.0) == now
-    assert type(ExecutiveInput.make(1.0, 2.0, 0.0, True)) is ExecutiveInput
-    with pytest.raises(dataclasses.FrozenInstanceError):
+    assert now.piston_mm is None and now.neutral_mm == 3.0
+    with pytest.raises(AttributeError):
         now.depth_m = 1.0
-    with pytest.raises(TypeError):
-        now[0]  # no reading by position
+    with pytest.raises(TypeError, match="read by name"):
+        now[0]

@@ -1,5 +1,5 @@
 """The tick's records (profiler.records): each holds to its topic's field table, is frozen,
-and `make` builds the same record as the constructor."""
+and is read by name only."""
 from __future__ import annotations
 
 import dataclasses
@@ -10,11 +10,12 @@ import pytest
 from hal.types import LinkStatus, Truth
 from profiler.executive import ExecutiveInput
 from profiler.log import topics
+from profiler.records import NOT_LOGGED as TICK_NOT_LOGGED
 from profiler.records import RECORDS, LoopTiming, MissionEvent, Tick
 
 # The records' fields that no topic logs, and the topics whose records do not carry t_s
 # (the log gives them the t_s of their tick).
-NOT_LOGGED = {Tick: set(Tick.NOT_LOGGED)}
+NOT_LOGGED = {Tick: set(TICK_NOT_LOGGED)}
 LOGGED_WITH_A_T_S = {topics.FLOAT_LINK}
 
 
@@ -25,7 +26,7 @@ def test_every_record_has_the_fields_of_its_table(spec):
     table = [f.name for f in spec.fields if not f.source]
     if spec.topic in LOGGED_WITH_A_T_S:
         table.remove("t_s")
-    fields = [f.name for f in dataclasses.fields(record)]
+    fields = _fields(record)
     logged = [name for name in fields if name not in NOT_LOGGED.get(record, set())]
     if spec.topic in LOGGED_WITH_A_T_S:  # the link status keeps hal's order
         assert set(logged) == set(table)
@@ -45,12 +46,16 @@ def test_every_field_of_a_table_is_described(spec):
     assert topics.REQUIRED[spec.topic] <= set(names)
 
 
+def _fields(record: type) -> list[str]:
+    return list(record._fields) if issubclass(record, tuple) else [f.name for f in dataclasses.fields(record)]
+
+
 # the numbers that are counts (no unit)
 _COUNTS = {f.name for f in topics.LINK_FIELDS if f.name not in ("t_s", "loop_latency_s", "temperature_c")}
 
 
-@pytest.mark.parametrize("record", [Tick, MissionEvent, LoopTiming, Truth, ExecutiveInput, LinkStatus])
-def test_records_are_frozen_dataclasses_with_slots(record):
+@pytest.mark.parametrize("record", [MissionEvent, LoopTiming, LinkStatus])
+def test_the_rare_records_are_frozen_dataclasses_with_slots(record):
     assert dataclasses.is_dataclass(record) and record.__dataclass_params__.frozen
     assert vars(record).get("__slots__") and "__dict__" not in vars(record)
 
@@ -69,22 +74,17 @@ def _tick(**changes) -> dict:
     (Truth, dict(t_s=1.0, depth_m=1.5, velocity_m_s=0.0, piston_mm=2.0, neutral_piston_mm=1.8)),
     (ExecutiveInput, dict(t_s=1.0, depth_m=None, velocity_m_s=None, depth_valid=False)),
 ])
-def test_make_builds_what_the_constructor_builds(record, values):
-    made, built = record.make(**values), record(**values)
-    assert type(made) is record and made == built and repr(made) == repr(built)
-    assert hash(made) == hash(built)
+def test_the_records_made_every_tick_are_read_by_name_only(record, values):
+    """Named tuples (made in one C call every tick), frozen, that refuse reading by position."""
+    built = record(**values)
+    assert all(getattr(built, name) == value for name, value in values.items())
+    made = tuple.__new__(record, tuple(getattr(built, name) for name in record._fields))  # hal.types.make_record
+    assert type(made) is record and made == built and hash(made) == hash(built) and repr(made) == repr(built)
     assert pickle.loads(pickle.dumps(made)) == built
-    assert record.make(*values.values()) == built  # by position too, as the constructor
-    with pytest.raises(dataclasses.FrozenInstanceError):
+    with pytest.raises(AttributeError):
         made.t_s = 2.0
-    with pytest.raises(TypeError):
-        record.make(**values, no_such_field=1)
-
-
-def test_a_tick_is_read_by_name_only():
-    tick = Tick(**_tick())
-    assert tick.events == () and tick.drop_weight is False
-    with pytest.raises(TypeError):
-        tick[0]  # no reading by position
-    with pytest.raises(TypeError):
-        tuple(tick)
+    for by_position in (lambda r: r[0], lambda r: r[:3], lambda r: tuple(r), lambda r: [*r]):
+        with pytest.raises(TypeError, match="read by name"):
+            by_position(made)
+    with pytest.raises(TypeError, match="read by name"):
+        t_s, *rest = made
