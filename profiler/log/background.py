@@ -30,22 +30,21 @@ import multiprocessing
 import os
 import pickle
 import signal
+from collections import namedtuple
 from multiprocessing.connection import Connection
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
-from profiler.log.errors import LogError
 from hal.types import make_record
+from profiler.log.errors import LogError
 from profiler.log.writer import (
     EVENT_ROW,
     EVENT_VALUES,
     LINK_ROW,
     LINK_VALUES,
-    STATE_ROW,
     STATE_VALUES,
     TIMING_ROW,
     TIMING_VALUES,
-    TRUTH_ROW,
     TRUTH_VALUES,
     RunLog,
     disable,
@@ -60,8 +59,11 @@ __all__ = ["BackgroundLog", "LogError", "open_log"]
 
 
 # Calls the child makes on its RunLog, by the numbers the loop sends, with the records as
-# their values (profiler.log.writer's STATE_VALUES etc.): plain numbers and strings, which
-# marshal carries. _TICKS carries a run of consecutive ticks in one call (RunLog.write_ticks).
+# their values: plain numbers and strings, which marshal carries. The records made every
+# tick (a Tick, a Truth: named tuples) go whole, as all their values in their own fields'
+# order, the cheapest copy there is (one C call); the child makes them rows of the same field
+# names again and reads them by name. The others go as their tables' values (STATE_VALUES
+# etc.). _TICKS carries a run of consecutive ticks in one call.
 _TICKS, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(6)
 _CLOSE, _SYNC, _BESIDE, _FETCH = -1, -2, -3, -4
 
@@ -127,7 +129,7 @@ class BackgroundLog:
         if ticks is None:
             ticks = self._ticks = []
             self._calls.append((_TICKS, (ticks,)))
-        ticks.append((STATE_VALUES(tick), None if truth is None else TRUTH_VALUES(truth)))
+        ticks.append((_whole(tick, _ALL), None if truth is None else _whole(truth, _ALL)))
 
     def timing(self, timing: LoopTiming) -> None:
         """RunLog.timing."""
@@ -261,25 +263,38 @@ def _decode(data: bytes) -> list[tuple[int, tuple]]:
     return marshal.loads(data[1:]) if data[:1] == b"m" else pickle.loads(data[1:])
 
 
-_T_S = STATE_ROW._fields.index("t_s")  # where a state's values have its t_s (its truth's too)
+#: a record made every tick, whole: all its values in its fields' order (it refuses slicing)
+_whole, _ALL = tuple.__getitem__, slice(None)
 
 
-class _Beside:
-    """The sinks the writer process feeds beside the log (BackgroundLog.beside), with the
-    records as rows of their tables' fields, read by name."""
+class _Writer:
+    """The child's side: the records the loop sends, written on the log and handed to the
+    sinks beside it (BackgroundLog.beside), as rows of the records' fields, read by name."""
 
-    def __init__(self) -> None:
+    def __init__(self, log: RunLog) -> None:
+        from hal.types import Truth
+        from profiler.records import Tick  # here: profiler.records imports profiler.log
+
+        self.log = log
         self.sinks: list[Sink] = []
+        self._tick_row = namedtuple("TickRow", Tick._fields)  # type: ignore[misc]
+        self._truth_row = namedtuple("TruthRow", Truth._fields)  # type: ignore[misc]
+        self.calls = (self.ticks, log.write_event, log.write_timing, log.write_link, log.attach,
+                      log.metadata)
+
+    def ticks(self, ticks: list[tuple[tuple, tuple | None]]) -> None:
+        tick_row, truth_row = self._tick_row, self._truth_row
+        rows = [(make_record(tick_row, tick), None if truth is None else make_record(truth_row, truth))
+                for tick, truth in ticks]
+        self.log.write_ticks([(STATE_VALUES(tick), None if truth is None else TRUTH_VALUES(truth))
+                              for tick, truth in rows])
+        for sink in self.sinks:
+            for tick, truth in rows:
+                sink.tick(tick, truth)
 
     def feed(self, op: int, args: tuple) -> None:
-        if op == _TICKS:
-            rows = [(make_record(STATE_ROW, state),
-                     None if truth is None else make_record(TRUTH_ROW, (state[_T_S], *truth)))
-                    for state, truth in args[0]]
-            for sink in self.sinks:
-                for state_row, truth_row in rows:
-                    sink.tick(state_row, truth_row)  # type: ignore[arg-type]
-        elif op == _EVENT:
+        """The sinks beside the log get the record of a call but a tick's (`ticks` gives those)."""
+        if op == _EVENT:
             event = make_record(EVENT_ROW, args[0])
             for sink in self.sinks:
                 sink.event(event)  # type: ignore[arg-type]
@@ -300,9 +315,8 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     # SIGTERM to the process group, must not cut the writer short.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    calls = (log.write_ticks, log.write_event, log.write_timing, log.write_link, log.attach,
-             log.metadata)
-    beside = _Beside()
+    writer = _Writer(log)
+    calls, beside = writer.calls, writer
     try:
         while True:
             try:
@@ -313,7 +327,7 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
             for op, args in batch:
                 if op >= 0:
                     calls[op](*args)
-                    if beside.sinks:
+                    if beside.sinks and op != _TICKS:
                         beside.feed(op, args)
                 elif op == _BESIDE:
                     beside.sinks.append(args[0])

@@ -94,8 +94,6 @@ def row_of(spec: TopicSpec, after_t_s: bool = False) -> type:
 
 
 # named as their classes are, so that they pickle
-FloatStateRow = STATE_ROW = row_of(STATE)
-SimTruthRow = TRUTH_ROW = row_of(TRUTH)
 MissionEventRow = EVENT_ROW = row_of(EVENT)
 LoopTimingRow = TIMING_ROW = row_of(TIMING)
 LinkStatusRow = LINK_ROW = row_of(LINK, after_t_s=True)
@@ -108,7 +106,7 @@ class _Topic:
     and are formatted in one `%` operation: exact fields with `%.17g` (always enough to
     round-trip a double), the others with `%.<digits>g`. `%g` takes anything float() takes,
     so no input can print as e.g. "True" or "np.float64(..)". `tail` holds the rest
-    (strings, segment, flags, objects), each made text by its kind (RunLog._tail_texts):
+    (strings, segment, flags, objects), each made text by its kind (`tail_texts`, compiled):
     `fast` is the whole object in one `%` when every number is finite, `slow` + `tail` the
     same with numbers formatted one by one.
     """
@@ -125,7 +123,7 @@ class _Topic:
         self.count = len(numbers)                  # how many of a record's values are numbers
         self.t_index = [f.name for f in fields].index("t_s")
         self.number_names = tuple(f.name for f in numbers)
-        self.tail_kinds = tuple(f.kind for f in others)
+        self.tail_texts = _tail_texts([f.kind for f in others])
         self.specs = tuple("%.17g" if f.exact or float_digits is None else f"%.{float_digits}g"
                            for f in numbers)
         self.slow = "{" + ",".join(f"{json.dumps(f.name)}:%s" for f in numbers)
@@ -321,7 +319,8 @@ class RunLog:
     def _text(self, topic: _Topic, values: tuple) -> str:
         """The whole JSON object of a record's values (its numbers, then the rest)."""
         count = topic.count
-        numbers, rest = values[:count], self._tail_texts(topic.tail_kinds, values[count:])
+        numbers = values[:count]
+        rest = topic.tail_texts(values[count:], self._strings, self._string, _object_text)
         try:
             # One C-level sum screens the whole tuple: None or a string raises TypeError, and
             # a NaN or infinity anywhere makes the sum non-finite (an overflowing sum of
@@ -332,21 +331,6 @@ class RunLog:
         except (TypeError, OverflowError):
             pass
         return topic.slow % self._number_texts(topic, numbers) + topic.tail % rest
-
-    def _tail_texts(self, kinds: tuple[str, ...], values: tuple) -> tuple[str, ...]:
-        """The JSON text of each value that is not a number, by its field's kind."""
-        strings = self._strings
-        out = []
-        for kind, v in zip(kinds, values):
-            if kind == "string":
-                out.append(strings.get(v) or self._string(v) if v.__class__ is str else self._string(v))
-            elif kind == "segment":
-                out.append("null" if v is None else "%d" % v)
-            elif kind == "bool":
-                out.append("true" if v else "false")
-            else:  # an object: its numbers finite or null, as everywhere in the log
-                out.append("null" if v is None else json.dumps(_finite(v), allow_nan=False))
-        return tuple(out)
 
     @staticmethod
     def _number_texts(topic: _Topic, values: tuple) -> tuple[str, ...]:
@@ -426,6 +410,33 @@ def disable(log: Any) -> None:
 
 def _closed_add(*_: Any) -> None:
     raise ValueError("the log is closed")
+
+
+# The JSON text of each kind of value that is not a number, as an expression of the value
+# `{v}`, `strings` (the cache of strings' texts), `string` (RunLog._string) and `obj`.
+_TAIL_TEXT = {
+    "string": "((strings.get({v}) or string({v})) if {v}.__class__ is str else string({v}))",
+    "segment": '("null" if {v} is None else "%d" % {v})',
+    "bool": '("true" if {v} else "false")',
+    "object": '("null" if {v} is None else obj({v}))',
+}
+
+
+def _tail_texts(kinds: list[str]) -> Callable[..., tuple[str, ...]]:
+    """A function that gives the JSON texts of a record's values that are not numbers (in
+    its table's order), compiled once per topic from their kinds: one call per record."""
+    names = [f"v{i}" for i in range(len(kinds))]
+    texts = "".join(_TAIL_TEXT[kind].format(v=name) + ", " for kind, name in zip(kinds, names))
+    unpack = f"    {''.join(n + ', ' for n in names)}= values\n" if names else ""
+    source = f"def tail_texts(values, strings, string, obj):\n{unpack}    return ({texts})\n"
+    env: dict[str, Any] = {}
+    exec(source, env)  # noqa: S102 - our own text, built from the kinds above
+    return env["tail_texts"]
+
+
+def _object_text(value: Any) -> str:
+    """A JSON object's text, its non-finite numbers null."""
+    return json.dumps(_finite(value), allow_nan=False)
 
 
 def _finite(value: Any) -> Any:
