@@ -132,7 +132,9 @@ class _Flight:
         cannot write (LogError, or an OSError from a writer of another kind) is not a reason
         to stop supervising: the flight goes on without it and brings the float up."""
         self.ticks += 1
-        out = self.out
+        out, events = self.out, tick.events
+        if events:
+            self.last_reason = events[-1].reason
         try:
             if self.timer is not None:
                 out.timing(self.timer.commanded(tick.t_s, getattr(self.hal, "received_s", None),
@@ -141,12 +143,10 @@ class _Flight:
             if link is not None and self.link_monitor is not None and self.link_monitor.should_log(tick.t_s, link):
                 out.link(tick.t_s, link)
             out.tick(tick, self.hal.truth())
-            for event in tick.events:
+            for event in events:
                 out.event(event)
         except (LogError, OSError) as e:
             self._lost(e)
-        if tick.events:
-            self.last_reason = tick.events[-1].reason
 
     def _lost(self, e: BaseException) -> None:
         """The sink cannot be written: abandon it, go on with the metrics alone, and abort."""
