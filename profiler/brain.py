@@ -312,7 +312,14 @@ class Brain:
             target = decision.target_depth_m
             return tracking.step(now.t_s, ref if target is None else target, decision.speed_m_s, z,
                                  now.velocity_m_s, b_est, x, now.piston_velocity_mm_s, self.load_v)
-        return self._pid_command(decision, ref, z, x, dt)
+        # the paper's PI or PID on the depth error, and its inner loop
+        cfg = self.config
+        if decision.reference_reset:
+            self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
+        self._pid, terms = pid_step(self._pid, ref - z, cfg.paper, self.controller == "pid", self._travel_mm, dt)
+        voltage = inner_voltage(terms.piston_ref_mm, x, cfg.paper, cfg.actuator)
+        return make_record(Command, (terms.p_mm, self._pid.integral_mm, terms.d_mm, terms.piston_ref_mm,
+                                     voltage, ref, terms.saturated))
 
     def _trial_command(self, decision: Decision, now: ExecutiveInput) -> Command:
         """An experiment segment (profiler.experiment): no depth loop; an open-loop voltage,
@@ -343,17 +350,6 @@ class Brain:
             self._tracking.interrupt()
         voltage = inner_voltage(piston_ref, x, self.config.paper, self.config.actuator) if x is not None else 0.0
         return make_record(Command, (0.0, self._integrator(neutral), 0.0, piston_ref, voltage, ref, False))
-
-    def _pid_command(self, decision: Decision, ref: float, z: float, x: float, dt: float) -> Command:
-        """The paper's PI or PID on the depth error, and its inner loop."""
-        cfg = self.config
-        if decision.reference_reset:
-            self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
-        self._pid, terms = pid_step(self._pid, ref - z, cfg.paper, self.controller == "pid",
-                                    self._travel_mm, dt)
-        voltage = inner_voltage(terms.piston_ref_mm, x, cfg.paper, cfg.actuator)
-        return make_record(Command, (terms.p_mm, self._pid.integral_mm, terms.d_mm, terms.piston_ref_mm,
-                                     voltage, ref, terms.saturated))
 
     def _integrator(self, neutral: float | None) -> float:
         """The depth loop's integrator when it does not run: the paper's keeps its value, ours

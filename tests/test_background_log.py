@@ -145,7 +145,7 @@ def test_records_built_every_tick_have_all_their_fields():
         return wrapped
     brain.executive.step = spy_input(spy(decide))
     brain._tracking.step = spy(track)
-    for name in ("_trial_command", "_full_buoyancy_command", "_pid_command"):
+    for name in ("_trial_command", "_full_buoyancy_command", "_command"):
         setattr(brain, name, spy(getattr(brain, name)))
     with SimHal(PlantConfig(), seed=1) as hal:
         hal._plant.step = spy(hal._plant.step)
