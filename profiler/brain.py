@@ -26,8 +26,9 @@ DEFAULT_CONTROLLER = "tracking"
 
 
 class Command(NamedTuple):
-    """What the controller commands this tick, with its terms (as TrackingTerms names them:
-    `i_mm` is the depth loop's integrator)."""
+    """What the controller commands this tick, with its terms: TrackingTerms' fields in its
+    order (`i_mm` is the depth loop's integrator), so that the tick takes either in one
+    unpacking."""
 
     p_mm: float
     i_mm: float
@@ -246,11 +247,13 @@ class Brain:
         decision = self.executive.step(now)
         dt = t_s - self._last_t if self._last_t is not None else self.config.sensors.dt_s
         self._last_t = t_s
-        command = self._command(decision, now, depth, b_est, dt)
+        # the command in one unpacking (Command's fields, TrackingTerms' in the same order):
+        # read every tick, a named tuple's attributes one by one cost more
+        p, integrator, d, piston_ref, voltage, reference, saturated = self._command(
+            decision, t_s, depth, piston, z_est, w_est, b_est, x_est, v_est, neutral, dt)
         decided = decision.state
         self._full_buoyancy = ((decision.reference_depth_m is None and not self._experiment)
                                or decided in (State.ABORT, State.ABORTED, State.DONE))
-        voltage, piston_ref = command.voltage_v, command.piston_ref_mm
         if decided == State.DONE:
             voltage = 0.0
         if self.supervisor.open_loop:
@@ -264,8 +267,8 @@ class Brain:
             events, drop = self._events(t_s, state, segment, faults, decided)
         # Tick's fields, in its order (the reference simulation's test checks every one)
         return make_record(Tick, (t_s, depth, piston, z_est, w_est, x_est, piston_ref, voltage,
-                                  decision.target_depth_m, command.reference_depth_m, command.i_mm,
-                                  command.p_mm, command.d_mm, state, segment, command.saturated, events, drop))
+                                  decision.target_depth_m, reference, integrator, p, d, state, segment,
+                                  saturated, events, drop))
 
     def _readings(self, sample: Sample) -> tuple[float | None, float | None, str]:
         """The sample's readings, a reading no sensor in working order gives taken as missing;
@@ -287,45 +290,43 @@ class Brain:
             piston = None
         return depth, piston, "; ".join(out_of_range)
 
-    def _command(self, decision: Decision, now: ExecutiveInput, depth: float | None,
-                 b_est: float | None, dt: float) -> Command | TrackingTerms:
+    def _command(self, decision: Decision, t_s: float, depth: float | None, piston: float | None,
+                 z_est: float | None, w_est: float | None, b_est: float | None, x_est: float | None,
+                 v_est: float | None, neutral: float | None, dt: float) -> Command | TrackingTerms:
         """What the controller commands on the executive's decision: an experiment's, full
-        buoyancy (or nothing to control on), ours (tracking) or the paper's (PI, PID)."""
-        self._experiment = decision.voltage_v is not None or decision.piston_ref_mm is not None
+        buoyancy (or nothing to control on), ours (tracking) or the paper's (PI, PID); from
+        this tick's readings and estimates (the brain's, passed as they are: read every tick)."""
+        (_, _, target, ref, reference_reset, speed_m_s, trial_voltage, trial_piston_ref) = decision
+        self._experiment = trial_voltage is not None or trial_piston_ref is not None
         if self._experiment:
-            return self._trial_command(decision, now)
-        z, x = now.depth_m, now.piston_mm
+            return self._trial_command(decision, x_est if x_est is not None else piston, neutral)
         tracking = self._tracking
-        if tracking is None:
-            # The paper's acts on the raw readings (§4.1); the estimate stands in for a
-            # reading that is missing. Ours acts on the estimates only.
-            if depth is not None:
-                z = depth
-            if now.piston_reading_mm is not None:
-                x = now.piston_reading_mm
-        ref = decision.reference_depth_m
+        if tracking is not None:
+            z, x = z_est, x_est  # ours acts on the estimates only
+        else:
+            # the paper's on the raw readings (§4.1), the estimate standing in for a missing one
+            z = depth if depth is not None else z_est
+            x = piston if piston is not None else x_est
         if ref is None or z is None or x is None or dt <= 0:
-            return self._full_buoyancy_command(ref, x, now.neutral_mm)
+            return self._full_buoyancy_command(ref, x, neutral)
         if tracking is not None:
             # z and x are set: so are the velocities and the neutral position, which each
             # filter gives with them
-            target = decision.target_depth_m
-            return tracking.step(now.t_s, ref if target is None else target, decision.speed_m_s, z,
-                                 now.velocity_m_s, b_est, x, now.piston_velocity_mm_s, self.load_v)
+            return tracking.step(t_s, ref if target is None else target, speed_m_s, z, w_est, b_est, x,
+                                 v_est, self.load_v)
         # the paper's PI or PID on the depth error, and its inner loop
         cfg = self.config
-        if decision.reference_reset:
+        if reference_reset:
             self._pid = PidState(self._pid.integral_mm, None)  # no derivative kick
         self._pid, terms = pid_step(self._pid, ref - z, cfg.paper, self.controller == "pid", self._travel_mm, dt)
         voltage = inner_voltage(terms.piston_ref_mm, x, cfg.paper, cfg.actuator)
         return make_record(Command, (terms.p_mm, self._pid.integral_mm, terms.d_mm, terms.piston_ref_mm,
                                      voltage, ref, terms.saturated))
 
-    def _trial_command(self, decision: Decision, now: ExecutiveInput) -> Command:
+    def _trial_command(self, decision: Decision, xi: float | None, neutral: float | None) -> Command:
         """An experiment segment (profiler.experiment): no depth loop; an open-loop voltage,
-        or the inner loop alone on the piston estimate."""
+        or the inner loop alone on the piston (`xi`: its estimate, else its reading)."""
         cfg = self.config
-        xi = now.piston_mm if now.piston_mm is not None else now.piston_reading_mm
         if decision.voltage_v is not None:
             u_max = cfg.actuator.max_voltage_v
             voltage = clamp(decision.voltage_v, -u_max, u_max)
@@ -337,7 +338,7 @@ class Brain:
         if self._tracking is not None and decision.reference_reset:
             # a plan from before the trial is stale; what was learnt is not
             self._tracking = self._new_tracking(self.actuator, self.body, self._tau_sd)
-        return make_record(Command, (0.0, self._integrator(now.neutral_mm), 0.0, piston_ref, voltage,
+        return make_record(Command, (0.0, self._integrator(neutral), 0.0, piston_ref, voltage,
                                      decision.reference_depth_m, False))
 
     def _full_buoyancy_command(self, ref: float | None, x: float | None,
