@@ -32,20 +32,20 @@ import pickle
 import signal
 from collections import namedtuple
 from multiprocessing.connection import Connection
+from operator import itemgetter
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 from hal.types import make_record
 from profiler.log.errors import LogError
+from profiler.log.topics import STATE, TRUTH
 from profiler.log.writer import (
     EVENT_ROW,
     EVENT_VALUES,
     LINK_ROW,
     LINK_VALUES,
-    STATE_VALUES,
     TIMING_ROW,
     TIMING_VALUES,
-    TRUTH_VALUES,
     RunLog,
     disable,
 )
@@ -61,9 +61,9 @@ __all__ = ["BackgroundLog", "LogError", "open_log"]
 # Calls the child makes on its RunLog, by the numbers the loop sends, with the records as
 # their values: plain numbers and strings, which marshal carries. The records made every
 # tick (a Tick, a Truth: named tuples) go whole, as all their values in their own fields'
-# order, the cheapest copy there is (one C call); the child makes them rows of the same field
-# names again and reads them by name. The others go as their tables' values (STATE_VALUES
-# etc.). _TICKS carries a run of consecutive ticks in one call.
+# order, the cheapest copy there is (one C call); the child takes the writer's fields from
+# them by name (found once), and gives the sinks beside it rows of the same field names. The
+# others go as their tables' values (EVENT_VALUES etc.). _TICKS carries a run of ticks.
 _TICKS, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(6)
 _CLOSE, _SYNC, _BESIDE, _FETCH = -1, -2, -3, -4
 
@@ -279,18 +279,24 @@ class _Writer:
         self.sinks: list[Sink] = []
         self._tick_row = namedtuple("TickRow", Tick._fields)  # type: ignore[misc]
         self._truth_row = namedtuple("TruthRow", Truth._fields)  # type: ignore[misc]
+        # what the writer takes of a tick's values and a truth's (STATE_VALUES, TRUTH_VALUES),
+        # found by name once: one C call each per tick
+        self._state_values = itemgetter(*(Tick._fields.index(f.source or f.name) for f in STATE.fields))
+        self._truth_values = itemgetter(*(Truth._fields.index(f.name) for f in TRUTH.fields if f.name != "t_s"))
         self.calls = (self.ticks, log.write_event, log.write_timing, log.write_link, log.attach,
                       log.metadata)
 
     def ticks(self, ticks: list[tuple[tuple, tuple | None]]) -> None:
-        tick_row, truth_row = self._tick_row, self._truth_row
-        rows = [(make_record(tick_row, tick), None if truth is None else make_record(truth_row, truth))
-                for tick, truth in ticks]
-        self.log.write_ticks([(STATE_VALUES(tick), None if truth is None else TRUTH_VALUES(truth))
-                              for tick, truth in rows])
-        for sink in self.sinks:
-            for tick, truth in rows:
-                sink.tick(tick, truth)
+        state_values, truth_values = self._state_values, self._truth_values
+        self.log.write_ticks([(state_values(tick), None if truth is None else truth_values(truth))
+                              for tick, truth in ticks])
+        if self.sinks:
+            tick_row, truth_row = self._tick_row, self._truth_row
+            rows = [(make_record(tick_row, tick), None if truth is None else make_record(truth_row, truth))
+                    for tick, truth in ticks]
+            for sink in self.sinks:
+                for tick, truth in rows:
+                    sink.tick(tick, truth)
 
     def feed(self, op: int, args: tuple) -> None:
         """The sinks beside the log get the record of a call but a tick's (`ticks` gives those)."""
