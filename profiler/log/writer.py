@@ -123,7 +123,7 @@ class _Topic:
         self.count = len(numbers)                  # how many of a record's values are numbers
         self.t_index = [f.name for f in fields].index("t_s")
         self.number_names = tuple(f.name for f in numbers)
-        self.tail_texts = _tail_texts([f.kind for f in others])
+        self.tail_texts = _tail_texts([f.kind for f in others]) if others else None  # none: /sim/truth
         self.specs = tuple("%.17g" if f.exact or float_digits is None else f"%.{float_digits}g"
                            for f in numbers)
         self.slow = "{" + ",".join(f"{json.dumps(f.name)}:%s" for f in numbers)
@@ -320,7 +320,8 @@ class RunLog:
         """The whole JSON object of a record's values (its numbers, then the rest)."""
         count = topic.count
         numbers = values[:count]
-        rest = topic.tail_texts(values[count:], self._strings, self._string, _object_text)
+        tail_texts = topic.tail_texts
+        rest = tail_texts(values[count:], self._strings, self._string, _object_text) if tail_texts else ()
         try:
             # One C-level sum screens the whole tuple: None or a string raises TypeError, and
             # a NaN or infinity anywhere makes the sum non-finite (an overflowing sum of
