@@ -32,7 +32,7 @@ from profiler.config import FloatConfig
 from profiler.metrics import step_metrics
 from profiler.mission import parse_mission
 from profiler import runner
-from profiler.sweep import NoLog
+from profiler.sink import NullSink
 from profiler.model import LinearModel
 from profiler.trajectory import PlanLimits, fastest
 from common.yamlfile import parse
@@ -57,7 +57,7 @@ def fly(plant: PlantConfig, mission_text: str, seed: int = 0, config: FloatConfi
             z.append(truth.depth_m)
             x.append(truth.piston_mm)
             seg.append(-1 if tick.segment is None else tick.segment)
-        runner.fly(hal, brain, NoLog(), on_tick=record)
+        runner.fly(hal, brain, NullSink(), on_tick=record)
     return np.array(t), np.array(z), np.array(x), np.array(seg)
 
 

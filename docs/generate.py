@@ -1,6 +1,6 @@
 """Writes the reference pages in docs/reference/ from the code, so that they cannot drift from it:
 the file models' pydantic fields (key, type, default, bounds, description), the log's record
-field tables (profiler/log/topics.py), the command line's argument parser (profiler/cli/) and
+field tables (profiler/log/topics.py, which the records of profiler/records.py are held to), the command line's argument parser (profiler/cli/) and
 the wire protocol's frame definitions (hal/wire.py: each field's meaning is the comment on
 its line, continued by comment lines right under it).
 
@@ -364,8 +364,6 @@ def sweep_spec_page() -> str:
     return "\n".join(parts)
 
 
-_LOG_TYPES = {"number": ("number", "no"), "nullable": ("number", "yes"), "string": ("string", "no"),
-              "segment": ("integer", "yes"), "bool": ("boolean", "no")}
 
 
 def log_page() -> str:
@@ -385,10 +383,11 @@ def log_page() -> str:
         parts.append(f"## {spec.topic}\n\nSchema `{spec.title}`: {spec.description}\n")
         rows = []
         for f in spec.fields:
-            kind, nullable = _LOG_TYPES[f.kind]
             marks = ", ".join(m for m, on in (("required", f.name in required), ("exact", f.exact)) if on)
-            rows.append((f"`{f.name}`", kind, nullable, marks, _linked(f.description)))
-        parts.append(_table(("field", "type", "nullable", "contract", "description"), rows))
+            description = _linked(f.description) + (f" (the value of `{f.source}`)" if f.source else "")
+            rows.append((f"`{f.name}`", topics.JSON_TYPES[f.kind], f.unit or "-", "yes" if f.nullable else "no",
+                         marks, description))
+        parts.append(_table(("field", "type", "unit", "nullable", "contract", "description"), rows))
     return "\n".join(parts)
 
 

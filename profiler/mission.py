@@ -359,3 +359,21 @@ def _segment_problems(flat: list[tuple[str, SegmentSpec, tuple]], limits: Limits
 def load_mission(path: str | Path, config: FloatConfig) -> Mission:
     """Read and validate a mission file; InputError lists every problem with its place."""
     return parse_mission(yamlfile.load(path), config)
+
+
+def planned_moves(mission: Mission) -> list[tuple[float, float, float | None]]:
+    """The moves from rest a mission makes, as (start m, target m, speed m/s or None): a dive,
+    a hold at a new depth, a profile; from the previous target, or the surface."""
+    moves, previous = [], 0.0
+    for seg in mission.segments:
+        spec = seg.spec
+        target = getattr(spec, "depth_m", None) if seg.kind in ("dive", "hold") else \
+            getattr(spec, "to_depth_m", None) if seg.kind == "profile" else None
+        speed = getattr(spec, "speed_m_s", None) if seg.kind == "profile" else None
+        if seg.kind == "surface":
+            previous = 0.0
+        elif target is not None:
+            if target != previous:
+                moves.append((previous, target, speed))
+            previous = target
+    return moves

@@ -50,6 +50,18 @@ def check_log(path: Path, *flags: str, null_readings_ok: bool = False) -> None:
     assert not problems, r.stdout + r.stderr
 
 
+def tick_record(**fields):
+    """A profiler.records.Tick of plain values (t_s 0, at 1 m, holding in segment 0), with
+    `fields` instead, for a test that writes a log by hand."""
+    from profiler.records import Tick
+
+    values = dict(t_s=0.0, depth_m=1.0, piston_mm=0.0, depth_est_m=1.0, velocity_est_m_s=0.0,
+                  piston_est_mm=0.0, piston_ref_mm=0.0, voltage_v=0.0, target_depth_m=1.0,
+                  reference_depth_m=1.0, integrator_mm=0.0, p_mm=0.0, d_mm=0.0, state="hold",
+                  segment=0, saturated=False)
+    return Tick(**{**values, **fields})
+
+
 def run_plant(p, s, voltage_v: float, n: int, dt_s: float = DT) -> list:
     """n steps of a plant model from state s at a held voltage: the states after each."""
     out = []
@@ -89,7 +101,7 @@ def fly_simulated(mission_text: str, plant: dict | None = None, *, config=None, 
     from profiler.config import FloatConfig
     from profiler.mission import parse_mission
     from profiler.runner import fly
-    from profiler.sweep import NoLog
+    from profiler.sink import NullSink
 
     config = config or FloatConfig()
     brain = compose.build_brain(parse_mission(parse(mission_text), config), config)
@@ -98,5 +110,5 @@ def fly_simulated(mission_text: str, plant: dict | None = None, *, config=None, 
         def record(tick) -> None:
             ticks.append(tick)
             truths.append(hal.truth())
-        outcome = fly(hal, brain, NoLog(), on_tick=record)
+        outcome = fly(hal, brain, NullSink(), on_tick=record)
     return Flight(outcome, brain, ticks, truths)

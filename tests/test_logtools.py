@@ -14,7 +14,7 @@ import pytest
 
 import profiler
 from profiler.cli import compose
-from profiler.brain import Brain, Tick
+from profiler.brain import Brain
 from profiler.cli import build_brain, main
 from profiler.config import FloatConfig
 from profiler.export import csv_name
@@ -27,6 +27,10 @@ from profiler.status import status_line
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
+
+from conftest import tick_record
+from profiler.records import Tick
+from profiler.sink import NullSink
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -214,12 +218,6 @@ def test_csv_round_trips(run, tmp_path, capsys):
 
 # -- replay ------------------------------------------------------------------------------------
 
-class NullLog:
-    def state(self, *fields): pass
-    def truth(self, *fields): pass
-    def event(self, *fields): pass
-
-
 def simulate_in_process(path: Path, stop_at_tick: int | None = None) -> list[Tick]:
     """As `profiler simulate` does, keeping every Tick in memory at full precision."""
     config = FloatConfig()
@@ -246,7 +244,7 @@ def replay_in_process(path: Path) -> tuple[list[Tick], LogHal]:
     brain = build_brain(embedded_mission(contents, config), config)
     ticks: list[Tick] = []
     with LogHal(contents) as hal:
-        fly(hal, brain, NullLog(), stop_requested=hal.stop_request, on_tick=ticks.append)
+        fly(hal, brain, NullSink(), stop_requested=hal.stop_request, on_tick=ticks.append)
     return ticks, hal
 
 
@@ -333,7 +331,7 @@ def test_bad_logs_exit_2_with_the_file_name(tmp_path, monkeypatch, capsys, comma
 def test_replay_needs_the_embedded_mission(tmp_path, capsys):
     path = tmp_path / "bare.mcap"
     with RunLog(path, simulated=True) as log:
-        log.state(0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, "hold", 0, 0.0, 0.0, 0.0, False)
+        log.tick(tick_record())
     assert main(["replay", str(path)]) == 2
     assert capsys.readouterr().err.startswith(f"{path}: no mission.yaml attachment")
     assert main(["report", str(path)]) == 0  # a report goes on, naming segments by state
@@ -346,7 +344,7 @@ def tick(**kw) -> Tick:
     base = dict(t_s=12.0, depth_m=1.49, depth_est_m=1.5021, velocity_est_m_s=0.0, piston_mm=2.3,
                 piston_est_mm=2.314, piston_ref_mm=2.0, voltage_v=0.0, target_depth_m=1.5,
                 reference_depth_m=1.5, integrator_mm=2.0, state="hold", segment=2, p_mm=0.0,
-                i_mm=2.0, d_mm=0.0, saturated=False, events=())
+                d_mm=0.0, saturated=False, events=())
     return Tick(**{**base, **kw})
 
 
@@ -402,9 +400,9 @@ def test_the_foxglove_layout_names_logged_fields(run):
         paths += [p["value"] for p in config.get("paths", [])]
         if "topicPath" in config:
             paths.append(config["topicPath"])
-    from profiler.live import _CALLS  # every topic's fields, those of real-time runs too
+    from profiler.log.topics import TOPICS  # every topic's fields, those of real-time runs too
 
-    fields = {topic: {f.name for f in spec} for topic, _, spec in _CALLS.values()}
+    fields = {spec.topic: {f.name for f in spec.fields} for spec in TOPICS}
     for path in paths:
         topic, _, field = path.partition(".")
         if topic in contents.schemas:  # a simulation's log: it has these topics

@@ -15,13 +15,10 @@ MAX_COMPLEXITY = 20
 MAX_README_CHARS = 20_000
 
 # Functions still over MAX_COMPLEXITY, with their complexity when this list was last measured:
-# all of them in modules being rewritten as this was written (the brain's tick, the tracking
-# controller, the runner's loop), to be split there. The test fails
+# all of them in modules being rewritten as this was written, to be split there. The test fails
 # when one grows, and when one is at MAX_COMPLEXITY or under (remove it from the list then);
 # nothing else may be over.
 KNOWN_OVER: dict[str, int] = {
-    "profiler.brain.Brain.tick": 52,                   # the tick: estimate, supervise, decide, control
-    "profiler.runner.fly": 30,                         # the flight's loop
 }
 
 

@@ -1,11 +1,12 @@
 """A run log written by a child process, so that the tick loop does not wait for it.
 
 Formatting JSON, compressing chunks and writing the file cost about as much per tick as the
-brain itself. `BackgroundLog` opens a `profiler.log.RunLog` and forks: the child
-owns the file and makes exactly the calls the loop made, in the same order, so the file is
-byte for byte the one the RunLog would have written in the loop's own process. The loop only
-appends each call to a list and hands the list over once every `handover_s` of log time (a
-second), and at once for an event, an attachment or metadata, so:
+brain itself. `BackgroundLog` is a sink (profiler.sink.Sink) that opens a
+`profiler.log.RunLog` and forks: the child owns the file and writes exactly the records the
+loop was given, in the same order, so the file is byte for byte the one the RunLog would have
+written in the loop's own process. The loop only appends each record's values (by name, in
+its table's order: plain numbers and strings) to a list and hands the list over once every
+`handover_s` of log time (a second), and at once for an event, an attachment or metadata, so:
 
 - a SIGKILL of the loop loses at most the last second of log (docs/design.md, Safety): the
   child sees the pipe close, hands everything it has to the OS and leaves the file without
@@ -15,6 +16,9 @@ second), and at once for an event, an attachment or metadata, so:
   the log): the child ignores them and writes until it is told to close;
 - an error in the child (a full disk, a value the log refuses) is raised in the loop as a
   `LogError` at the next hand-over or at `close()`.
+
+Other sinks can ride in the child beside the writer (`beside`, `fetch_beside`): runner.fly
+runs its metrics recorder there, off the tick loop.
 
 Where fork does not exist (Windows), `open_log(..., background=True)` gives the RunLog
 itself: the same file, written in the loop's process.
@@ -26,21 +30,42 @@ import multiprocessing
 import os
 import pickle
 import signal
+from collections import namedtuple
 from multiprocessing.connection import Connection
+from operator import itemgetter
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from hal.types import make_record
 from profiler.log.errors import LogError
-from profiler.log.writer import RunLog, disable
-from profiler.metrics import MetricsRecorder, SegmentReport
+from profiler.log.topics import STATE, TRUTH
+from profiler.log.writer import (
+    EVENT_ROW,
+    EVENT_VALUES,
+    LINK_ROW,
+    LINK_VALUES,
+    TIMING_ROW,
+    TIMING_VALUES,
+    RunLog,
+    disable,
+)
+
+if TYPE_CHECKING:
+    from hal.types import LinkStatus, Truth
+    from profiler.records import LoopTiming, MissionEvent, Tick
+    from profiler.sink import Sink
 
 __all__ = ["BackgroundLog", "LogError", "open_log"]
 
 
-# Calls the child makes on its RunLog, by the numbers the loop sends. _TICKS carries
-# (state's fields, truth's fields) pairs: a run of ticks in one call (RunLog.ticks).
+# Calls the child makes on its RunLog, by the numbers the loop sends, with the records as
+# their values: plain numbers and strings, which marshal carries. The records made every
+# tick (a Tick, a Truth: named tuples) go whole, as all their values in their own fields'
+# order, the cheapest copy there is (one C call); the child takes the writer's fields from
+# them by name (found once), and gives the sinks beside it rows of the same field names. The
+# others go as their tables' values (EVENT_VALUES etc.). _TICKS carries a run of ticks.
 _TICKS, _EVENT, _TIMING, _LINK, _ATTACH, _METADATA = range(6)
-_CLOSE, _RECORD, _SEGMENTS = -1, -2, -3
+_CLOSE, _SYNC, _BESIDE, _FETCH = -1, -2, -3, -4
 
 
 def open_log(path: str | os.PathLike[str], *, simulated: bool, background: bool = False,
@@ -71,6 +96,7 @@ class BackgroundLog:
         self._period_s = handover_s
         self._send_at_s = handover_s
         self._calls: list[tuple[int, Any]] = []
+        self._ticks: list | None = None   # the run of ticks the last call in _calls carries
         self._closed = False
         ctx = multiprocessing.get_context("fork")
         self._conn, child_end = ctx.Pipe(duplex=True)
@@ -91,59 +117,66 @@ class BackgroundLog:
                  tb: TracebackType | None) -> None:
         self.close()
 
-    # -- RunLog's calls ----------------------------------------------------------------------
+    # -- the sink's calls (profiler.sink.Sink), as RunLog's ----------------------------------
 
-    def ticks(self, *ticks: tuple[tuple | None, tuple | None]) -> None:
-        """RunLog.ticks: consecutive ticks go over as one call."""
-        first = ticks[0][0]
-        if first is not None and first[0] >= self._send_at_s:
+    def tick(self, tick: Tick, truth: Truth | None = None) -> None:
+        """RunLog.tick: consecutive ticks go over as one call."""
+        t_s = tick.t_s
+        if t_s >= self._send_at_s:
             # before this tick: its state and truth go over together, as a RunLog flushes
-            self._send(first[0])
-        calls = self._calls
-        if calls and calls[-1][0] == _TICKS:
-            calls[-1][1].extend(ticks)
-        else:
-            calls.append((_TICKS, list(ticks)))
+            self._send(t_s)
+        ticks = self._ticks
+        if ticks is None:
+            ticks = self._ticks = []
+            self._calls.append((_TICKS, (ticks,)))
+        ticks.append((_whole(tick, _ALL), None if truth is None else _whole(truth, _ALL)))
 
-    def state(self, *args: Any) -> None:
-        """RunLog.state."""
-        self.ticks((args, None))
-
-    def truth(self, *args: Any) -> None:
-        """RunLog.truth."""
-        self.ticks((None, args))
-
-    def timing(self, *args: Any) -> None:
+    def timing(self, timing: LoopTiming) -> None:
         """RunLog.timing."""
-        self._calls.append((_TIMING, args))
+        self._call(_TIMING, (TIMING_VALUES(timing),))
 
-    def link(self, *args: Any) -> None:
+    def link(self, t_s: float, status: LinkStatus) -> None:
         """RunLog.link."""
-        self._calls.append((_LINK, args))
+        self._call(_LINK, (t_s, LINK_VALUES(status)))
 
-    def event(self, *args: Any) -> None:
+    def event(self, event: MissionEvent) -> None:
         """RunLog.event: handed over at once, as the RunLog hands it to the OS at once."""
-        self._calls.append((_EVENT, args))
-        self._send(args[0])
+        self._call(_EVENT, (EVENT_VALUES(event),))
+        self._send(event.t_s)
 
-    def attach(self, *args: Any) -> None:
+    def attach(self, name: str, text: str | bytes, media_type: str = "application/yaml") -> None:
         """RunLog.attach."""
-        self._calls.append((_ATTACH, args))
+        self._call(_ATTACH, (name, text, media_type))
         self._send()
 
     def metadata(self, name: str, values: dict[str, str]) -> None:
         """RunLog.metadata."""
-        self._calls.append((_METADATA, (name, dict(values))))
+        self._call(_METADATA, (name, dict(values)))
         self._send()
 
-    def start_recording(self, recorder: MetricsRecorder) -> None:
-        """Feed (a copy of) `recorder` with every call from now on, in the child, beside the
-        writer: the tick loop does not spend time on metrics either (runner.fly)."""
-        self._calls.append((_RECORD, (recorder,)))
+    def _call(self, op: int, args: tuple) -> None:
+        self._calls.append((op, args))
+        self._ticks = None  # the next tick starts a new run of ticks
 
-    def segments(self) -> list[SegmentReport]:
-        """The recorder's segments after every call so far (start_recording first)."""
-        self._calls.append((_SEGMENTS, ()))
+    def beside(self, sink: Sink) -> None:
+        """From now on hand every record to (a copy of) `sink` too, in the writer process:
+        the tick loop does not spend its time on it (runner.fly runs its metrics recorder
+        so). There the records are rows: named tuples of their tables' fields, which the
+        sink reads by name as it would the records. `fetch_beside` brings the copies back."""
+        self._call(_BESIDE, (sink,))
+
+    def fetch_beside(self) -> list[Sink]:
+        """Close the writer process's copies of the sinks given to `beside` and bring them
+        back, after every record so far (LogError if the writer failed)."""
+        self._call(_FETCH, ())
+        return self._round_trip()
+
+    def sync(self) -> None:
+        """Wait until the writer has made every call so far (LogError if it failed)."""
+        self._call(_SYNC, ())
+        self._round_trip()
+
+    def _round_trip(self) -> Any:
         self._send()
         try:
             reply = self._conn.recv()
@@ -163,14 +196,13 @@ class BackgroundLog:
             except OSError:
                 pass
         disable(self)
-        self.segments = lambda: []  # type: ignore[method-assign]
 
     def close(self) -> None:
         """Hand over what is left, let the child write the summary, wait for it (idempotent)."""
         if self._closed:
             return
         try:
-            self._calls.append((_CLOSE, ()))
+            self._call(_CLOSE, ())
             self._send()
             try:
                 reply = self._conn.recv()
@@ -190,7 +222,7 @@ class BackgroundLog:
             raise ValueError(f"{self.path}: the log is closed")
         if t_s is not None:
             self._send_at_s = t_s + self._period_s
-        calls, self._calls = self._calls, []
+        calls, self._calls, self._ticks = self._calls, [], None
         # No poll for a failure here (a syscall each time): a child that failed has said why
         # and closed the pipe, so this write fails and _failed reads the reason.
         try:
@@ -219,8 +251,8 @@ class BackgroundLog:
 
 def _encode(calls: list[tuple[int, tuple]]) -> bytes:
     """The calls as bytes: marshal (exact floats, and several times cheaper than
-    Connection.send's pickling) for the usual plain values, pickle for anything else (the
-    metrics recorder, a numpy number)."""
+    Connection.send's pickling) for the usual plain values, pickle for anything else (a
+    sink for `beside`, a numpy number)."""
     try:
         return b"m" + marshal.dumps(calls)
     except ValueError:
@@ -231,6 +263,57 @@ def _decode(data: bytes) -> list[tuple[int, tuple]]:
     return marshal.loads(data[1:]) if data[:1] == b"m" else pickle.loads(data[1:])
 
 
+#: a record made every tick, whole: all its values in its fields' order (it refuses slicing)
+_whole, _ALL = tuple.__getitem__, slice(None)
+
+
+class _Writer:
+    """The child's side: the records the loop sends, written on the log and handed to the
+    sinks beside it (BackgroundLog.beside), as rows of the records' fields, read by name."""
+
+    def __init__(self, log: RunLog) -> None:
+        from hal.types import Truth
+        from profiler.records import Tick  # here: profiler.records imports profiler.log
+
+        self.log = log
+        self.sinks: list[Sink] = []
+        self._tick_row = namedtuple("TickRow", Tick._fields)  # type: ignore[misc]
+        self._truth_row = namedtuple("TruthRow", Truth._fields)  # type: ignore[misc]
+        # what the writer takes of a tick's values and a truth's (STATE_VALUES, TRUTH_VALUES),
+        # found by name once: one C call each per tick
+        self._state_values = itemgetter(*(Tick._fields.index(f.source or f.name) for f in STATE.fields))
+        self._truth_values = itemgetter(*(Truth._fields.index(f.name) for f in TRUTH.fields if f.name != "t_s"))
+        self.calls = (self.ticks, log.write_event, log.write_timing, log.write_link, log.attach,
+                      log.metadata)
+
+    def ticks(self, ticks: list[tuple[tuple, tuple | None]]) -> None:
+        state_values, truth_values = self._state_values, self._truth_values
+        self.log.write_ticks([(state_values(tick), None if truth is None else truth_values(truth))
+                              for tick, truth in ticks])
+        if self.sinks:
+            tick_row, truth_row = self._tick_row, self._truth_row
+            rows = [(make_record(tick_row, tick), None if truth is None else make_record(truth_row, truth))
+                    for tick, truth in ticks]
+            for sink in self.sinks:
+                for tick, truth in rows:
+                    sink.tick(tick, truth)
+
+    def feed(self, op: int, args: tuple) -> None:
+        """The sinks beside the log get the record of a call but a tick's (`ticks` gives those)."""
+        if op == _EVENT:
+            event = make_record(EVENT_ROW, args[0])
+            for sink in self.sinks:
+                sink.event(event)  # type: ignore[arg-type]
+        elif op == _TIMING:
+            timing = make_record(TIMING_ROW, args[0])
+            for sink in self.sinks:
+                sink.timing(timing)  # type: ignore[arg-type]
+        elif op == _LINK:
+            status = make_record(LINK_ROW, args[1])
+            for sink in self.sinks:
+                sink.link(args[0], status)  # type: ignore[arg-type]
+
+
 def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     """The child: make the loop's calls on `log` until told to close, or the loop is gone."""
     parent_end.close()  # else the pipe never reads as closed when the loop dies
@@ -238,9 +321,8 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
     # SIGTERM to the process group, must not cut the writer short.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    calls = (log.ticks, log.event, log.timing, log.link, log.attach, log.metadata)
-    recorder: MetricsRecorder | None = None
-    recorded: tuple = ()  # the recorder's calls for the ops it reads (ticks, events)
+    writer = _Writer(log)
+    calls, beside = writer.calls, writer
     try:
         while True:
             try:
@@ -251,13 +333,16 @@ def _serve(log: RunLog, conn: Connection, parent_end: Connection) -> None:
             for op, args in batch:
                 if op >= 0:
                     calls[op](*args)
-                    if op < len(recorded):
-                        recorded[op](*args)
-                elif op == _RECORD:
-                    recorder = args[0]
-                    recorded = (recorder.ticks, recorder.event)
-                elif op == _SEGMENTS:
-                    conn.send(recorder.segments() if recorder is not None else [])
+                    if beside.sinks and op != _TICKS:
+                        beside.feed(op, args)
+                elif op == _BESIDE:
+                    beside.sinks.append(args[0])
+                elif op == _FETCH:
+                    for sink in beside.sinks:
+                        sink.close()
+                    conn.send(beside.sinks)
+                elif op == _SYNC:
+                    conn.send(None)
                 else:  # _CLOSE
                     log.close()
                     conn.send(None)
