@@ -55,20 +55,14 @@ class Supervisor:
         self._open_loop = OpenLoop()
         self._drop = DropWeight(config, self.ascent)
         self.faults: list[Fault] = []
+        # The decisions' flags, as plain attributes: the brain reads them every tick, and only
+        # check changes them (set at its end).
+        self.open_loop = False     # the piston's sensor is at fault: full buoyancy open loop
+        self.drop_weight = False   # the float cannot come up by itself: let the weight go
 
     def set_actuator(self, actuator: ActuatorParams) -> None:
         """The actuator the brain has learnt and flies with, for the detectors that model it."""
         self._stall.set_actuator(actuator)
-
-    @property
-    def open_loop(self) -> bool:
-        """The piston's sensor is at fault: full buoyancy is reached open loop."""
-        return self._open_loop.on
-
-    @property
-    def drop_weight(self) -> bool:
-        """The float cannot come up by itself: let the weight go (once aborting)."""
-        return self._drop.released
 
     @property
     def drop_reason(self) -> str:
@@ -106,6 +100,7 @@ class Supervisor:
             out.append(f)
         if (f := self._drop.check(t_s, state, aborting, estimate_mm)) is not None:
             out.append(f)
+        self.open_loop, self.drop_weight = self._open_loop.on, self._drop.released
         if out:
             self.faults.extend(out)
         return out
