@@ -139,6 +139,7 @@ class TrackingController:
         self._arrival_s = cfg.tracking.arrival_s
         self._arrived_since_s = math.inf
         neutral_here = model.neutral_at(max(z, 0.0))
+        self._short = False  # (a predive plans nothing: its move is planned when it ends)
         if z < cfg.surface_threshold_m and x > neutral_here + 1.0 and target_m > z:
             # Buoyant at the surface: the model knows no surface, so first bring the piston to
             # neutral (the float stays up), then plan the dive from rest.
