@@ -48,6 +48,31 @@ def loop_gains(body: BodyParams, damping: float, omega_rad_s: float) -> tuple[fl
     return omega_rad_s ** 2 / a, 2.0 * damping * omega_rad_s / a
 
 
+def plan_holds(model: LinearModel, rows: list, start: tuple[float, float, float, float], shift_mm: float,
+               dt_s: float, tolerance_m: float, max_voltage_v: float) -> bool:
+    """Whether `model` says the float, from `start` (v mm/s, x mm, w m/s, z m), stays within
+    `tolerance_m` of the plan's rest `rows` (v, x, w, z, u each dt_s, for a neutral `shift_mm`
+    below the model's) with its piston on the plan's, and whether its actuator can move the
+    piston so within `max_voltage_v` (eq. 9 solved for u). The body is stepped by eq. 10
+    (Euler: dt_s is a small part of tau_b), then held a body time constant on the plan's end."""
+    kx, tx = model.actuator.gain_mm_per_s_per_v, model.actuator.time_constant_s
+    kb, tb = model.body.gain_m_per_s_per_mm, model.body.time_constant_s
+    v_prev = rows[0][0]
+    for r in rows[1:]:  # the voltage the plan's piston speed takes on this actuator
+        if abs((tx * (r[0] - v_prev) / dt_s + r[0]) / kx) > max_voltage_v:
+            return False
+        v_prev = r[0]
+    _, _, w, z = start
+    tail = [rows[-1]] * max(1, round(tb / dt_s))
+    for r in (*rows, *tail):
+        x_mm = r[1] + shift_mm
+        w += dt_s * (-kb * (x_mm - model.neutral_at(z)) - w) / tb
+        z += dt_s * w
+        if abs(z - r[3]) > tolerance_m:
+            return False
+    return True
+
+
 class TrackingController:
     """Plans on target changes, then follows the plan; holds after it."""
 
@@ -73,6 +98,7 @@ class TrackingController:
         self._smoothed: float | None = None
         self._predive = False
         self._replan_now = False
+        self._check_plan = False  # the model changed: does the plan still hold?
         # Is the body planned on confirmed by the float's own moves (the brain says)? Until
         # then a move aims short (tracking.unconfirmed_aim_short); _short: the plan does.
         self.confirmed = True
@@ -115,7 +141,11 @@ class TrackingController:
         self._cache.clear()
         # A move under way is planned again from where the float is, on the new model.
         # (Not a profile: its speed limit, not the model, sets its pace.)
-        self._replan_now = self._plan_end_s > 0 and not self._predive and self._speed is None
+        # (Not a profile: its speed limit, not the model, sets its pace.) It is planned again
+        # only if the new model says the plan no longer holds: replanning a float that is on
+        # its plan, late in the move, can only find a worse move from where it is (one that
+        # brakes past rest and comes back).
+        self._check_plan = self._plan_end_s > 0 and not self._predive and self._speed is None
 
     def confirm(self, confirmed: bool) -> None:
         """Whether the body planned on is confirmed; a move aiming short is planned again to
@@ -294,6 +324,12 @@ class TrackingController:
         tr = self.config.tracking
         k = round((t_s - self._t0) / self._dt)
         rows = self._rows
+        if self._check_plan:
+            self._check_plan = False
+            if not self._replan_now and k < len(rows) - 1:
+                model = LinearModel(self.actuator, self.body, neutral_mm, self.drift_mm_per_m)
+                self._replan_now = not plan_holds(model, rows[k:], (v, x, w, z), neutral_mm - self._plan_neutral[0],
+                                                  self._dt, tr.replan_error_m, self._max_voltage_v)
         if self._predive:
             if x < rows[0][1] + 0.5 and abs(v) < 0.5:
                 self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)

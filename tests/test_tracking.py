@@ -145,3 +145,46 @@ def test_once_the_body_is_confirmed_later_moves_aim_at_their_target():
     brain._learn(1.0, 0.0, 0.0)
     assert not brain._body_known
     assert brain._tracking.confirmed
+
+
+DEEP_DIVE = """name: deep-dive
+segments:
+  - dive: {depth_m: 2.5}
+  - hold: {duration_s: 10}
+"""
+
+
+def test_a_move_on_its_plan_is_not_replanned_for_a_model_learnt_late_in_it():
+    # The default float, seed 1: the learner's estimate moves by a few per cent 3 s before
+    # the dive's end, with the float on its plan. Planned again from there, braking hard at
+    # 8 cm/s, the new plan passed rest and came back up 17 cm, and the dive took 32.6 s to
+    # settle within 5 %; the plan still holds on the new model, so the float follows it.
+    flight = fly_simulated(DEEP_DIVE, {}, seed=1)
+    assert flight.outcome.completed
+    ref = np.array([t.reference_depth_m for t in flight.ticks if t.segment == 0])
+    back_m = ref.max() - ref[int(np.argmax(ref)):].min()
+    assert back_m < 0.01, f"the reference turned back {100 * back_m:.1f} cm"
+    z = np.array([tr.depth_m for t, tr in zip(flight.ticks, flight.truths) if t.segment == 0])
+    t = np.array([t.t_s for t in flight.ticks if t.segment == 0])
+    outside = np.nonzero(np.abs(z - 2.5) > 0.05 * 2.5)[0]
+    assert t[outside[-1] + 1] - t[0] < 24.0  # 5 % settling; the fastest move takes 21.7 s
+
+
+def test_a_plan_holds_on_the_model_it_was_made_for_and_not_on_another():
+    from common.model_params import ActuatorParams, BodyParams
+    from profiler.model import LinearModel
+    from profiler.tracking import plan_holds
+
+    config = FloatConfig()
+    tc = TrackingController(config)
+    rows, _, _ = tc._solve(1.5, None, 0.5, 0.0, 0.0, 0.0, 0.0)
+    start = (0.0, 0.0, 0.0, 0.5)
+    dt, tol, u_max = config.sensors.dt_s, config.tracking.replan_error_m, config.actuator.max_voltage_v
+    same = LinearModel(config.actuator, config.body)
+    assert plan_holds(same, rows, start, 0.0, dt, tol, u_max)
+    slow_body = LinearModel(config.actuator, BodyParams(gain_m_per_s_per_mm=0.0078, time_constant_s=10.1))
+    assert not plan_holds(slow_body, rows, start, 0.0, dt, tol, u_max)
+    weak_motor = LinearModel(ActuatorParams(gain_mm_per_s_per_v=0.15, time_constant_s=0.09), config.body)
+    assert not plan_holds(weak_motor, rows, start, 0.0, dt, tol, u_max)
+    # nor with the piston 4 mm off the neutral the plan was made for
+    assert not plan_holds(same, rows, start, 4.0, dt, tol, u_max)
