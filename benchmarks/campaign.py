@@ -22,14 +22,13 @@ controller, and issue 13's "Done means" as pass/fail.
     python benchmarks/campaign.py --workers 2          # the full campaign (~10 min)
     python benchmarks/campaign.py --quick              # a small subset (~1 min)
     python benchmarks/campaign.py --controllers tracking --out /tmp/c.json
+    python benchmarks/campaign.py --table              # campaign.md again from campaign.json
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
-import statistics
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
@@ -38,9 +37,12 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from anywhere, without installing
+sys.path.insert(0, str(ROOT / "benchmarks"))  # and loaded by path (the tests)
 
+from campaign_summary import CLASSES, criteria, markdown, summarise  # noqa: E402, F401 (the tests use them here)
 from profiler.sink import NullSink  # noqa: E402
 from profiler.sweep import LocalRuns, RunJob, RunResult, SweepInputs, segment_metrics  # noqa: E402
+from stamp import commit, read_results, reference_loop_s, write_table  # noqa: E402
 
 CONTROLLERS = ("tracking", "pi")
 SEEDS = (0, 1, 2)
@@ -49,14 +51,6 @@ NOMINAL = {"actuator": {"gain_mm_per_s_per_v": 0.444, "time_constant_s": 0.09},
            "body": {"gain_m_per_s_per_mm": 0.0156, "time_constant_s": 10.1}}
 PARAMS = (("actuator", "gain_mm_per_s_per_v", "K_x"), ("actuator", "time_constant_s", "tau_x"),
           ("body", "gain_m_per_s_per_mm", "K_b"), ("body", "time_constant_s", "tau_b"))
-
-# issue 13's "Done means"
-MIN_RUNS = 500
-OVERSHOOT_MAX_PCT = {"pm30": 2.0, "x0.5-2": 5.0, "physical": 5.0}
-RATIO_MAX = {"pm30": 1.3, "x0.5-2": 2.0, "physical": 2.5}
-HOLD_RMS_MAX_MM = {"identified": 3.0, "physical": 5.0}
-HOLD_RMS_MEDIAN_MAX_MM = 1.0  # identified-model floats
-STEADY_OFFSET_MAX_MM = 5.0
 
 _HEAD = "limits: {max_depth_m: 4.5, max_duration_s: %d}\nsegments:\n"
 MISSIONS: dict[str, str] = {
@@ -307,6 +301,11 @@ def fly_case(case: dict) -> dict:
     trace = _Trace()
     with SimHal(plant, seed=case["seed"]) as hal:
         outcome = fly(hal, brain, trace)
+    return {**_case_fields(case), **_outcome_fields(outcome, trace), **_segment_rows(outcome.segments, trace)}
+
+
+def _outcome_fields(outcome: Any, trace: _Trace) -> dict:
+    """The run's status, exit status (profiler simulate's), reason, faults and drop weight."""
     state = outcome.state.value
     status = {"done": "completed", "aborted": "aborted"}.get(state, "unfinished")
     reason = outcome.reason
@@ -314,195 +313,68 @@ def fly_case(case: dict) -> dict:
         reason = next((s.reason for s in outcome.segments if s.outcome == "aborted"),
                       reason.removeprefix("surfaced after abort: "))
     drops = [e for e in trace.events if e["kind"] == "drop_weight"]
-    row = {**_case_fields(case), "status": status,
-           "exit_status": 0 if status == "completed" else 3,  # profiler simulate's
-           "reason": reason, "abort_reason": reason if status == "aborted" else None,
-           "duration_s": round(outcome.duration_s, 2),
-           "faults": [e for e in trace.events if e["kind"] == "fault"],
-           "drop_weight": bool(drops), "drop_weight_t_s": drops[0]["t_s"] if drops else None,
-           "dives": [], "holds": [], "profiles": []}
+    return {"status": status,
+            "exit_status": 0 if status == "completed" else 3,  # profiler simulate's
+            "reason": reason, "abort_reason": reason if status == "aborted" else None,
+            "duration_s": round(outcome.duration_s, 2),
+            "faults": [e for e in trace.events if e["kind"] == "fault"],
+            "drop_weight": bool(drops), "drop_weight_t_s": drops[0]["t_s"] if drops else None}
+
+
+def _segment_rows(segments: list, trace: _Trace) -> dict:
+    """{"dives", "holds", "profiles"}: each segment's figures; a move starts at the last target."""
     import numpy as np
 
     t = np.asarray(trace.t_s)
     seg = np.asarray(trace.segment)
     z = np.asarray(trace.depth_m)
+    rows: dict[str, list[dict]] = {"dives": [], "holds": [], "profiles": []}
     previous_target = 0.0
-    for s in outcome.segments:
+    for s in segments:
         m = segment_metrics(s)
         target = s.target_m
         if s.kind == "dive" and s.step is not None and target is not None:
-            sett = m["settling_s"] if s.outcome == "done" else None
-            row["dives"].append({  # bound_s and ratio: add_bounds, once per plant and move
-                "segment": s.index, "start_m": previous_target, "target_m": target,
-                "outcome": s.outcome, "settling_s": _r(sett, 2), "bound_s": None, "ratio": None,
-                "overshoot_pct": _r(s.step.overshoot_pct, 2),
-                "final_error_m": _r(s.step.final_error_m)})
+            rows["dives"].append(_dive_row(s, m, previous_target))
         elif s.kind == "profile" and s.step is not None:
-            row["profiles"].append({"segment": s.index, "start_m": previous_target, "target_m": target,
-                                    "outcome": s.outcome, "overshoot_pct": _r(s.step.overshoot_pct, 2),
-                                    "rms_error_m": _r(m["rms_error_m"]),
-                                    "final_error_m": _r(m["final_error_m"])})
+            rows["profiles"].append({"segment": s.index, "start_m": previous_target, "target_m": target,
+                                     "outcome": s.outcome, "overshoot_pct": _r(s.step.overshoot_pct, 2),
+                                     "rms_error_m": _r(m["rms_error_m"]),
+                                     "final_error_m": _r(m["final_error_m"])})
         elif s.kind == "hold" and target is not None:
-            k = np.nonzero(seg == s.index)[0]
-            steady = None
-            if k.size:
-                tk = t[k]
-                steady = float(np.mean(z[k[tk >= tk[0] + 0.5 * (tk[-1] - tk[0])]] - target))
-            row["holds"].append({"segment": s.index, "target_m": target, "outcome": s.outcome,
-                                 "duration_s": _r(s.duration_s, 2), "rms_error_m": _r(m["rms_error_m"]),
-                                 "final_error_m": _r(m["final_error_m"]),
-                                 "steady_offset_m": _r(steady),
-                                 "travel_mm_per_min": _r(m["piston_travel_mm_per_min"], 2)})
+            rows["holds"].append(_hold_row(s, m, _steady_offset_m(t, seg, z, s.index, target)))
         if s.kind == "surface":
             previous_target = 0.0
         elif target is not None:
             previous_target = target
-    return row
+    return rows
 
 
-# --------------------------------------------------------------------------- summaries
-
-CLASSES = ("nominal", "physical", "offsets/drifts", "±30 %", "x0.5-x2", "pairs", "sensors")
-
-
-def _stats(values: list[float]) -> tuple[float | None, float | None]:
-    v = [x for x in values if x is not None and math.isfinite(x)]
-    return (statistics.median(v), max(v)) if v else (None, None)
-
-
-def summarise(rows: list[dict]) -> list[dict]:
-    """Per (class, controller): counts and median / worst of each figure."""
-    out = []
-    controllers = list(dict.fromkeys(r["controller"] for r in rows))
-    for cls in (*CLASSES, "all"):
-        for c in controllers:
-            rs = [r for r in rows if r["controller"] == c and (cls == "all" or r["class"] == cls)]
-            if not rs:
-                continue
-            dives = [d for r in rs for d in r.get("dives", [])]
-            holds = [h for r in rs for h in r.get("holds", [])]
-            ratio = _stats([d["ratio"] for d in dives])
-            over = _stats([d["overshoot_pct"] for d in dives])
-            rms = _stats([1000 * h["rms_error_m"] for h in holds if h["rms_error_m"] is not None])
-            off = _stats([1000 * abs(h["steady_offset_m"]) for h in holds if h["steady_offset_m"] is not None])
-            out.append({"class": cls, "controller": c, "runs": len(rs),
-                        "aborts": sum(r["status"] != "completed" for r in rs),
-                        "drop_weights": sum(bool(r.get("drop_weight")) for r in rs),
-                        "dives": len(dives), "unsettled_dives": sum(d["ratio"] is None for d in dives),
-                        "ratio_median": ratio[0], "ratio_worst": ratio[1],
-                        "overshoot_pct_median": over[0], "overshoot_pct_worst": over[1],
-                        "holds": len(holds), "hold_rms_mm_median": rms[0], "hold_rms_mm_worst": rms[1],
-                        "steady_offset_mm_median": off[0], "steady_offset_mm_worst": off[1]})
-    return out
+def _dive_row(s: Any, m: dict, start_m: float) -> dict:
+    sett = m["settling_s"] if s.outcome == "done" else None
+    return {  # bound_s and ratio: add_bounds, once per plant and move
+        "segment": s.index, "start_m": start_m, "target_m": s.target_m,
+        "outcome": s.outcome, "settling_s": _r(sett, 2), "bound_s": None, "ratio": None,
+        "overshoot_pct": _r(s.step.overshoot_pct, 2),
+        "final_error_m": _r(s.step.final_error_m)}
 
 
-def _worst(items: list[tuple[float, dict, dict]]) -> str:
-    if not items:
-        return ""
-    v, r, seg = max(items, key=lambda i: i[0])
-    return f"{v:.3g} ({r['float']}, {r['mission']} seed {r['seed']}, segment {seg['segment']})"
+def _steady_offset_m(t: Any, seg: Any, z: Any, index: int, target_m: float) -> float | None:
+    """The mean true error over the hold's last half, m (None: the hold has no tick)."""
+    import numpy as np
 
-
-def criteria(rows: list[dict], controller: str) -> list[dict]:
-    """Issue 13's "Done means" for one controller: [{name, passed, detail}]."""
-    rs = [r for r in rows if r["controller"] == controller]
-    out = []
-    bad = [r for r in rs if r["status"] != "completed" or r.get("drop_weight")]
-    out.append({"name": f"fault-free: >= {MIN_RUNS} runs, no abort, no drop weight",
-                "passed": len(rs) >= MIN_RUNS and not bad,
-                "detail": f"{len(rs)} runs, {sum(r['status'] != 'completed' for r in rs)} aborted or "
-                          f"failed, {sum(bool(r.get('drop_weight')) for r in rs)} drop weights"})
-    for band, label in (("pm30", "within ±30 %"), ("x0.5-2", "within x0.5-x2"),
-                        ("physical", "physical (vs nominal minimum)")):
-        dives = [(d, r) for r in rs if r["band"] == band for d in r.get("dives", [])]
-        if not dives:
-            continue
-        o_max, q_max = OVERSHOOT_MAX_PCT[band], RATIO_MAX[band]
-        over = [(d["overshoot_pct"], r, d) for d, r in dives if d["overshoot_pct"] is not None]
-        ratio = [(d["ratio"], r, d) for d, r in dives if d["ratio"] is not None]
-        unsettled = sum(d["ratio"] is None for d, _ in dives)
-        n_over = sum(v > o_max for v, _, _ in over)
-        n_ratio = sum(v > q_max for v, _, _ in ratio)
-        out.append({"name": f"dives {label}: overshoot <= {o_max:g} %", "passed": n_over == 0,
-                    "detail": f"{n_over} of {len(over)} dives over; worst {_worst(over)}"})
-        out.append({"name": f"dives {label}: settling <= {q_max:g}x minimum",
-                    "passed": n_ratio == 0 and unsettled == 0,
-                    "detail": f"{n_ratio} of {len(dives)} dives over, {unsettled} unsettled; "
-                              f"worst {_worst(ratio)}"})
-    for model, label in (("identified", "identified-model floats"), ("physical", "physical plant")):
-        holds = [(h, r) for r in rs if (r["band"] == "physical") == (model == "physical")
-                 for h in r.get("holds", []) if h["rms_error_m"] is not None]
-        if not holds:
-            continue
-        lim = HOLD_RMS_MAX_MM[model]
-        rms = [(1000 * h["rms_error_m"], r, h) for h, r in holds]
-        n = sum(v > lim for v, _, _ in rms)
-        out.append({"name": f"holds {label}: RMS <= {lim:g} mm", "passed": n == 0,
-                    "detail": f"{n} of {len(rms)} holds over; worst {_worst(rms)}"})
-        if model == "identified":
-            med = statistics.median(v for v, _, _ in rms)
-            out.append({"name": f"holds {label}: median RMS <= {HOLD_RMS_MEDIAN_MAX_MM:g} mm",
-                        "passed": med <= HOLD_RMS_MEDIAN_MAX_MM, "detail": f"median {med:.3g} mm"})
-    offs = [(1000 * abs(h["steady_offset_m"]), r, h) for r in rs for h in r.get("holds", [])
-            if h["steady_offset_m"] is not None]
-    if offs:
-        n = sum(v > STEADY_OFFSET_MAX_MM for v, _, _ in offs)
-        out.append({"name": f"holds: steady offset <= {STEADY_OFFSET_MAX_MM:g} mm", "passed": n == 0,
-                    "detail": f"{n} of {len(offs)} holds over; worst {_worst(offs)}"})
-    return out
-
-
-def _f(x: float | None, fmt: str = ".2f") -> str:
-    return "-" if x is None else format(x, fmt)
-
-
-def markdown(results: dict) -> str:
-    lines = [f"# Campaign ({results['command']}, commit {results['commit'][:10]})", "",
-             f"{results['runs']} runs in {results['wall_s']:.0f} s of wall time with "
-             f"{results['workers']} workers; the machine: 10 million Python additions in "
-             f"{results['reference_loop_s']} s (benchmarks/speed.py's reference loop).", "",
-             "Settling: 5 % settling on the truth / the true plant's minimum rest-to-rest time "
-             "(physical: the nominal model's). Hold RMS and steady offset (|mean error| over the "
-             "hold's last half) on the truth. Each cell: median / worst.", "",
-             "| class | controller | runs | aborts | drop weights | dives (unsettled) | settling / min | "
-             "overshoot % | holds | hold RMS mm | steady offset mm |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for s in results["summary"]:
-        lines.append(
-            f"| {s['class']} | {s['controller']} | {s['runs']} | {s['aborts']} | {s['drop_weights']} | "
-            f"{s['dives']} ({s['unsettled_dives']}) | {_f(s['ratio_median'])} / {_f(s['ratio_worst'])} | "
-            f"{_f(s['overshoot_pct_median'], '.1f')} / {_f(s['overshoot_pct_worst'], '.1f')} | {s['holds']} | "
-            f"{_f(s['hold_rms_mm_median'])} / {_f(s['hold_rms_mm_worst'])} | "
-            f"{_f(s['steady_offset_mm_median'])} / {_f(s['steady_offset_mm_worst'])} |")
-    for c, crit in results["criteria"].items():
-        lines += ["", f"Issue 13's \"Done means\", controller {c}:", "",
-                  "| criterion | result | detail |", "|---|---|---|"]
-        lines += [f"| {k['name']} | {'pass' if k['passed'] else 'FAIL'} | {k['detail']} |" for k in crit]
-    aborted = [r for r in results["rows"] if r["status"] != "completed" or r.get("drop_weight")]
-    if aborted:
-        lines += ["", "Aborted runs and drop weights:", "", "| controller | float | mission | seed | "
-                  "exit | drop weight | reason |", "|---|---|---|---|---|---|---|"]
-        lines += [f"| {r['controller']} | {r['float']} | {r['mission']} | {r['seed']} | {r['exit_status']} | "
-                  f"{_f(r.get('drop_weight_t_s'), '.1f')} | {r['reason']} |" for r in aborted]
-    return "\n".join(lines) + "\n"
-
-
-def _commit() -> str:
-    try:
-        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
-def reference_loop_s() -> float | None:
-    """benchmarks/speed.py's reference loop (the machine's speed), if it offers one."""
-    try:
-        sys.path.insert(0, str(ROOT / "benchmarks"))
-        from speed import reference_loop_s as ref  # type: ignore[import-not-found]
-        return ref()
-    except Exception:  # noqa: BLE001 - informative only
+    k = np.nonzero(seg == index)[0]
+    if not k.size:
         return None
+    tk = t[k]
+    return float(np.mean(z[k[tk >= tk[0] + 0.5 * (tk[-1] - tk[0])]] - target_m))
+
+
+def _hold_row(s: Any, m: dict, steady_m: float | None) -> dict:
+    return {"segment": s.index, "target_m": s.target_m, "outcome": s.outcome,
+            "duration_s": _r(s.duration_s, 2), "rms_error_m": _r(m["rms_error_m"]),
+            "final_error_m": _r(m["final_error_m"]),
+            "steady_offset_m": _r(steady_m),
+            "travel_mm_per_min": _r(m["piston_travel_mm_per_min"], 2)}
 
 
 def run_cases(cases: list[dict], workers: int, progress: bool = True) -> list[dict]:
@@ -528,26 +400,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controllers", default=",".join(CONTROLLERS), help="comma-separated (tracking,pi,pid)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "campaign.json",
                     help="the JSON results; the Markdown table goes beside it (.md)")
+    ap.add_argument("--table", action="store_true", help="only write the Markdown again from the JSON (--out)")
     args = ap.parse_args(argv)
+    if args.table:
+        print(write_table(args.out, markdown(read_results(args.out))))
+        return 0
     controllers = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
     cases = plan(args.quick, controllers)
     command = "python benchmarks/campaign.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    ref = reference_loop_s()
+    head, ref = commit(), reference_loop_s()
     t0 = time.perf_counter()
     rows = run_cases(cases, args.workers)
     add_bounds(rows, cases, args.workers)
     wall = time.perf_counter() - t0
-    results = {"command": command.strip(), "commit": _commit(), "workers": args.workers,
+    results = {"command": command.strip(), "commit": head, "workers": args.workers,
                "quick": args.quick, "reference_loop_s": ref, "wall_s": round(wall, 1), "runs": len(rows),
                "summary": summarise(rows), "criteria": {c: criteria(rows, c) for c in controllers},
                "rows": rows}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=1, ensure_ascii=False) + "\n")
-    md = markdown(results)
-    args.out.with_suffix(".md").write_text(md)
-    print(md)
+    print(write_table(args.out, markdown(results)).read_text(encoding="utf-8"))
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

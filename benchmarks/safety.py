@@ -18,13 +18,13 @@ final true depth, invariant held.
 
     python benchmarks/safety.py --workers 2     # writes benchmarks/results/safety.json, .md
     python benchmarks/safety.py --quick         # single faults, one phase, two floats
+    python benchmarks/safety.py --table         # safety.md again from safety.json
 """
 from __future__ import annotations
 
 import argparse
 import itertools
 import json
-import subprocess
 import sys
 import time
 from collections import Counter
@@ -33,9 +33,11 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))  # stamp, when loaded by path (the tests)
 
 from profiler.sink import NullSink  # noqa: E402
 from profiler.sweep import LocalRuns, RunJob, RunResult, SweepInputs  # noqa: E402
+from stamp import commit, document, read_results, reference_loop_s, write_table  # noqa: E402
 
 RESCUE_DEADLINE_S = 120.0  # the drop weight must go within this of the first sign, s
 SURFACE_M = 0.3            # "at the surface": true depth at most this, m
@@ -246,11 +248,12 @@ def summarise(rows: list[dict]) -> dict:
 def markdown(results: dict) -> str:
     s = results["summary"]
     a = s["all"]
-    lines = [f"# Safety campaign ({results['command']}, commit {results['commit'][:10]})", "",
-             f"{a['runs']} runs in {results['wall_s']:.0f} s with {results['workers']} workers. Invariant: the "
-             f"float ends at the surface (true depth <= {SURFACE_M:g} m), or the drop weight goes within "
-             f"{RESCUE_DEADLINE_S:g} s of the first truth tick at which full buoyancy cannot lift it.", "",
-             f"**Invariant violated in {a['violated']} of {a['runs']} runs.** Late drops (> {RESCUE_DEADLINE_S:g} s "
+    surface_m = results.get("surface_m", SURFACE_M)
+    deadline_s = results.get("rescue_deadline_s", RESCUE_DEADLINE_S)
+    lines = [f"{a['runs']} runs in {results['wall_s']:.0f} s with {results['workers']} workers. Invariant: the "
+             f"float ends at the surface (true depth <= {surface_m:g} m), or the drop weight goes within "
+             f"{deadline_s:g} s of the first truth tick at which full buoyancy cannot lift it.", "",
+             f"**Invariant violated in {a['violated']} of {a['runs']} runs.** Late drops (> {deadline_s:g} s "
              f"after the sign): {a['late_drops']}; drops with no sign (needless): {a['needless_drops']}; "
              f"exit statuses: {a['exit_status']}.", ""]
     for title, key in (("float", "by_float"), ("phase", "by_phase"), ("fault (alone or in a pair)", "by_fault")):
@@ -269,15 +272,7 @@ def markdown(results: dict) -> str:
             lines.append(f"| {r['float']} | {r['phase']} | {' + '.join(r['faults'])} | {r['exit_status']} | "
                          f"{r.get('first_sign_t_s')} | {r.get('drop_weight_t_s')} | "
                          f"{r.get('final_true_depth_m')} | {r.get('abort_reason') or r.get('reason')} |")
-    return "\n".join(lines) + "\n"
-
-
-def _commit() -> str:
-    try:
-        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+    return document("Safety campaign", results, "\n".join(lines))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -286,19 +281,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="single faults while holding, two floats")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "safety.json",
                     help="the JSON results; the Markdown beside it (.md)")
+    ap.add_argument("--table", action="store_true", help="only write the Markdown again from the JSON (--out)")
     args = ap.parse_args(argv)
+    if args.table:
+        print(write_table(args.out, markdown(read_results(args.out))))
+        return 0
     command = "python benchmarks/safety.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    head, ref = commit(), reference_loop_s()
     t0 = time.perf_counter()
     cases = plan(args.quick)
     rows = run_cases(cases, args.workers)
-    results = {"command": command.strip(), "commit": _commit(), "workers": args.workers, "quick": args.quick,
+    results = {"command": command.strip(), "commit": head, "reference_loop_s": ref, "workers": args.workers,
+               "quick": args.quick,
                "rescue_deadline_s": RESCUE_DEADLINE_S, "surface_m": SURFACE_M, "mission": MISSION,
                "wall_s": round(time.perf_counter() - t0, 1), "summary": summarise(rows), "rows": rows}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=1) + "\n")
-    md = markdown(results)
-    args.out.with_suffix(".md").write_text(md)
-    print(md)
+    print(write_table(args.out, markdown(results)).read_text(encoding="utf-8"))
     return 0
 
 

@@ -11,13 +11,14 @@ simulated mission with full logging.
   speed work of issue 9 kept the log of commit 524c904, 24f70585...; the load state of the
   piston filter changed it after, at commit c5e3431).
 
-    python benchmarks/speed.py       # writes benchmarks/results/speed.json
+    python benchmarks/speed.py          # writes benchmarks/results/speed.json and speed.md
+    python benchmarks/speed.py --table  # speed.md again from speed.json
 """
 from __future__ import annotations
 
+import argparse
 import hashlib
 import json
-import math
 import statistics
 import subprocess
 import sys
@@ -33,6 +34,7 @@ import numpy as np
 from profiler.config import FloatConfig
 from profiler.mission import load_mission
 from sim import PlantConfig
+from stamp import commit, document, read_results, reference_loop_s, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "hour.yaml"
@@ -71,19 +73,6 @@ def tick_costs(controller: str | None) -> dict:
             "max_us": round(float(c.max()), 1), "setup_s": round(setup_s, 3)}
 
 
-def reference_loop_s() -> float:
-    """The machine's speed at the time: 10 million additions in a Python loop, fastest of 3, s
-    (about 0.5 s on a quiet core of this machine; twice that when its host is busy)."""
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        total = 0
-        for i in range(10_000_000):
-            total += i
-        best = min(best, time.perf_counter() - t0)
-    return round(best, 3)
-
-
 def one_run(log: Path) -> tuple[float, float, str, int]:
     """(simulated s, wall s, log sha256, log bytes) of one `profiler simulate` process."""
     t0 = time.perf_counter()
@@ -111,29 +100,38 @@ def whole_process() -> dict:
             "log_unchanged": hashes == {LOG_SHA256}}
 
 
-def main() -> int:
-    before = reference_loop_s()
-    results = {"command": "python benchmarks/speed.py",
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--table", action="store_true", help="only write speed.md again from speed.json")
+    args = ap.parse_args(argv)
+    out = Path(__file__).parent / "results" / "speed.json"
+    if args.table:
+        print(write_table(out, markdown(read_results(out))))
+        return 0
+    head, before = commit(), reference_loop_s()
+    results = {"command": "python benchmarks/speed.py", "commit": head,
                "ticks": [tick_costs(None), tick_costs("pi"), tick_costs("pid")],
                "simulate": whole_process()}
     results["reference_loop_s"] = [before, reference_loop_s()]  # before and after the runs
-    out = Path(__file__).parent / "results" / "speed.json"
     out.write_text(json.dumps(results, indent=2) + "\n")
-    print("| controller | ticks | median | p99 | max | planning before the first tick |")
-    print("|---|---|---|---|---|---|")
-    for t in results["ticks"]:
-        print(f"| {t['controller']} | {t['ticks']} | {t['median_us']} µs | {t['p99_us']} µs | "
-              f"{t['max_us']} µs | {t['setup_s']} s |")
-    s = results["simulate"]
-    lo, hi = s["times_real_time_range"]
-    print(f"\nthe machine: 10 million Python additions in {results['reference_loop_s'][0]} s before, "
-          f"{results['reference_loop_s'][1]} s after")
-    print(f"\n`profiler simulate missions/hour.yaml`, {s['runs']} runs: {s['simulated_s']:.0f} s simulated "
-          f"in {s['wall_s_median']} s of wall time (median; {s['wall_s_fastest']}-{s['wall_s_slowest']} s), "
-          f"{s['times_real_time_median']}x real time (median; {lo}-{hi}x), log {s['log_bytes'] / 1e6:.1f} MB, "
-          f"{'the expected bytes' if s['log_unchanged'] else 'LOG CHANGED'}")
+    print(write_table(out, markdown(results)).read_text(encoding="utf-8"))
     return 0
 
+
+def markdown(results: dict) -> str:
+    """benchmarks/results/speed.md (docs/speed.md's table), from the results alone."""
+    lines = ["| controller | ticks | median | p99 | max | planning before the first tick |",
+             "|---|---|---|---|---|---|"]
+    for t in results["ticks"]:
+        lines.append(f"| {t['controller']} | {t['ticks']} | {t['median_us']} µs | {t['p99_us']} µs | "
+                     f"{t['max_us']} µs | {t['setup_s']} s |")
+    s = results["simulate"]
+    lo, hi = s["times_real_time_range"]
+    lines += ["", f"`profiler simulate missions/hour.yaml`, {s['runs']} runs: {s['simulated_s']:.0f} s simulated "
+                  f"in {s['wall_s_median']} s of wall time (median; {s['wall_s_fastest']}-{s['wall_s_slowest']} s), "
+                  f"{s['times_real_time_median']}x real time (median; {lo}-{hi}x), log {s['log_bytes'] / 1e6:.1f} MB, "
+                  f"{'the expected bytes' if s['log_unchanged'] else 'LOG CHANGED'}"]
+    return document("Speed", results, "\n".join(lines))
 
 if __name__ == "__main__":
     sys.exit(main())
