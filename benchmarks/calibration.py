@@ -21,7 +21,8 @@ never told the plant's offset or drift.
    from neutral"), with the PI and with the default controller, uncalibrated and calibrated
    (the file part 2's routine wrote for that plant): overshoot, 5 % settling, final error.
 
-    python benchmarks/calibration.py [--seeds N]       # writes benchmarks/results/calibration.json
+    python benchmarks/calibration.py [--seeds N]   # writes benchmarks/results/calibration.json and .md
+    python benchmarks/calibration.py --table       # the .md again from the .json
 """
 from __future__ import annotations
 
@@ -43,6 +44,7 @@ from profiler.mission import parse_mission
 from profiler.runner import fly
 from common.yamlfile import parse
 from sim.plant import PlantConfig, PlantState, make_plant
+from stamp import document, read_results, stamp, write_table
 
 PLANTS = ("identified", "physical")
 DEPTH_M = 2.0
@@ -209,104 +211,138 @@ def summary(values: list[float]) -> dict:
             "median_abs": round(float(np.median(v)), 4)}
 
 
-def main() -> int:
+def _log(label: str, model: str, row: dict, skip: tuple[str, ...]) -> None:
+    print(f"{label} {model:10s}" + (f" seed {row['seed']}" if "seed" in row else "") + ": "
+          + ", ".join(f"{k} {v}" for k, v in row.items() if k not in skip), file=sys.stderr)
+
+
+def run_model(out: dict, mi: int, model: str, seeds: int) -> None:
+    """One plant model's rows: one depth and two depths per seed, then the Figure 11 trial."""
+    rng = np.random.default_rng(2023 + mi)
+    for seed in range(seeds):
+        row = one_depth(model, seed, rng)
+        out["one_depth"].append(row)
+        _log("1 depth ", model, row, ("model", "seed"))
+    rng = np.random.default_rng(4046 + mi)
+    for seed in range(seeds):
+        row = two_depths(model, seed, rng)
+        out["two_depths"].append(row)
+        _log("2 depths", model, row, ("model", "seed", "file"))
+    # Figure 11: offset -4 mm, drift +0.3 mm/m, at rest at 3.7 m (piston at x_n(3.7 m))
+    plant0 = plant_config(model, -4.0, 0.3)
+    x_start = true_neutral_mm(plant0, 3.7)
+    plant = plant_config(model, -4.0, 0.3, initial={"depth_m": 3.7, "piston_mm": x_start})
+    fit = calibrate(plant_config(model, -4.0, 0.3), DRIFT_DEPTHS_M, 0)["file"]
+    for controller in ("pi", "tracking"):
+        for cal in (None, fit):
+            row = figure_11(model, 0, cal, controller, plant)
+            out["figure_11"].append(row)
+            _log("fig 11  ", model, row, ("model",))
+
+
+def one_depth_summary(rows: list[dict]) -> dict:
+    """One model's one-depth rows: converged, errors against the truth, hold times, the PI's."""
+    ok = [r for r in rows if "failure" not in r]
+    return {
+        "runs": len(rows), "converged": len(ok),
+        "ours_error_mm": summary([r["ours_error_mm"] for r in ok]),
+        "ours_within_2_uncertainties": sum(abs(r["ours_error_mm"]) <= 2 * r["ours_uncertainty_mm"] for r in ok),
+        "ours_uncertainty_mm_max": round(max(r["ours_uncertainty_mm"] for r in ok), 4) if ok else None,
+        "ours_hold_s": {"median": round(float(np.median([r["ours_hold_s"] for r in ok])), 1),
+                        "max": round(max(r["ours_hold_s"] for r in ok), 1)} if ok else {},
+        "filter_error_mm": summary([r["filter_error_mm"] for r in ok]),
+        "pi_same_time_error_mm": summary([r["pi_same_time_error_mm"] for r in ok]),
+        "pi_180s_error_mm": summary([r["pi_180s_error_mm"] for r in ok]),
+        "pi_end_error_mm": summary([r["pi_end_error_mm"] for r in ok]),
+        "ours_on_pi_error_mm": summary([r["ours_on_pi_error_mm"] for r in ok if "ours_on_pi_error_mm" in r]),
+        "ours_on_pi_converged": sum("ours_on_pi_error_mm" in r for r in ok),
+        "ours_on_pi_s_median": round(float(np.median([r["ours_on_pi_s"] for r in ok if "ours_on_pi_s" in r]
+                                                     or [math.nan])), 1),
+    }
+
+
+def two_depths_summary(rows: list[dict], model: str) -> dict:
+    two = [r for r in rows if r["model"] == model and "failure" not in r]
+    return {"runs": sum(r["model"] == model for r in rows), "converged": len(two),
+            "slope_error_mm_per_m": summary([r["slope_error_mm_per_m"] for r in two]),
+            "neutral_error_mm": summary([r["neutral_error_mm"] for r in two])}
+
+
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10, help="seeds per plant model (default 10)")
-    args = ap.parse_args()
+    ap.add_argument("--table", action="store_true", help="only write the .md again from the .json (runs nothing)")
+    args = ap.parse_args(argv)
+    path = Path(__file__).parent / "results" / "calibration.json"
+    if args.table:
+        print(write_table(path, markdown(read_results(path))))
+        return 0
     t0 = time.perf_counter()
     out: dict = {"command": "python benchmarks/calibration.py" + (f" --seeds {args.seeds}" if args.seeds != 10 else ""),
+                 **stamp(),
                  "config": "default float configuration (believes x_n = 0, no drift); default sensor noise",
                  "draws": "neutral_offset_mm ~ U(-5, 5), neutral_drift_mm_per_m ~ U(-0.5, 0.5), numpy "
                           "default_rng(2023 + model index)", "one_depth": [], "two_depths": [],
                  "figure_11": []}
     for mi, model in enumerate(PLANTS):
-        rng = np.random.default_rng(2023 + mi)
-        for seed in range(args.seeds):
-            row = one_depth(model, seed, rng)
-            out["one_depth"].append(row)
-            print(f"1 depth  {model:10s} seed {seed}: " + ", ".join(f"{k} {v}" for k, v in row.items()
-                                                                     if k not in ("model", "seed")), file=sys.stderr)
-        rng = np.random.default_rng(4046 + mi)
-        for seed in range(args.seeds):
-            row = two_depths(model, seed, rng)
-            out["two_depths"].append(row)
-            print(f"2 depths {model:10s} seed {seed}: " + ", ".join(f"{k} {v}" for k, v in row.items()
-                                                                     if k not in ("model", "seed", "file")),
-                  file=sys.stderr)
-        # Figure 11: offset -4 mm, drift +0.3 mm/m, at rest at 3.7 m (piston at x_n(3.7 m))
-        plant0 = plant_config(model, -4.0, 0.3)
-        x_start = true_neutral_mm(plant0, 3.7)
-        plant = plant_config(model, -4.0, 0.3, initial={"depth_m": 3.7, "piston_mm": x_start})
-        fit = calibrate(plant_config(model, -4.0, 0.3), DRIFT_DEPTHS_M, 0)["file"]
-        for controller in ("pi", "tracking"):
-            for cal in (None, fit):
-                row = figure_11(model, 0, cal, controller, plant)
-                out["figure_11"].append(row)
-                print(f"fig 11   {model:10s}: " + ", ".join(f"{k} {v}" for k, v in row.items() if k != "model"),
-                      file=sys.stderr)
-    # summaries
+        run_model(out, mi, model, args.seeds)
     sm: dict = {}
     for model in PLANTS:
-        rows = [r for r in out["one_depth"] if r["model"] == model]
-        ok = [r for r in rows if "failure" not in r]
-        sm[model] = {
-            "runs": len(rows), "converged": len(ok),
-            "ours_error_mm": summary([r["ours_error_mm"] for r in ok]),
-            "ours_within_2_uncertainties": sum(abs(r["ours_error_mm"]) <= 2 * r["ours_uncertainty_mm"] for r in ok),
-            "ours_uncertainty_mm_max": round(max(r["ours_uncertainty_mm"] for r in ok), 4) if ok else None,
-            "ours_hold_s": {"median": round(float(np.median([r["ours_hold_s"] for r in ok])), 1),
-                            "max": round(max(r["ours_hold_s"] for r in ok), 1)} if ok else {},
-            "filter_error_mm": summary([r["filter_error_mm"] for r in ok]),
-            "pi_same_time_error_mm": summary([r["pi_same_time_error_mm"] for r in ok]),
-            "pi_180s_error_mm": summary([r["pi_180s_error_mm"] for r in ok]),
-            "pi_end_error_mm": summary([r["pi_end_error_mm"] for r in ok]),
-            "ours_on_pi_error_mm": summary([r["ours_on_pi_error_mm"] for r in ok if "ours_on_pi_error_mm" in r]),
-            "ours_on_pi_converged": sum("ours_on_pi_error_mm" in r for r in ok),
-            "ours_on_pi_s_median": round(float(np.median([r["ours_on_pi_s"] for r in ok if "ours_on_pi_s" in r]
-                                                         or [math.nan])), 1),
-        }
-        two = [r for r in out["two_depths"] if r["model"] == model and "failure" not in r]
-        sm[model]["two_depths"] = {"runs": sum(r["model"] == model for r in out["two_depths"]),
-                                   "converged": len(two),
-                                   "slope_error_mm_per_m": summary([r["slope_error_mm_per_m"] for r in two]),
-                                   "neutral_error_mm": summary([r["neutral_error_mm"] for r in two])}
+        sm[model] = one_depth_summary([r for r in out["one_depth"] if r["model"] == model])
+        sm[model]["two_depths"] = two_depths_summary(out["two_depths"], model)
     out["summary"] = sm
     out["wall_s"] = round(time.perf_counter() - t0, 1)
-    path = Path(__file__).parent / "results" / "calibration.json"
     path.write_text(json.dumps(out, indent=1) + "\n")
-    # Markdown for docs/calibrate.md
-    print("| plant | runs | ours: max / RMS error | within 2 u | hold to converge: median / max | "
-          "depth filter then: max / RMS | paper's PI integrator at the same time: max / RMS | "
-          "PI at 180 s | PI at 420 s |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for model in PLANTS:
-        s = sm[model]
-        e, f, p1, p2, p3 = (s["ours_error_mm"], s["filter_error_mm"], s["pi_same_time_error_mm"],
-                            s["pi_180s_error_mm"], s["pi_end_error_mm"])
-        print(f"| {model} | {s['converged']}/{s['runs']} | {e['max_abs']:.3f} / {e['rms']:.3f} mm | "
-              f"{s['ours_within_2_uncertainties']}/{s['converged']} | {s['ours_hold_s']['median']:.0f} / "
-              f"{s['ours_hold_s']['max']:.0f} s | {f['max_abs']:.3f} / {f['rms']:.3f} mm | "
-              f"{p1['max_abs']:.2f} / {p1['rms']:.2f} mm | {p2['max_abs']:.3f} / {p2['rms']:.3f} mm | "
-              f"{p3['max_abs']:.3f} / {p3['rms']:.3f} mm |")
-    print()
-    print("| plant | runs | drift error: max / RMS | neutral at 1 m: max / RMS |")
-    print("|---|---|---|---|")
-    for model in PLANTS:
-        s = sm[model]["two_depths"]
-        print(f"| {model} | {s['converged']}/{s['runs']} | {s['slope_error_mm_per_m']['max_abs']:.4f} / "
-              f"{s['slope_error_mm_per_m']['rms']:.4f} mm/m | {s['neutral_error_mm']['max_abs']:.3f} / "
-              f"{s['neutral_error_mm']['rms']:.3f} mm |")
-    print()
-    print("| plant | controller | start | believed x_n(1.5 m) - truth at start | overshoot | 5 % settling | "
-          "error after 300 s | integrator - truth after 300 s |")
-    print("|---|---|---|---|---|---|---|---|")
-    for r in out["figure_11"]:
-        print(f"| {r['model']} | {r['controller']} | {'calibrated' if r['calibrated'] else 'uncalibrated'} | "
-              f"{r['start_neutral_error_mm']:+.2f} mm | {r['overshoot_pct']:.1f} % | {r['settling_s']:.1f} s | "
-              f"{r['final_error_mm']:+.1f} mm | {r['final_integrator_error_mm']:+.3f} mm |")
+    print(write_table(path, markdown(out)).read_text(encoding="utf-8"))
     print(f"written to {path} in {out['wall_s']:.0f} s", file=sys.stderr)
     return 0
 
+
+def _one_depth_table(sm: dict) -> str:
+    lines = ["| plant | runs | ours: max / RMS error | within 2 u | hold to converge: median / max | "
+             "depth filter then: max / RMS | paper's PI integrator at the same time: max / RMS | "
+             "PI at 180 s | PI at 420 s |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for model, s in sm.items():
+        e, f, p1, p2, p3 = (s["ours_error_mm"], s["filter_error_mm"], s["pi_same_time_error_mm"],
+                            s["pi_180s_error_mm"], s["pi_end_error_mm"])
+        lines.append(f"| {model} | {s['converged']}/{s['runs']} | {e['max_abs']:.3f} / {e['rms']:.3f} mm | "
+                     f"{s['ours_within_2_uncertainties']}/{s['converged']} | {s['ours_hold_s']['median']:.0f} / "
+                     f"{s['ours_hold_s']['max']:.0f} s | {f['max_abs']:.3f} / {f['rms']:.3f} mm | "
+                     f"{p1['max_abs']:.2f} / {p1['rms']:.2f} mm | {p2['max_abs']:.3f} / {p2['rms']:.3f} mm | "
+                     f"{p3['max_abs']:.3f} / {p3['rms']:.3f} mm |")
+    return "\n".join(lines)
+
+
+def _two_depths_table(sm: dict) -> str:
+    lines = ["| plant | runs | drift error: max / RMS | neutral at 1 m: max / RMS |", "|---|---|---|---|"]
+    for model, m in sm.items():
+        s = m["two_depths"]
+        lines.append(f"| {model} | {s['converged']}/{s['runs']} | {s['slope_error_mm_per_m']['max_abs']:.4f} / "
+                     f"{s['slope_error_mm_per_m']['rms']:.4f} mm/m | {s['neutral_error_mm']['max_abs']:.3f} / "
+                     f"{s['neutral_error_mm']['rms']:.3f} mm |")
+    return "\n".join(lines)
+
+
+def _figure_11_table(rows: list[dict]) -> str:
+    lines = ["| plant | controller | start | believed x_n(1.5 m) - truth at start | overshoot | 5 % settling | "
+             "error after 300 s | integrator - truth after 300 s |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['model']} | {r['controller']} | {'calibrated' if r['calibrated'] else 'uncalibrated'} | "
+                     f"{r['start_neutral_error_mm']:+.2f} mm | {r['overshoot_pct']:.1f} % | {r['settling_s']:.1f} s | "
+                     f"{r['final_error_mm']:+.1f} mm | {r['final_integrator_error_mm']:+.3f} mm |")
+    return "\n".join(lines)
+
+
+def markdown(out: dict) -> str:
+    """benchmarks/results/calibration.md (docs/calibrate.md's tables), from the results alone."""
+    sm = out["summary"]
+    return document("Neutral-buoyancy calibration against the simulator's truth", out,
+                    f"{out['config']}; {out['draws']}. One depth (2 m):", _one_depth_table(sm),
+                    "Two depths (1 m and 4 m), the fitted drift against the truth:", _two_depths_table(sm),
+                    "The paper's Figure 11 trial (at rest at 3.7 m, the target 1.5 m held 300 s):",
+                    _figure_11_table(out["figure_11"]))
 
 if __name__ == "__main__":
     sys.exit(main())

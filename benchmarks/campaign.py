@@ -22,7 +22,7 @@ controller, and issue 13's "Done means" as pass/fail.
     python benchmarks/campaign.py --workers 2          # the full campaign (~10 min)
     python benchmarks/campaign.py --quick              # a small subset (~1 min)
     python benchmarks/campaign.py --controllers tracking --out /tmp/c.json
-    python benchmarks/campaign.py --table              # campaign.md again from campaign.json
+    python benchmarks/campaign.py --table              # the .md again from the .json
 """
 from __future__ import annotations
 

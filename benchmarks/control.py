@@ -12,12 +12,14 @@ simulator's truth:
 - holding a depth for 10 minutes: true RMS depth error and true piston travel per minute, on
   the identified and the physical plant.
 
-    python benchmarks/control.py            # writes benchmarks/results/control.json
+    python benchmarks/control.py            # writes benchmarks/results/control.json and .md
+    python benchmarks/control.py --table    # the .md again from the .json
 
 The brain always believes the paper's float (the default configuration).
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -37,6 +39,7 @@ from profiler.model import LinearModel
 from profiler.trajectory import PlanLimits, fastest
 from common.yamlfile import parse
 from sim import PlantConfig
+from stamp import document, read_results, stamp, write_table
 
 CONTROLLERS = ("pi", "pid", "tracking")
 NOMINAL = {"actuator": {"gain_mm_per_s_per_v": 0.444, "time_constant_s": 0.09},
@@ -131,9 +134,16 @@ def variants() -> list[tuple[str, dict]]:
     return out
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--table", action="store_true", help="only write the .md again from the .json (runs nothing)")
+    args = ap.parse_args(argv)
+    out = Path(__file__).parent / "results" / "control.json"
+    if args.table:
+        print(write_table(out, markdown(read_results(out))))
+        return 0
     t0 = time.perf_counter()
-    results: dict = {"command": "python benchmarks/control.py", "steps": [], "model_error": [],
+    results: dict = {"command": "python benchmarks/control.py", **stamp(), "steps": [], "model_error": [],
                      "holding": []}
     for dz in (0.5, 1.0, 2.0, 10.0):
         for c in CONTROLLERS:
@@ -148,9 +158,8 @@ def main() -> int:
         for c in CONTROLLERS:
             results["holding"].append(hold_case(c, keys))
     results["elapsed_s"] = round(time.perf_counter() - t0, 1)
-    out = Path(__file__).parent / "results" / "control.json"
     out.write_text(json.dumps(results, indent=2) + "\n")
-    print(markdown(results))
+    print(write_table(out, markdown(results)).read_text(encoding="utf-8"))
     print(f"written to {out} in {results['elapsed_s']} s", file=sys.stderr)
     return 0
 
@@ -161,6 +170,7 @@ def _cell(r: dict) -> str:
 
 
 def markdown(results: dict) -> str:
+    """benchmarks/results/control.md (docs/controller.md's tables), from the results alone."""
     lines = ["Steps on the identified plant (settling / minimum time, overshoot):", "",
              "| step | minimum time | paper PI | paper PID | ours |", "|---|---|---|---|---|"]
     steps = results["steps"]
@@ -180,7 +190,7 @@ def markdown(results: dict) -> str:
     for i in range(0, len(h), 3):
         cells = [f"{r['rms_mm']:.2f} mm, {r['travel_mm_per_min']:.1f} mm/min" for r in h[i:i + 3]]
         lines.append(f"| {h[i]['plant']} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    return document("Depth control against the physical limit", results, "\n".join(lines))
 
 
 if __name__ == "__main__":

@@ -4,12 +4,14 @@
 For each run: when the fault was first detected (the first `fault` or `abort` event after
 it started), what the float did (rode through or aborted, the drop weight), whether it was
 at the surface at the end (the simulator's truth) and whether the log passes the log
-checker. Writes benchmarks/results/faults.json and prints docs/faults.md's table.
+checker. Writes benchmarks/results/faults.json and .md, docs/faults.md's table.
 
     python benchmarks/faults.py
+    python benchmarks/faults.py --table    # the .md again from the .json
 """
 from __future__ import annotations
 
+import argparse
 import contextlib
 import io
 import json
@@ -18,10 +20,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-from profiler.cli import main as profiler
-from profiler.log import read_log
-
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))  # stamp, when loaded by path (tests/test_faults.py)
+
+from profiler.cli import main as profiler  # noqa: E402
+from profiler.log import read_log  # noqa: E402
+from stamp import document, read_results, stamp, write_table  # noqa: E402
+
 CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
 
 #: (kind, parameters) as written in a plant file; at_s is added per scenario.
@@ -66,47 +71,70 @@ def run(workdir: Path, kind: str, params: dict, at_s: float, depth_m: float) -> 
     after = [e for e in events if e["t_s"] >= at_s - 1e-9 and e["kind"] in ("fault", "abort")]
     first = after[0] if after else None
     abort = next((e for e in events if e["kind"] == "abort"), None)
-    checked = None
-    if CHECK_LOG.exists():
-        r = subprocess.run([sys.executable, str(CHECK_LOG), str(log), "--sim"], capture_output=True, text=True)
-        problems = [line for line in r.stdout.splitlines() if not line.startswith(str(log))]
-        # The checker does not yet accept docs/log.md's null for a missing reading.
-        known = all("=None has the wrong type" in line and ("depth_m" in line or "piston_mm" in line)
-                    for line in problems)
-        checked = "ok" if r.returncode == 0 else "ok (null readings)" if known else "; ".join(problems)
     return {
         "fault": kind, "parameters": params, "at_s": at_s, "depth_m": depth_m, "exit_status": status,
         "detected_after_s": round(first["t_s"] - at_s, 2) if first else None,
-        "detected_as": first["reason"].split(":")[0] if first and first["kind"] == "fault" else
-                       (first["reason"] if first else None),
+        "detected_as": _detected_as(first),
         "aborted": abort is not None, "abort_reason": abort["reason"] if abort else None,
         "drop_weight": any(e["kind"] == "drop_weight" for e in events),
         "surfaced": c.topic("/sim/truth")[-1]["depth_m"] < 0.2,
-        "log_complete": not c.truncated, "check_log_ok": checked,
+        "log_complete": not c.truncated, "check_log_ok": check_log(log),
     }
 
 
-def main() -> int:
+def _detected_as(first: dict | None) -> str | None:
+    """The detector that fired first (a fault's name), or the abort's reason; None: nothing."""
+    if first is None:
+        return None
+    return first["reason"].split(":")[0] if first["kind"] == "fault" else first["reason"]
+
+
+def check_log(log: Path) -> str | None:
+    """The log checker's verdict ("ok", "ok (null readings)" or its problems); None without it."""
+    if not CHECK_LOG.exists():
+        return None
+    r = subprocess.run([sys.executable, str(CHECK_LOG), str(log), "--sim"], capture_output=True, text=True)
+    problems = [line for line in r.stdout.splitlines() if not line.startswith(str(log))]
+    # The checker does not yet accept docs/log.md's null for a missing reading.
+    known = all("=None has the wrong type" in line and ("depth_m" in line or "piston_mm" in line)
+                for line in problems)
+    return "ok" if r.returncode == 0 else "ok (null readings)" if known else "; ".join(problems)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--table", action="store_true", help="only write the .md again from the .json (runs nothing)")
+    args = ap.parse_args(argv)
+    out = Path(__file__).parent / "results" / "faults.json"
+    if args.table:
+        print(write_table(out, markdown(read_results(out))))
+        return 0
+    results = {"command": "python benchmarks/faults.py", **stamp()}
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for kind, params in FAULTS:
             for _, at_s, depth_m in SCENARIOS:
                 rows.append(run(Path(tmp), kind, params, at_s, depth_m))
-    out = Path(__file__).parent / "results" / "faults.json"
-    out.write_text(json.dumps({"command": "python benchmarks/faults.py", "runs": rows}, indent=2) + "\n")
-    print("| fault | when | detected as | after | what the float did | surfaced | log |")
-    print("|---|---|---|---|---|---|---|")
-    for r in rows:
+    results["runs"] = rows
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(write_table(out, markdown(results)).read_text(encoding="utf-8"))
+    print(f"written to {out}", file=sys.stderr)
+    return 0
+
+
+def markdown(results: dict) -> str:
+    """benchmarks/results/faults.md (docs/faults.md's table), from the results alone."""
+    lines = ["| fault | when | detected as | after | what the float did | surfaced | log |",
+             "|---|---|---|---|---|---|---|"]
+    for r in results["runs"]:
         when = next(n for n, a, _ in SCENARIOS if a == r["at_s"])
         params = ", ".join(f"{k} {v}" for k, v in r["parameters"].items())
         did = ("aborted" if r["aborted"] else "rode through") + (", drop weight" if r["drop_weight"] else "")
         after = "-" if r["detected_after_s"] is None else f"{r['detected_after_s']:g} s"
         log_ok = r["check_log_ok"] if r["log_complete"] and r["check_log_ok"] else "PROBLEM"
-        print(f"| {r['fault']} ({params}) | {when} | {r['detected_as'] or 'not detected'} | {after} | "
-              f"{did} (exit {r['exit_status']}) | {'yes' if r['surfaced'] else 'NO'} | {log_ok} |")
-    print(f"written to {out}", file=sys.stderr)
-    return 0
-
+        lines.append(f"| {r['fault']} ({params}) | {when} | {r['detected_as'] or 'not detected'} | {after} | "
+                     f"{did} (exit {r['exit_status']}) | {'yes' if r['surfaced'] else 'NO'} | {log_ok} |")
+    return document("The fault matrix", results, "\n".join(lines))
 
 if __name__ == "__main__":
     sys.exit(main())

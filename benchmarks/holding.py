@@ -9,10 +9,12 @@ On the identified and the physical plant, our controller, default noise, seeds 0
 each with `estimation.piston_load_psd_v2_s` at its default (the load state) and at 0 (eq. 9
 alone, the filter before the load state).
 
-    python benchmarks/holding.py        # writes benchmarks/results/holding.json
+    python benchmarks/holding.py            # writes benchmarks/results/holding.json and .md
+    python benchmarks/holding.py --table    # the .md again from the .json
 """
 from __future__ import annotations
 
+import argparse
 import json
 import statistics
 import sys
@@ -25,6 +27,7 @@ import numpy as np
 from control import fly
 from profiler.config import FloatConfig
 from sim import PlantConfig
+from stamp import document, read_results, stamp, write_table
 
 SEEDS = range(4)
 PLANTS = {"identified": {}, "physical": {"model": "physical"}}
@@ -51,7 +54,15 @@ def run(args: tuple[str, str, bool, int]) -> dict:
             "travel_mm_per_min": round(float(np.sum(np.abs(np.diff(x[k])))) / minutes, 2)}
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--table", action="store_true", help="only write the .md again from the .json (runs nothing)")
+    args = ap.parse_args(argv)
+    out = Path(__file__).parent / "results" / "holding.json"
+    if args.table:
+        print(write_table(out, markdown(read_results(out))))
+        return 0
+    head = stamp()
     t0 = time.perf_counter()
     jobs = [(c, p, load, s) for c in CASES for p in PLANTS for load in (True, False) for s in SEEDS]
     with Pool(2) as pool:
@@ -65,18 +76,25 @@ def main() -> int:
                 rows.append({"case": c, "plant": p, "load_state": load, "rms_mm_mean": round(statistics.mean(rms), 2),
                              "rms_mm_range": [min(rms), max(rms)],
                              "travel_mm_per_min_mean": round(statistics.mean(r["travel_mm_per_min"] for r in sel), 2)})
-    out = Path(__file__).parent / "results" / "holding.json"
-    out.write_text(json.dumps({"command": "python benchmarks/holding.py", "seeds": list(SEEDS), "summary": rows,
-                               "runs": runs, "elapsed_s": round(time.perf_counter() - t0, 1)}, indent=2) + "\n")
-    print("| case | plant | load state | true RMS error: mean (range) | piston travel |")
-    print("|---|---|---|---|---|")
-    for r in rows:
-        lo, hi = r["rms_mm_range"]
-        print(f"| {r['case']} | {r['plant']} | {'yes' if r['load_state'] else 'no'} | "
-              f"{r['rms_mm_mean']:.2f} mm ({lo:.2f} to {hi:.2f}) | {r['travel_mm_per_min_mean']:.1f} mm/min |")
+    results = {"command": "python benchmarks/holding.py", **head, "seeds": list(SEEDS), "summary": rows,
+               "runs": runs, "elapsed_s": round(time.perf_counter() - t0, 1)}
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(write_table(out, markdown(results)).read_text(encoding="utf-8"))
     print(f"written to {out}")
     return 0
 
+
+def markdown(results: dict) -> str:
+    """benchmarks/results/holding.md (docs/controller.md's table), from the results alone."""
+    lines = ["| case | plant | load state | true RMS error: mean (range) | piston travel |",
+             "|---|---|---|---|---|"]
+    for r in results["summary"]:
+        lo, hi = r["rms_mm_range"]
+        lines.append(f"| {r['case']} | {r['plant']} | {'yes' if r['load_state'] else 'no'} | "
+                     f"{r['rms_mm_mean']:.2f} mm ({lo:.2f} to {hi:.2f}) | {r['travel_mm_per_min_mean']:.1f} mm/min |")
+    seeds = results["seeds"]
+    return document("Holding with and without the piston filter's load state", results,
+                    f"Our controller, default noise, seeds {seeds[0]}-{seeds[-1]}:", "\n".join(lines))
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -10,14 +10,16 @@ eq. 10 to the logs. The brain is never told the plant: it believes the paper's f
 - the paper's PI step (0.5 m -> 1.5 m) flown on the physical plant and on the model
   identified from it: how well the identified model predicts the float.
 
-Writes benchmarks/results/identify.json and prints Markdown tables.
+Writes benchmarks/results/identify.json and .md (docs/identify.md's tables).
 
     python benchmarks/identify.py [--seeds N]
+    python benchmarks/identify.py --table      # the .md again from the .json
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import tempfile
 import time
@@ -31,6 +33,7 @@ from profiler.cli import main as profiler
 from profiler.log import read_log
 from profiler.metrics import step_metrics
 from profiler.report import embedded_config
+from stamp import document, read_results, stamp, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = [ROOT / "missions" / "experiment-actuator.yaml", ROOT / "missions" / "experiment-body.yaml"]
@@ -123,107 +126,173 @@ def step(workdir: Path, tag: str, plant_text: str, config_text: str) -> dict:
     return {"status": status, "overshoot_pct": round(m.overshoot_pct, 1), "settling_s": round(m.settling_s, 1)}
 
 
+def identified_plants(work: Path, seeds: int, out: dict) -> None:
+    """Each plant of PLANTS, seed 0; on the first, the velocity fit and the spread over seeds."""
+    for i, (name, (text, truth)) in enumerate(PLANTS.items()):
+        logs, statuses = fly(work, f"p{i}", text, 0)
+        t0 = time.perf_counter()
+        r = identify(logs)
+        found = numbers(r)
+        out["plants"][name] = {"plant": text, "truth": truth, "mission_exit": statuses,
+                               "identified": found, "error_pct_or_abs": errors(found, truth),
+                               "fit_s": round(time.perf_counter() - t0, 2)}
+        if i == 0:
+            paper_way = numbers(identify(logs, "velocity"))
+            out["identified_plant_velocity_output"] = {"identified": paper_way,
+                                                       "error_pct_or_abs": errors(paper_way, truth)}
+            out["seeds"] = seed_spread(work, f"p{i}", text, found, seeds)
+
+
+def seed_spread(work: Path, tag: str, text: str, found: dict, seeds: int) -> dict:
+    """Each parameter over seeds 0..seeds-1 (seed 0's `found`): mean, spread, mean interval."""
+    spread: dict[str, list[float]] = {}
+    cis: dict[str, list[float]] = {}
+    for seed in range(1, seeds):
+        more, _ = fly(work, tag, text, seed)
+        for key, v in numbers(identify(more)).items():
+            if isinstance(v, dict):
+                spread.setdefault(key, [found[key]["value"]]).append(v["value"])
+                cis.setdefault(key, [found[key]["ci95"]]).append(v["ci95"])
+    return {key: {"values": vals, "mean": float(np.mean(vals)),
+                  "std": float(np.std(vals, ddof=1)) if len(vals) > 1 else None,
+                  "mean_ci95": float(np.mean(cis[key])),
+                  "mean_ci95_over_1.96_std":
+                      float(np.mean(cis[key]) / (1.96 * np.std(vals, ddof=1)))
+                      if len(vals) > 2 else None}
+            for key, vals in spread.items()}
+
+
+def physical_plant(work: Path) -> dict:
+    """The physical plant: fitted on the position and the velocity, the body per step size, and
+    the paper's PI step on it, on the model identified from it and on eq. 9, 10."""
+    logs, statuses = fly(work, "phys", PHYSICAL, 0)
+    phys = {"mission_exit": statuses, "position": numbers(identify(logs)),
+            "velocity": numbers(identify(logs, "velocity"))}
+    phys["body_by_step_size"] = body_by_step_size(logs)
+    model = work / "physical-identified.yaml"
+    model.write_text(ident.model_yaml(identify(logs)))
+    phys["model_yaml"] = model.read_text()
+    phys["pi_step_0.5_to_1.5_m"] = {
+        "physical plant": step(work, "s-phys", PHYSICAL, ""),
+        "model identified from it": step(work, "s-model", model.read_text(), ""),
+        "the paper's eq. 9, 10": step(work, "s-paper", "", "")}
+    return phys
+
+
+def body_by_step_size(logs: list[Path]) -> dict:
+    """The linearisation depends on the speed (eq. 8): the body fitted to each step size alone."""
+    pairs = [(c, embedded_config(c)[0]) for c in (read_log(p) for p in logs)]
+    body_trials = [t for t in ident.find_trials(pairs[1][0]).trials]
+    by_step = {}
+    for size in (9, 13, 17, 21):
+        chosen = [ident.screen(t, ident.IdentifyLimits())[0] for t in body_trials
+                  if abs(abs(t.params.get("step_mm", 0.0)) - size) < 1e-9]
+        m = ident.fit_model(ident.BODY, [t for t in chosen if t is not None])
+        by_step[f"{size} mm"] = {"K_b": m.gain.value, "tau_b": m.time_constant.value,
+                                 "fit_pct": round(m.fit_pct, 2),
+                                 "terminal_speed_m_s": m.gain.value * size}
+    return by_step
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5, help="seeds on the identified plant (default 5)")
+    parser.add_argument("--table", action="store_true", help="only write the .md again from the .json (runs nothing)")
     args = parser.parse_args(argv)
+    path = ROOT / "benchmarks" / "results" / "identify.json"
+    if args.table:
+        print(write_table(path, markdown(read_results(path))))
+        return 0
     out: dict = {"command": "python benchmarks/identify.py" + (f" --seeds {args.seeds}" if args.seeds != 5 else ""),
-                 "missions": [str(m.relative_to(ROOT)) for m in MISSIONS], "plants": {}}
+                 **stamp(), "missions": [str(m.relative_to(ROOT)) for m in MISSIONS], "plants": {}}
     wall0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
-        for i, (name, (text, truth)) in enumerate(PLANTS.items()):
-            logs, statuses = fly(work, f"p{i}", text, 0)
-            t0 = time.perf_counter()
-            r = identify(logs)
-            found = numbers(r)
-            out["plants"][name] = {"plant": text, "truth": truth, "mission_exit": statuses,
-                                   "identified": found, "error_pct_or_abs": errors(found, truth),
-                                   "fit_s": round(time.perf_counter() - t0, 2)}
-            if i == 0:
-                paper_way = numbers(identify(logs, "velocity"))
-                out["identified_plant_velocity_output"] = {"identified": paper_way,
-                                                           "error_pct_or_abs": errors(paper_way, truth)}
-                spread: dict[str, list[float]] = {}
-                cis: dict[str, list[float]] = {}
-                for seed in range(1, args.seeds):
-                    more, _ = fly(work, f"p{i}", text, seed)
-                    for key, v in numbers(identify(more)).items():
-                        if isinstance(v, dict):
-                            spread.setdefault(key, [found[key]["value"]]).append(v["value"])
-                            cis.setdefault(key, [found[key]["ci95"]]).append(v["ci95"])
-                out["seeds"] = {key: {"values": vals, "mean": float(np.mean(vals)),
-                                      "std": float(np.std(vals, ddof=1)) if len(vals) > 1 else None,
-                                      "mean_ci95": float(np.mean(cis[key])),
-                                      "mean_ci95_over_1.96_std":
-                                          float(np.mean(cis[key]) / (1.96 * np.std(vals, ddof=1)))
-                                          if len(vals) > 2 else None}
-                                for key, vals in spread.items()}
-        logs, statuses = fly(work, "phys", PHYSICAL, 0)
-        phys = {"mission_exit": statuses, "position": numbers(identify(logs)),
-                "velocity": numbers(identify(logs, "velocity"))}
-        # The linearisation depends on the speed (eq. 8): the body fitted to each step size alone.
-        pairs = [(c, embedded_config(c)[0]) for c in (read_log(p) for p in logs)]
-        body_trials = [t for t in ident.find_trials(pairs[1][0]).trials]
-        by_step = {}
-        for size in (9, 13, 17, 21):
-            chosen = [ident.screen(t, ident.IdentifyLimits())[0] for t in body_trials
-                      if abs(abs(t.params.get("step_mm", 0.0)) - size) < 1e-9]
-            m = ident.fit_model(ident.BODY, [t for t in chosen if t is not None])
-            by_step[f"{size} mm"] = {"K_b": m.gain.value, "tau_b": m.time_constant.value,
-                                     "fit_pct": round(m.fit_pct, 2),
-                                     "terminal_speed_m_s": m.gain.value * size}
-        phys["body_by_step_size"] = by_step
-        model = work / "physical-identified.yaml"
-        model.write_text(ident.model_yaml(identify(logs)))
-        phys["model_yaml"] = model.read_text()
-        phys["pi_step_0.5_to_1.5_m"] = {
-            "physical plant": step(work, "s-phys", PHYSICAL, ""),
-            "model identified from it": step(work, "s-model", model.read_text(), ""),
-            "the paper's eq. 9, 10": step(work, "s-paper", "", "")}
-        out["physical"] = phys
+        identified_plants(work, args.seeds, out)
+        out["physical"] = physical_plant(work)
     out["wall_s"] = round(time.perf_counter() - wall0, 1)
-    path = ROOT / "benchmarks" / "results" / "identify.json"
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps(out, indent=1) + "\n")
-
-    def cell(d: dict, key: str, digits: int) -> str:
-        if key not in d:
-            return "-"
-        return f"{d[key]['value']:.{digits}g} ± {d[key]['ci95']:.2g}"
-
-    keys = (("K_x", 4), ("tau_x", 3), ("K_z", 2), ("K_b", 4), ("tau_b", 4), ("x_n", 2))
-    print("| plant | " + " | ".join(k for k, _ in keys) + " | fit x / z |")
-    print("|---|" + "---|" * (len(keys) + 1))
-    for name, p in out["plants"].items():
-        truth, found, err = p["truth"], p["identified"], p["error_pct_or_abs"]
-        print(f"| {name}: truth | " + " | ".join(f"{truth.get(k, 0):g}" for k, _ in keys) + " | |")
-        print("| identified | " + " | ".join(cell(found, k, d) for k, d in keys)
-              + f" | {found.get('actuator_fit_pct', '-')} % / {found.get('body_fit_pct', '-')} % |")
-        print("| error | " + " | ".join(
-            (f"{err[k]:+.2f} %" if k not in ("x_n", "K_z") else f"{err[k]:+.3g}") if k in err else "-"
-            for k, _ in keys) + " | |")
-    v = out["identified_plant_velocity_output"]["identified"]
-    print("| identified plant, fitted on the velocity (the paper's way) | "
-          + " | ".join(cell(v, k, d) for k, d in keys) + " | |")
-    for label in ("position", "velocity"):
-        print(f"| physical plant, fitted on the {label} | " + " | ".join(cell(phys[label], k, d) for k, d in keys)
-              + f" | {phys[label].get('actuator_fit_pct', '-')} % / {phys[label].get('body_fit_pct', '-')} % |")
-    print()
-    print("Physical plant, the body fitted to each step size alone (the rising and the sinking trial): "
-          + "; ".join(f"{k}: K_b {v['K_b']:.4g}, tau_b {v['tau_b']:.3g} s"
-                      for k, v in phys["body_by_step_size"].items()))
-    print()
-    print("Seeds on the identified plant: mean, standard deviation, mean 95 % interval")
-    for key, s in out.get("seeds", {}).items():
-        print(f"  {key}: {s['mean']:.5g}, sd {s['std']:.2g}, ci95 {s['mean_ci95']:.2g} "
-              f"(ci95 / 1.96 sd = {s['mean_ci95_over_1.96_std']:.2f})" if s["std"] else f"  {key}: {s['mean']}")
-    print()
-    print("The paper's PI, 0.5 m -> 1.5 m: " + "; ".join(
-        f"{k}: {v['overshoot_pct']} %, {v['settling_s']} s" for k, v in phys["pi_step_0.5_to_1.5_m"].items()))
+    print(write_table(path, markdown(out)).read_text(encoding="utf-8"))
     print(f"written to {path} in {out['wall_s']} s", file=sys.stderr)
     return 0
 
+
+#: (key, significant digits, the column's title): docs/identify.md's columns, then K_z
+COLUMNS = (("K_x", 4, "K_x mm/s/V"), ("tau_x", 3, "tau_x s"), ("K_b", 4, "K_b m/s/mm"), ("tau_b", 4, "tau_b s"),
+           ("x_n", 2, "x_n mm"))
+K_Z = ("K_z", 2, "K_z mm/s per m")
+
+
+def _sig(x: float, digits: int) -> str:
+    """x to `digits` significant digits, without an exponent (0.000054, not 5.4e-05)."""
+    if x == 0 or not math.isfinite(x):
+        return f"{x:g}"
+    return f"{x:.{max(0, digits - 1 - math.floor(math.log10(abs(x))))}f}"
+
+
+def _cell(d: dict, key: str, digits: int, err: dict | None = None) -> str:
+    """value ± its 95 % interval, and the relative error against the truth if given."""
+    if key not in d:
+        return "-"
+    text = f"{_sig(d[key]['value'], digits)} ± {_sig(d[key]['ci95'], 2)}"
+    if err is not None and key in err and key not in ("x_n", "K_z"):
+        text += f" ({err[key]:+.2f} %)"
+    return text
+
+
+def _plants_table(out: dict) -> str:
+    lines = ["| plant | " + " | ".join(title for _, _, title in COLUMNS) + " | fit x / z |",
+             "|---|" + "---|" * (len(COLUMNS) + 1)]
+    for i, (name, p) in enumerate(out["plants"].items()):
+        found = p["identified"]
+        lines.append(f"| {name}: truth | " + " | ".join(f"{p['truth'].get(k, 0):g}" for k, _, _ in COLUMNS) + " | |")
+        lines.append("| identified | " + " | ".join(_cell(found, k, d, p["error_pct_or_abs"]) for k, d, _ in COLUMNS)
+                     + f" | {found.get('actuator_fit_pct', '-')} % / {found.get('body_fit_pct', '-')} % |")
+        if i == 0 and "identified_plant_velocity_output" in out:
+            v = out["identified_plant_velocity_output"]["identified"]
+            lines.append("| the same, fitted on the velocity (`--output velocity`, the paper's way) | "
+                         + " | ".join(_cell(v, k, d) for k, d, _ in COLUMNS) + " | |")
+    return "\n".join(lines)
+
+
+def _physical_table(phys: dict) -> str:
+    columns = (*COLUMNS[:2], K_Z, *COLUMNS[2:])
+    lines = ["| physical plant (`model: physical`) | " + " | ".join(title for _, _, title in columns)
+             + " | fit x / z |", "|---|" + "---|" * (len(columns) + 1)]
+    for label in ("position", "velocity"):
+        f = phys[label]
+        lines.append(f"| fitted on the {label} | " + " | ".join(_cell(f, k, d) for k, d, _ in columns)
+                     + f" | {f.get('actuator_fit_pct', '-')} % / {f.get('body_fit_pct', '-')} % |")
+    return "\n".join(lines)
+
+
+def _seed_lines(seeds: dict) -> str:
+    lines = ["Seeds on the identified plant: mean, standard deviation, mean 95 % interval:", ""]
+    for key, s in seeds.items():
+        if s["std"] is None:
+            lines.append(f"- {key}: {s['mean']}")
+            continue
+        ratio = s["mean_ci95_over_1.96_std"]
+        lines.append(f"- {key}: {s['mean']:.5g}, sd {s['std']:.2g}, ci95 {s['mean_ci95']:.2g}"
+                     + ("" if ratio is None else f" (ci95 / 1.96 sd = {ratio:.2f})"))
+    return "\n".join(lines)
+
+
+def markdown(out: dict) -> str:
+    """benchmarks/results/identify.md (docs/identify.md's tables), from the results alone."""
+    phys = out["physical"]
+    by_step = "; ".join(f"{k}: K_b {v['K_b']:.4g}, tau_b {v['tau_b']:.3g} s"
+                        for k, v in phys["body_by_step_size"].items())
+    pi = "; ".join(f"{k}: {v['overshoot_pct']} %, {v['settling_s']} s"
+                   for k, v in phys["pi_step_0.5_to_1.5_m"].items())
+    return document("Model identification through the whole pipeline", out,
+                    "Both ready missions flown on each plant with the default noise (seed 0), the brain "
+                    "believing the paper's float; ± is the quoted 95 % interval, then the error against the truth.",
+                    _plants_table(out), _physical_table(phys),
+                    "Physical plant, the body fitted to each step size alone (the rising and the sinking trial): "
+                    + by_step + ".", _seed_lines(out.get("seeds", {})),
+                    "The paper's PI, 0.5 m -> 1.5 m: " + pi + ".")
 
 if __name__ == "__main__":
     sys.exit(main())

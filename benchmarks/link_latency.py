@@ -1,6 +1,7 @@
 """The serial link's latency and the real-time loop's jitter over a 10-minute emulated mission.
 
     python benchmarks/link_latency.py [--speed 1.0] [--out benchmarks/results/link_latency.json]
+    python benchmarks/link_latency.py --table     # the .md again from the .json
 
 The real firmware runs in simavr at real time (sim.hil, `--speed 1`), against the simulated
 plant, and `profiler run --hal serial` flies a pool mission of holds at 1 to 3 m (about
@@ -39,6 +40,7 @@ sys.path.insert(0, str(ROOT))
 from profiler.log import read_log  # noqa: E402
 from profiler.timing import percentile  # noqa: E402
 from sim import hil  # noqa: E402
+from stamp import document, read_results, stamp, write_table  # noqa: E402
 
 MISSION = """\
 name: link-latency
@@ -70,7 +72,7 @@ def longest_missing_run(timing: list[dict]) -> int:
     return best
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speed", type=float, default=1.0, help="emulator speed, x real time (default 1)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "link_latency.json"))
@@ -79,9 +81,15 @@ def main() -> int:
                     help="niceness increment for the emulator and the host (e.g. -10, as root, to shield "
                          "them from other jobs on a shared machine; on the float, give profiler run a "
                          "real-time priority)")
-    args = ap.parse_args()
+    ap.add_argument("--table", action="store_true", help="only write the Markdown again from the JSON (--out)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    if args.table:
+        print(write_table(out, markdown(read_results(out))))
+        return 0
     if args.nice:
         os.nice(args.nice)  # inherited by the harness and the host process
+    head = stamp()
     hil.build()
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
@@ -105,6 +113,27 @@ def main() -> int:
         contents = read_log(log)
     if host.returncode != 0:
         print(host.stdout + host.stderr, file=sys.stderr)
+    result = {
+        "what": "profiler run --hal serial against the firmware in simavr (benchmarks/link_latency.py)",
+        "command": " ".join(["python", "benchmarks/link_latency.py"] + (argv if argv is not None else sys.argv[1:])),
+        **head,
+        "exit_status": host.returncode,
+        "emulator_speed": args.speed,
+        "nice": args.nice,
+        **figures(contents, avr_s, wall_s),
+        "machine": f"{platform.system()} {platform.release()} {platform.machine()}, {os.cpu_count()} CPUs, "
+                   f"Python {platform.python_version()}",
+        "load_average_before_after": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(result, indent=1))
+    write_table(out, markdown(result))
+    return 0 if host.returncode == 0 else 1
+
+
+def figures(contents, avr_s: float, wall_s: float) -> dict:
+    """The run's figures, read back from its log: latencies, jitter, missing samples, frames."""
     states = contents.topic("/float/state")
     timing = contents.topic("/float/timing")
     links = contents.topic("/float/link")
@@ -113,12 +142,7 @@ def main() -> int:
     host_lat = [t["latency_s"] for t in timing]
     jitter = [abs(t["jitter_s"]) for t in timing if t.get("jitter_s") is not None]
     periods = [t["period_s"] for t in timing if t.get("period_s") is not None]
-    result = {
-        "what": "profiler run --hal serial against the firmware in simavr (benchmarks/link_latency.py)",
-        "command": " ".join(["python", "benchmarks/link_latency.py"] + sys.argv[1:]),
-        "exit_status": host.returncode,
-        "emulator_speed": args.speed,
-        "nice": args.nice,
+    return {
         "mission_s": round(states[-1]["t_s"], 2) if states else None,
         "avr_s": round(avr_s, 2),
         "wall_s": round(wall_s, 1),
@@ -134,16 +158,30 @@ def main() -> int:
         "frames_ok": last.get("frames_ok"), "frames_bad": last.get("frames_bad"),
         "frames_lost": last.get("frames_lost"), "frames_late": last.get("frames_late"),
         "board_rejected": last.get("remote_bad"), "watchdog_trips": last.get("watchdog_trips"),
-        "machine": f"{platform.system()} {platform.release()} {platform.machine()}, {os.cpu_count()} CPUs, "
-                   f"Python {platform.python_version()}",
-        "load_average_before_after": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
     }
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    print(json.dumps(result, indent=1))
-    return 0 if host.returncode == 0 else 1
 
+
+def _row(label: str, s: dict) -> str:
+    if not s.get("n"):
+        return f"| {label} | - | - | - |"
+    return f"| {label} | {s['p50']:#.3g} ms | {s['p99']:#.3g} ms | {s['max']:#.3g} ms |"
+
+
+def markdown(r: dict) -> str:
+    """benchmarks/results/link_latency.md (docs/on-the-float.md's table), from the results alone."""
+    loop = r["board_loop_latency_ms"]
+    lines = [f"| over {r['mission_s']:.0f} s, {r['ticks']} ticks | p50 | p99 | max |", "|---|---|---|---|",
+             _row(f"loop latency, board-measured: telemetry sent to its command received ({loop.get('n', 0)} "
+                  "samples, one a second)", loop),
+             _row("host latency: the frame's arrival to its command leaving", r["host_latency_ms"]),
+             _row("loop jitter: \\|period - 20 ms\\| between the samples the brain gets", r["jitter_abs_ms"])]
+    text = (f"{r['missed_deadlines']} missed deadlines (a command later than one period after its sample), "
+            f"{r['frames_bad']} corrupted and {r['frames_lost']} lost frames, {r['missing_samples']} missing "
+            f"samples (the longest gap about {r['longest_silence_ms']:g} ms), {r['board_rejected']} frames the "
+            f"board rejected, {r['watchdog_trips']} watchdog trips; exit status {r['exit_status']}. "
+            f"Emulator at {r['emulator_speed']:g}x real time, niceness {r['nice']:+d}; {r['machine']}, load "
+            f"average {r['load_average_before_after'][0]} before, {r['load_average_before_after'][1]} after.")
+    return document("Link latency and loop jitter", r, r["what"] + ":", "\n".join(lines), text)
 
 if __name__ == "__main__":
     sys.exit(main())

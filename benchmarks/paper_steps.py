@@ -5,10 +5,12 @@ mission holding the target, `profiler simulate` on them, then overshoot and sett
 measured on the log's /sim/truth. Writes benchmarks/results/paper_steps.json and prints a
 Markdown table.
 
-    python benchmarks/paper_steps.py
+    python benchmarks/paper_steps.py            # writes benchmarks/results/paper_steps.json and .md
+    python benchmarks/paper_steps.py --table    # the .md again from the .json
 """
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import tempfile
@@ -19,6 +21,7 @@ import numpy as np
 from profiler.cli import main as profiler
 from profiler.log import read_log
 from profiler.metrics import step_metrics
+from stamp import document, read_results, stamp, write_table
 
 TRIALS = [  # (controller, start m, target m, hold s, what the paper or docs/design.md says)
     ("pi", 0.5, 1.5, 300, "about 34 % / 45 s"),
@@ -53,22 +56,33 @@ def trial(workdir: Path, controller: str, start_m: float, target_m: float, hold_
             "error_after_hold_mm": round(1000 * m.final_error_m, 2), "hold_s": hold_s}
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--table", action="store_true", help="only write the .md again from the .json (runs nothing)")
+    args = ap.parse_args(argv)
     out = Path(__file__).parent / "results" / "paper_steps.json"
+    if args.table:
+        print(write_table(out, markdown(read_results(out))))
+        return 0
+    results = {"command": "python benchmarks/paper_steps.py", **stamp(),
+               "plant": "identified (eq. 9, 10), no sensor noise, from rest"}
     with tempfile.TemporaryDirectory() as tmp:
-        rows = [dict(trial(Path(tmp), c, a, b, h), paper=p) for c, a, b, h, p in TRIALS]
-    out.write_text(json.dumps({"command": "python benchmarks/paper_steps.py",
-                               "plant": "identified (eq. 9, 10), no sensor noise, from rest",
-                               "trials": rows}, indent=2) + "\n")
-    print("| controller | step | overshoot | 5 % settling | error after hold | paper / docs/design.md |")
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['controller'].upper()} | {r['start_m']:g} m -> {r['target_m']:g} m | "
-              f"{r['overshoot_pct']:.1f} % | {r['settling_s']:.1f} s | "
-              f"{r['error_after_hold_mm']:+.1f} mm after {r['hold_s']} s | {r['paper']} |")
+        results["trials"] = [dict(trial(Path(tmp), c, a, b, h), paper=p) for c, a, b, h, p in TRIALS]
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(write_table(out, markdown(results)).read_text(encoding="utf-8"))
     print(f"written to {out}", file=sys.stderr)
     return 0
 
+
+def markdown(results: dict) -> str:
+    """benchmarks/results/paper_steps.md (docs/controller.md's table), from the results alone."""
+    lines = ["| controller | step | overshoot | 5 % settling | error after hold | paper / docs/design.md |",
+             "|---|---|---|---|---|---|"]
+    for r in results["trials"]:
+        lines.append(f"| {r['controller'].upper()} | {r['start_m']:g} m -> {r['target_m']:g} m | "
+                     f"{r['overshoot_pct']:.1f} % | {r['settling_s']:.1f} s | "
+                     f"{r['error_after_hold_mm']:+.1f} mm after {r['hold_s']} s | {r['paper']} |")
+    return document("The paper's step responses", results, f"Plant: {results['plant']}.", "\n".join(lines))
 
 if __name__ == "__main__":
     sys.exit(main())

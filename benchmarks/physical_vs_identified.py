@@ -11,6 +11,7 @@ benchmarks/results/physical_vs_identified.json and prints Markdown tables.
 
     python benchmarks/physical_vs_identified.py          # the default parameters
     python benchmarks/physical_vs_identified.py --fit    # also re-derive float mass and drag
+    python benchmarks/physical_vs_identified.py --table  # the .md again from the .json
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from sim import IdentifiedPlant, PhysicalPlant, PlantConfig, make_plant
 from sim.experiments import (EXPERIMENT_1_VOLTAGES_V, EXPERIMENT_2_START_M, EXPERIMENT_2_STEPS_MM,
                              experiment_1, experiment_2, fit_pct, identified_body,
                              identified_piston, identify_first_order)
+from stamp import document, read_results, stamp, write_table
 
 K_X, TAU_X = 0.444, 0.09      # eq. 9
 K_B, TAU_B = 0.0156, 10.1     # eq. 10
@@ -173,11 +175,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fit", action="store_true",
                         help="re-derive float_mass_kg and drag_coefficient_kg_per_m (about 30 s)")
+    parser.add_argument("--table", action="store_true", help="only write the .md again from the .json")
     args = parser.parse_args(argv)
+    path = Path(__file__).parent / "results" / "physical_vs_identified.json"
+    if args.table:
+        print(write_table(path, markdown(read_results(path))))
+        return 0
     config = PlantConfig.model_validate({"model": "physical"})
     p = config.physical
     out: dict = {"command": "python benchmarks/physical_vs_identified.py" + (" --fit" if args.fit else ""),
-                 "physical_parameters": p.model_dump(mode="json")}
+                 **stamp(), "physical_parameters": p.model_dump(mode="json")}
 
     e1s, t1s = experiment_1_rows(config, 0.0)
     e1b, t1b = experiment_1_rows(config, POOL_BOTTOM_M)
@@ -219,62 +226,74 @@ def main(argv: list[str] | None = None) -> int:
     out["paper_cascade"] = cascade_rows()
     out["step_cost"] = cost_rows()
 
-    path = Path(__file__).parent / "results" / "physical_vs_identified.json"
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")
-
-    print("Fit of the identified model (eq. 9 / eq. 10) to the physical plant (eq. 3 / eq. 4), "
-          "normalised RMS fit %")
-    print()
-    print("| experiment | trial | duration | fit, velocity | fit, position | speed: physical / identified |")
-    print("|---|---|---|---|---|---|")
-    for label, rows, unit in (("1, float at the surface", e1s, "mm/s"),
-                              (f"1, float held at {POOL_BOTTOM_M:g} m", e1b, "mm/s"),
-                              (f"2, from {EXPERIMENT_2_START_M:g} m", e2, "m/s"),
-                              (f"2, eq. 8 at w_0 = {w0:.3f} m/s", e2_eq8, "m/s")):
-        for r in rows:
-            phys_speed, ident_speed = [v for k, v in r.items() if k.startswith("speed")]
-            print(f"| {label} | {r['trial'].split(' at ')[0].split(' from ')[0]} | {r['duration_s']:.1f} s | "
-                  f"{r['fit_velocity_pct']:.1f} % | {r['fit_position_pct']:.1f} % | "
-                  f"{phys_speed:+.3f} / {ident_speed:+.3f} {unit} |")
-        print(f"| {label} | **mean** | | **{mean(rows, 'fit_velocity_pct'):.1f} %** | "
-              f"**{mean(rows, 'fit_position_pct'):.1f} %** | |")
-    ident = out["identification_of_the_physical_plant"]
-    print()
-    print("The paper's identification (§3.2) run on the physical plant:")
-    print()
-    print("| model | gain | time constant | paper |")
-    print("|---|---|---|---|")
-    print(f"| eq. 9, at the surface | {ident['eq9_at_surface']['gain_mm_per_s_per_v']:.4f} mm/s/V | "
-          f"{ident['eq9_at_surface']['time_constant_s']:.4f} s | 0.444, 0.09 |")
-    b = ident[f"eq9_at_{POOL_BOTTOM_M:g}_m"]
-    print(f"| eq. 9, at {POOL_BOTTOM_M:g} m | {b['gain_mm_per_s_per_v']:.4f} mm/s/V | "
-          f"{b['time_constant_s']:.4f} s | 0.444, 0.09 |")
-    print(f"| eq. 10 | {ident['eq10']['gain_m_per_s_per_mm']:.5f} m/s/mm | "
-          f"{ident['eq10']['time_constant_s']:.3f} s | 0.0156, 10.1 |")
-    print()
-    print("The paper's cascade (docs/controller.md) on both plants, noise-free, from rest:")
-    print()
-    print("| plant | controller | step | overshoot | 5 % settling | half swing, last 100 s |")
-    print("|---|---|---|---|---|---|")
-    for name, rows in out["paper_cascade"].items():
-        for r in rows:
-            settling = f"{r['settling_s']:.1f} s" if r["settled"] else "not settled"
-            print(f"| {name} | {r['controller']} | {r['start_m']:g} m -> {r['target_m']:g} m | "
-                  f"{r['overshoot_pct']:.1f} % | {settling} | {r['last_100_s_half_swing_mm']:.1f} mm |")
-    cost = out["step_cost"]
-    print()
-    print(f"Step cost (20 ms): physical {cost['physical_us_per_step']:.1f} µs, identified "
-          f"{cost['identified_us_per_step']:.1f} µs; one substep per sample deviates by at most "
-          f"{cost['max_deviation_from_16_substeps_over_60s_m']:.1e} m from 16 over 60 s.")
-    if args.fit:
-        f = out["fitted_body"]
-        print(f"Fitted body: float_mass_kg {f['float_mass_kg']:.3f}, drag_coefficient_kg_per_m "
-              f"{f['drag_coefficient_kg_per_m']:.3f} (defaults {p.float_mass_kg}, "
-              f"{p.drag_coefficient_kg_per_m})")
+    print(write_table(path, markdown(out)).read_text(encoding="utf-8"))
     print(f"written to {path}", file=sys.stderr)
     return 0
 
+
+def _fit_table(out: dict) -> str:
+    w0 = out["eq8_at_terminal_speed"]["w0_m_s"]
+    lines = ["Fit of the identified model (eq. 9 / eq. 10) to the physical plant (eq. 3 / eq. 4), "
+             "normalised RMS fit %", "",
+             "| experiment | trial | duration | fit, velocity | fit, position | speed: physical / identified |",
+             "|---|---|---|---|---|---|"]
+    for label, rows, unit in (("1, float at the surface", out["experiment_1_at_surface"], "mm/s"),
+                              (f"1, float held at {POOL_BOTTOM_M:g} m", out[f"experiment_1_at_{POOL_BOTTOM_M:g}_m"],
+                               "mm/s"),
+                              (f"2, from {out['experiment_2_start_depth_m']:g} m", out["experiment_2"], "m/s"),
+                              (f"2, eq. 8 at w_0 = {w0:.3f} m/s", out["eq8_at_terminal_speed"]["experiment_2"],
+                               "m/s")):
+        for r in rows:
+            phys_speed, ident_speed = [v for k, v in r.items() if k.startswith("speed")]
+            lines.append(f"| {label} | {r['trial'].split(' at ')[0].split(' from ')[0]} | {r['duration_s']:.1f} s | "
+                         f"{r['fit_velocity_pct']:.1f} % | {r['fit_position_pct']:.1f} % | "
+                         f"{phys_speed:+.3f} / {ident_speed:+.3f} {unit} |")
+        lines.append(f"| {label} | **mean** | | **{mean(rows, 'fit_velocity_pct'):.1f} %** | "
+                     f"**{mean(rows, 'fit_position_pct'):.1f} %** | |")
+    return "\n".join(lines)
+
+
+def _identification_table(out: dict) -> str:
+    ident = out["identification_of_the_physical_plant"]
+    b = ident[f"eq9_at_{POOL_BOTTOM_M:g}_m"]
+    return "\n".join([
+        "The paper's identification (§3.2) run on the physical plant:", "",
+        "| model | gain | time constant | paper |", "|---|---|---|---|",
+        f"| eq. 9, at the surface | {ident['eq9_at_surface']['gain_mm_per_s_per_v']:.4f} mm/s/V | "
+        f"{ident['eq9_at_surface']['time_constant_s']:.4f} s | 0.444, 0.09 |",
+        f"| eq. 9, at {POOL_BOTTOM_M:g} m | {b['gain_mm_per_s_per_v']:.4f} mm/s/V | "
+        f"{b['time_constant_s']:.4f} s | 0.444, 0.09 |",
+        f"| eq. 10 | {ident['eq10']['gain_m_per_s_per_mm']:.5f} m/s/mm | "
+        f"{ident['eq10']['time_constant_s']:.3f} s | 0.0156, 10.1 |"])
+
+
+def _cascade_table(out: dict) -> str:
+    lines = ["The paper's cascade (docs/controller.md) on both plants, noise-free, from rest:", "",
+             "| plant | controller | step | overshoot | 5 % settling | half swing, last 100 s |",
+             "|---|---|---|---|---|---|"]
+    for name, rows in out["paper_cascade"].items():
+        for r in rows:
+            settling = f"{r['settling_s']:.1f} s" if r["settled"] else "not settled"
+            lines.append(f"| {name} | {r['controller']} | {r['start_m']:g} m -> {r['target_m']:g} m | "
+                         f"{r['overshoot_pct']:.1f} % | {settling} | {r['last_100_s_half_swing_mm']:.1f} mm |")
+    return "\n".join(lines)
+
+
+def markdown(out: dict) -> str:
+    """benchmarks/results/physical_vs_identified.md (docs/model.md's figures), from the results alone."""
+    cost = out["step_cost"]
+    lines = [f"Step cost (20 ms): physical {cost['physical_us_per_step']:.1f} µs, identified "
+             f"{cost['identified_us_per_step']:.1f} µs; one substep per sample deviates by at most "
+             f"{cost['max_deviation_from_16_substeps_over_60s_m']:.1e} m from 16 over 60 s."]
+    if "fitted_body" in out:
+        f, p = out["fitted_body"], out["physical_parameters"]
+        lines.append(f"Fitted body: float_mass_kg {f['float_mass_kg']:.3f}, drag_coefficient_kg_per_m "
+                     f"{f['drag_coefficient_kg_per_m']:.3f} (defaults {p['float_mass_kg']}, "
+                     f"{p['drag_coefficient_kg_per_m']})")
+    return document("The physical plant against the identified model", out, _fit_table(out),
+                    _identification_table(out), _cascade_table(out), "\n".join(lines))
 
 if __name__ == "__main__":
     sys.exit(main())

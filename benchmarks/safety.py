@@ -18,7 +18,7 @@ final true depth, invariant held.
 
     python benchmarks/safety.py --workers 2     # writes benchmarks/results/safety.json, .md
     python benchmarks/safety.py --quick         # single faults, one phase, two floats
-    python benchmarks/safety.py --table         # safety.md again from safety.json
+    python benchmarks/safety.py --table         # the .md again from the .json
 """
 from __future__ import annotations
 

@@ -11,8 +11,8 @@ simulated mission with full logging.
   speed work of issue 9 kept the log of commit 524c904, 24f70585...; the load state of the
   piston filter changed it after, at commit c5e3431).
 
-    python benchmarks/speed.py          # writes benchmarks/results/speed.json and speed.md
-    python benchmarks/speed.py --table  # speed.md again from speed.json
+    python benchmarks/speed.py          # writes benchmarks/results/speed.json and .md
+    python benchmarks/speed.py --table  # the .md again from the .json
 """
 from __future__ import annotations
 
@@ -102,7 +102,7 @@ def whole_process() -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--table", action="store_true", help="only write speed.md again from speed.json")
+    ap.add_argument("--table", action="store_true", help="only write the .md again from the .json (runs nothing)")
     args = ap.parse_args(argv)
     out = Path(__file__).parent / "results" / "speed.json"
     if args.table:

@@ -1,8 +1,8 @@
 """What every benchmark's results carry and how its table is written: the commit the code was
-at, the machine's speed at the time, and benchmarks/results/NAME.md beside NAME.json.
+at, the machine's speed at the time, and benchmarks/results/<name>.md beside <name>.json.
 
 A run records `stamp()` in its JSON; its Markdown (`document`) is rendered from the JSON alone,
-so `python benchmarks/NAME.py --table` writes the same page again from the committed results
+so `python benchmarks/<name>.py --table` writes the same page again from the committed results
 without running anything. Results written before the stamp existed say so instead of a commit.
 """
 from __future__ import annotations
@@ -75,7 +75,7 @@ def stamp_line(results: dict) -> str:
 
 
 def document(title: str, results: dict, *parts: str) -> str:
-    """NAME.md: the title, the command, the stamp line, then the parts (Markdown, in order)."""
+    """<name>.md: the title, the command, the stamp line, then the parts (Markdown, in order)."""
     lines = [f"# {title}", "", f"`{results['command']}`", "", stamp_line(results)]
     for part in parts:
         lines += ["", part.rstrip("\n")]
@@ -83,7 +83,7 @@ def document(title: str, results: dict, *parts: str) -> str:
 
 
 def write_table(json_path: Path, text: str) -> Path:
-    """Write the Markdown beside the JSON (NAME.json -> NAME.md); returns its path."""
+    """Write the Markdown beside the JSON (<name>.json -> <name>.md); returns its path."""
     md = json_path.with_suffix(".md")
     md.write_text(text, encoding="utf-8")
     return md
