@@ -175,15 +175,7 @@ def test_logs_mark_every_trial_and_stay_inside_the_limits(default_logs):
         check_log(log, "--sim")
     a, b = (read_log(p) for p in default_logs)
     for contents, n in ((a, 24), (b, 8)):
-        events = contents.topic("/mission/event")
-        starts = [e for e in events if e["kind"] == "trial_start"]
-        ends = [e for e in events if e["kind"] == "trial_end"]
-        assert len(starts) == len(ends) == n
-        assert all(s["t_s"] < e["t_s"] and s["segment"] == e["segment"] for s, e in zip(starts, ends))
-        assert events[-1]["to_state"] == "done"
-        truth = contents.topic("/sim/truth")
-        for s, e in zip(starts, ends):   # never at an end stop during a trial
-            assert max(abs(t["piston_mm"]) for t in truth if s["t_s"] <= t["t_s"] <= e["t_s"]) < 24.5
+        _check_trials_marked(contents, n)
     # Body trials end normally: deeper than the stop depth or at the surface, inside the limits.
     outcomes = [e["reason"].rsplit("outcome=", 1)[1] for e in b.topic("/mission/event")
                 if e["kind"] == "trial_end"]
@@ -195,6 +187,19 @@ def test_logs_mark_every_trial_and_stay_inside_the_limits(default_logs):
             assert "outcome=travelled" in e["reason"]
             travelled = float(e["reason"].split("travelled ")[1].split(" mm")[0])
             assert 40.0 <= travelled < 40.5
+
+
+def _check_trials_marked(contents, n: int) -> None:
+    """n trials, each a start and an end in one segment, never at an end stop; the mission done."""
+    events = contents.topic("/mission/event")
+    starts = [e for e in events if e["kind"] == "trial_start"]
+    ends = [e for e in events if e["kind"] == "trial_end"]
+    assert len(starts) == len(ends) == n
+    assert all(s["t_s"] < e["t_s"] and s["segment"] == e["segment"] for s, e in zip(starts, ends))
+    assert events[-1]["to_state"] == "done"
+    truth = contents.topic("/sim/truth")
+    for s, e in zip(starts, ends):   # never at an end stop during a trial
+        assert max(abs(t["piston_mm"]) for t in truth if s["t_s"] <= t["t_s"] <= e["t_s"]) < 24.5
 
 
 def test_the_papers_model_is_recovered_from_the_identified_plant(default_fit):

@@ -95,45 +95,59 @@ def test_report_numbers_match_the_truth(run, capsys):
     log, _ = run
     assert main(["report", str(log), "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    contents = read_log(log)
-    states, truth = contents.topic(FLOAT_STATE), contents.topic(SIM_TRUTH)
-    assert [s["t_s"] for s in states] == [m["t_s"] for m in truth]
-    seg = np.array([-1 if s["segment"] is None or s["state"] == "abort" else s["segment"]
-                    for s in states])
-    t = np.array([s["t_s"] for s in states])
-    z = np.array([m["depth_m"] for m in truth])
-    x = np.array([m["piston_mm"] for m in truth])
-    ref = np.array([np.nan if s["reference_depth_m"] is None else s["reference_depth_m"] for s in states])
-    integ = np.array([s["integrator_mm"] for s in states])
+    truth = _truth_arrays(read_log(log))
+    seg = truth["seg"]
     segments = {s["segment"]: s for s in rep["segments"]}
     assert sorted(segments) == sorted(set(seg[seg >= 0]))
-
-    # The dive's step: from its first tick, through the hold that keeps its target.
-    step = (seg == 0) | (seg == 1)
-    ts, zs = t[step], z[step]
-    z0 = z[seg == 0][0]
-    err = zs - 1.0
-    outside = np.nonzero(np.abs(err) > 0.05 * 1.0)[0]
-    dive = segments[0]
-    assert dive["kind"] == "dive" and dive["target_depth_m"] == 1.0
-    assert dive["overshoot_pct"] == pytest.approx(100 * max(0.0, err.max()) / abs(1.0 - z0), rel=1e-9)
-    assert dive["settling_s"] == pytest.approx(ts[outside[-1]] - ts[0], rel=1e-9)
-
+    _check_the_dive_step(segments[0], truth)
     for i, s in segments.items():
-        m = seg == i
-        assert s["duration_s"] == pytest.approx(t[m][-1] - t[m][0], rel=1e-9)
-        assert s["piston_travel_mm"] == pytest.approx(np.abs(np.diff(x[m])).sum(), rel=1e-9)
-        assert s["final_integrator_mm"] == pytest.approx(integ[m][-1], rel=1e-9)
-        if s["target_depth_m"] is not None:
-            e = z[m] - ref[m]
-            assert s["rms_error_m"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=1e-9)
-            assert s["final_error_m"] == pytest.approx(z[m][-1] - s["target_depth_m"], rel=1e-9)
+        _check_segment_figures(s, truth, seg == i)
     hold = segments[1]
     assert hold["kind"] == "hold" and hold["result"] == "done"
     assert hold["piston_travel_mm_per_min"] == pytest.approx(
         60 * hold["piston_travel_mm"] / hold["duration_s"], rel=1e-12)
     assert rep["simulated"] and rep["seed"] == "4" and rep["truncated"] is None
     assert [f["kind"] for f in rep["faults"]] == ["depth_dropout", "link_silence"]
+
+
+def _truth_arrays(contents) -> dict[str, np.ndarray]:
+    """Per tick: the segment (-1 outside one or aborting), time, true depth and piston, the
+    reference depth and the integrator, from the log's /float/state and /sim/truth."""
+    states, truth = contents.topic(FLOAT_STATE), contents.topic(SIM_TRUTH)
+    assert [s["t_s"] for s in states] == [m["t_s"] for m in truth]
+    return {"seg": np.array([-1 if s["segment"] is None or s["state"] == "abort" else s["segment"]
+                             for s in states]),
+            "t": np.array([s["t_s"] for s in states]),
+            "z": np.array([m["depth_m"] for m in truth]),
+            "x": np.array([m["piston_mm"] for m in truth]),
+            "ref": np.array([np.nan if s["reference_depth_m"] is None else s["reference_depth_m"]
+                             for s in states]),
+            "integ": np.array([s["integrator_mm"] for s in states])}
+
+
+def _check_the_dive_step(dive: dict, truth: dict[str, np.ndarray]) -> None:
+    """The dive's step: from its first tick, through the hold that keeps its target."""
+    seg, t, z = truth["seg"], truth["t"], truth["z"]
+    step = (seg == 0) | (seg == 1)
+    ts, zs = t[step], z[step]
+    z0 = z[seg == 0][0]
+    err = zs - 1.0
+    outside = np.nonzero(np.abs(err) > 0.05 * 1.0)[0]
+    assert dive["kind"] == "dive" and dive["target_depth_m"] == 1.0
+    assert dive["overshoot_pct"] == pytest.approx(100 * max(0.0, err.max()) / abs(1.0 - z0), rel=1e-9)
+    assert dive["settling_s"] == pytest.approx(ts[outside[-1]] - ts[0], rel=1e-9)
+
+
+def _check_segment_figures(s: dict, truth: dict[str, np.ndarray], m: np.ndarray) -> None:
+    """One segment's duration, travel, integrator and errors against the ticks `m` of the truth."""
+    t, z, x = truth["t"], truth["z"], truth["x"]
+    assert s["duration_s"] == pytest.approx(t[m][-1] - t[m][0], rel=1e-9)
+    assert s["piston_travel_mm"] == pytest.approx(np.abs(np.diff(x[m])).sum(), rel=1e-9)
+    assert s["final_integrator_mm"] == pytest.approx(truth["integ"][m][-1], rel=1e-9)
+    if s["target_depth_m"] is not None:
+        e = z[m] - truth["ref"][m]
+        assert s["rms_error_m"] == pytest.approx(np.sqrt(np.mean(e * e)), rel=1e-9)
+        assert s["final_error_m"] == pytest.approx(z[m][-1] - s["target_depth_m"], rel=1e-9)
 
 
 # -- plot --------------------------------------------------------------------------------------

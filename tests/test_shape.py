@@ -1,6 +1,7 @@
-"""The code's shape, checked as a test: no module of the four packages over 500 lines, no
-function over cyclomatic complexity 20 (radon's measure), without exceptions other than the
-ones listed below, and README.md the front door, not the manual (at most 20,000 characters)."""
+"""The code's shape, checked as a test: no module of the four packages, the benchmarks or the
+tests over 500 lines, no function over cyclomatic complexity 20 (radon's measure), without
+exceptions other than the ones listed below, and README.md the front door, not the manual (at
+most 20,000 characters)."""
 from __future__ import annotations
 
 from collections.abc import Iterator
@@ -9,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("profiler", "hal", "sim", "common")
+CHECKED = ("profiler", "hal", "sim", "common", "benchmarks", "tests")  # the four packages, the scripts, the tests
 MAX_LINES = 500
 MAX_COMPLEXITY = 20
 MAX_README_CHARS = 20_000
@@ -23,7 +24,7 @@ KNOWN_OVER: dict[str, int] = {
 
 
 def _modules() -> list[Path]:
-    return [p for top in PACKAGES for p in sorted((ROOT / top).rglob("*.py"))
+    return [p for top in CHECKED for p in sorted((ROOT / top).rglob("*.py"))
             if "__pycache__" not in p.parts]
 
 

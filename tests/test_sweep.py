@@ -172,6 +172,16 @@ def test_a_sweep_is_reproducible_and_the_same_on_processes_in_process_and_dask(t
     assert comparable(local) == comparable(serial) == comparable(dask)
     runs_csv, summary = comparable(local)
     rows = list(csv.DictReader(runs_csv.splitlines()))
+    _check_four_completed_runs(rows, summary)
+    execution = json.loads((dask / "summary.json").read_text())["execution"]
+    assert execution["backend"] == "dask" and execution["workers"] == 2
+    assert "median [5th, 95th percentile]" in printed and "dive to 1 m" in printed
+    assert "worst runs" in printed and "profiler simulate" in printed
+    _check_one_log_per_run(local, dask, rows)
+
+
+def _check_four_completed_runs(rows: list[dict], summary: dict) -> None:
+    """The sweep's runs.csv rows and summary: four runs, all completed, the dive's settling."""
     assert [int(r["run"]) for r in rows] == list(range(4))
     assert {r["status"] for r in rows} == {"completed"}
     assert all(8 <= float(r["body.time_constant_s"]) <= 12 for r in rows)
@@ -183,11 +193,11 @@ def test_a_sweep_is_reproducible_and_the_same_on_processes_in_process_and_dask(t
     assert "rms_error_m" in summary["segments"][1] and "overshoot_pct" not in summary["segments"][1]
     assert set(summary["parameters"]) == {"body.time_constant_s", "body.gain_m_per_s_per_mm",
                                           "neutral_offset_mm", "sensors.depth_noise_m"}
-    execution = json.loads((dask / "summary.json").read_text())["execution"]
-    assert execution["backend"] == "dask" and execution["workers"] == 2
-    assert "median [5th, 95th percentile]" in printed and "dive to 1 m" in printed
-    assert "worst runs" in printed and "profiler simulate" in printed
-    for folder in (local, dask):  # --logs: one log per run, locally written or sent back by Dask
+
+
+def _check_one_log_per_run(local: Path, dask: Path, rows: list[dict]) -> None:
+    """--logs: one log per run, locally written or sent back by Dask, with its seed and plant."""
+    for folder in (local, dask):
         assert sorted(p.name for p in folder.glob("*.mcap")) == [f"run-{i:04d}.mcap" for i in range(4)]
     from profiler.log import read_log
 
