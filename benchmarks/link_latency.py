@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         wall0 = time.monotonic()
         with hil.HilRig(seed=1, speed=args.speed, link=tmp / "ttyUNO", stderr_path=tmp / "hil.err") as rig:
             host = subprocess.run([sys.executable, "-m", "profiler.cli", "run", str(mission), "--port", rig.port,
-                                   "--config", str(config), "--log", str(log), "--quiet"],
+                                   "--config", str(config), "--log", str(log), "--quiet", "--yes"],
                                   cwd=ROOT, capture_output=True, text=True)
             avr_s = rig.t_s
         wall_s = time.monotonic() - wall0
