@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "benchmarks" / "results"
 #: the code a benchmark measures; a change here (not in benchmarks/results/, which the
 #: benchmarks themselves rewrite) marks the commit "+dirty"
 CODE = ("profiler", "hal", "sim", "common", "benchmarks")
