@@ -63,6 +63,10 @@ class Brain:
         self._pid = PidState(self._neutral0, None)
         # is the body flown confirmed by its own moves (_body_confirmed): not before it moves
         self._body_known = self._confirmed = not config.learning.enabled
+        # ... and its drag: a confirmed a = K_b / tau_b far from the configuration's says K_b
+        # or tau_b is off, and until tau_b is learnt a fast move's speed that the K_b flown
+        # misses is not read as the neutral position (learning.drag_trust_share)
+        self._drag_known = self._body_known
         self._tracking = self._new_tracking(config.actuator, config.body, None)
         if self._tracking is not None:
             self._tracking.prepare(planned_moves(mission), self._neutral0)
@@ -169,9 +173,10 @@ class Brain:
     def _neutral_informative(self, x_body: float | None, w_m_s: float) -> bool:
         """Does this tick's motion tell the neutral position (eq. 10 near a hover, under
         control)? Not while the brain asks for full buoyancy, not faster than
-        `estimation.neutral_max_speed_m_s` (drag grows with the square of the speed, eq. 10
-        is linear), nor with the piston within `estimation.neutral_stop_margin_mm` of a stop."""
-        if self._full_buoyancy or (abs(w_m_s) > self._neutral_max_speed_m_s and not self._body_known):
+        `estimation.neutral_max_speed_m_s` until the body and its drag are known (drag grows
+        with the square of the speed, eq. 10 is linear, and a K_b off reads as x_n), nor
+        with the piston within `estimation.neutral_stop_margin_mm` of a stop."""
+        if self._full_buoyancy or (abs(w_m_s) > self._neutral_max_speed_m_s and not self._drag_known):
             return False
         if x_body is None:
             return True
@@ -197,6 +202,11 @@ class Brain:
         if learner.plan_model is not self._known_from or self.body is not self._known_body:
             self._known_from, self._known_body = learner.plan_model, self.body
             self._body_known = self._body_confirmed()
+            # K_b is a tau_b: known once tau_b is learnt, or while near the configuration's
+            self._drag_known = self._body_known and (
+                learner.model.body_time_constant_uncertainty is not None
+                or not differs(self.body.gain_m_per_s_per_mm, self.config.body.gain_m_per_s_per_mm,
+                               self.config.learning.drag_trust_share))
             # once confirmed, for planning, for good: a later move aiming short is only slower
             self._confirmed = self._confirmed or self._body_known
             if self._tracking is not None:

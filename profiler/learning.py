@@ -71,6 +71,11 @@ class LearningParams(Params):
         "learnt values are kept within this factor of the configuration's"))
     min_change: float = Field(0.05, ge=0, le=1, description=(
         "the brain switches to a new estimate only when it differs by more than this share from the one it flies with"))
+    drag_trust_share: float = Field(0.3, ge=0, le=10, description=(
+        "until tau_b is learnt, the neutral position is learnt from fast moves only while the body's gain flown is "
+        "within this share of the configuration's: further off, K_b or tau_b is wrong (a neutral offset of a few mm "
+        "moves the first estimate of K_b by less), and a fast move's speed that the K_b flown misses would be read as "
+        "a neutral offset"))
 
 
 @dataclass(frozen=True, slots=True)

@@ -95,3 +95,24 @@ def test_the_neutral_positions_drift_with_depth_is_learnt_from_hovers_at_several
     config = FloatConfig.model_validate({"learning": {"learn_drift": False}})
     outcome, brain, depths = fly_mission(DEPTHS, {"neutral_drift_mm_per_m": 1.0}, config=config)
     assert np.max(np.abs(depths[7] - 4.0)) > 1.3 * learnt_max
+
+
+DIVE_AND_HOLD = """name: dive-and-hold
+segments:
+  - dive: {depth_m: 3.0}
+  - hold: {duration_s: 90}
+"""
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_fast_move_on_a_body_far_from_the_configuration_is_not_read_as_a_neutral_offset(seed):
+    # K_b x0.5 with tau_b x2: a quarter of the acceleration per mm. The first estimate of the
+    # body keeps the configured tau_b, and its K_b, a third of the true one, misses the speed of
+    # the fast dive: read as the neutral position, it ran the estimate 4.7 mm off, and the hold
+    # after the dive was 6.0-6.8 mm RMS while it came back. Until tau_b is learnt, a body gain
+    # that far from the configuration's does not learn the neutral position at speed.
+    plant = {"body": {"gain_m_per_s_per_mm": 0.0078, "time_constant_s": 20.2}}
+    outcome, brain, depths = fly_mission(DIVE_AND_HOLD, plant, seed=seed)
+    assert outcome.completed
+    hold = depths[1] - 3.0
+    assert np.sqrt(np.mean(hold ** 2)) < 0.003
