@@ -2,7 +2,7 @@
 0.1 mm of the truth after at most 120 s of hold; the drift within 0.05 mm/m from two depths).
 
 Every run is the composition `profiler calibrate` makes (profiler.cli.compose's brain and
-simulator, the calibration mission, profiler.calibration.Calibrator, runner.fly), without
+simulator, the calibration mission, profiler.tools.calibration.Calibrator, runner.fly), without
 writing a log.
 The float configuration is the default one: the brain believes x_n = 0 and no drift, and is
 never told the plant's offset or drift.
@@ -34,13 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
-from profiler.calibration import CalibrationFile, Calibrator, calibration_mission_text, window_mean
+from profiler.tools.calibration import CalibrationFile, Calibrator, calibration_mission_text, window_mean
 from profiler.cli import compose
-from profiler.config import FloatConfig
-from profiler.metrics import step_metrics
-from profiler.sink import NullSink
-from profiler.mission import parse_mission
-from profiler.runner import fly
+from profiler.brain.config import FloatConfig
+from profiler.flight.metrics import step_metrics
+from profiler.log.sink import NullSink
+from profiler.brain.mission import parse_mission
+from profiler.flight.runner import fly
 from common.yamlfile import parse
 from sim.plant import PlantConfig, PlantState, make_plant
 

@@ -9,12 +9,12 @@ error (ON_MODEL_SEEDS, OFF_MODEL_SEEDS); the PI flies seed 0 of every cell.
 Floats (the plant, the simulated truth; the brain believes the default float): nominal, the
 physical plant, neutral offsets and drifts, each
 model parameter x0.5 / x0.7 / x1.3 / x2, pairs of them, depth sensors quieter and noisier
-than the configuration says. Each run flies as `profiler simulate` does (profiler.runner.fly,
+than the configuration says. Each run flies as `profiler simulate` does (profiler.flight.runner.fly,
 profiler.cli.build_brain, sim.SimHal), on `profiler sweep`'s LocalRuns and segment_metrics.
 
 Per run: exit status (0 completed, 3 aborted), faults, drop weight, abort reason. Per dive:
 5 % settling (on the truth) / the true plant's minimum rest-to-rest time
-(profiler.trajectory.fastest, full voltage and travel, overshoot allowed; the physical plant:
+(profiler.brain.trajectory.fastest, full voltage and travel, overshoot allowed; the physical plant:
 the nominal identified model's), overshoot, final error. Per hold: true RMS and final error,
 steady offset (mean error over the hold's last half). Summaries per float class and
 controller, and issue 13's "Done means" as pass/fail.
@@ -39,8 +39,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run from anywhere, without installing
 
-from profiler.sink import NullSink  # noqa: E402
-from profiler.sweep import LocalRuns, RunJob, RunResult, SweepInputs, segment_metrics  # noqa: E402
+from profiler.log.sink import NullSink  # noqa: E402
+from profiler.tools.sweep import LocalRuns, RunJob, RunResult, SweepInputs, segment_metrics  # noqa: E402
 
 CONTROLLERS = ("tracking", "pi")
 SEEDS = (0, 1, 2)
@@ -215,8 +215,8 @@ BOUND_DT_S = 0.1  # the minimum-time LP's step: the bound is within 0.1 s (0.05 
 
 def _bound(plant_json: str, start_m: float, target_m: float) -> float:
     from common.model_params import ActuatorParams, BodyParams
-    from profiler.model import LinearModel
-    from profiler.trajectory import PlanLimits, fastest
+    from profiler.brain.model import LinearModel
+    from profiler.brain.trajectory import PlanLimits, fastest
     from sim.plant import PlantConfig
 
     plant = PlantConfig.model_validate_json(plant_json)
@@ -293,9 +293,9 @@ def fly_case(case: dict) -> dict:
     """One run as `profiler simulate` flies it; the row of the campaign."""
     from common import yamlfile
     from profiler.cli import build_brain
-    from profiler.config import FloatConfig
-    from profiler.mission import parse_mission
-    from profiler.runner import fly
+    from profiler.brain.config import FloatConfig
+    from profiler.brain.mission import parse_mission
+    from profiler.flight.runner import fly
     from sim.plant import PlantConfig
     from sim.simhal import SimHal
 

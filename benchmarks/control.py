@@ -4,7 +4,7 @@ Cases (docs/design.md#targets), all with the default sensor noise and measured o
 simulator's truth:
 - depth steps of 0.5, 1, 2 and 10 m from rest (the 10 m one in 30 m of water): settling time
   (last time outside ±5 % of the target) divided by the minimum rest-to-rest time on that
-  plant (an LP over the plant's own linear model, profiler.trajectory.fastest with the full
+  plant (an LP over the plant's own linear model, profiler.brain.trajectory.fastest with the full
   voltage and travel), overshoot, final error;
 - the 1 m step on plants with ±30 % error in each gain and time constant (one at a time, and
   the two worst combinations), on the physical plant (eq. 3-4), and with neutral offsets of
@@ -28,13 +28,13 @@ import numpy as np
 
 from common.model_params import ActuatorParams, BodyParams
 from profiler.cli import compose
-from profiler.config import FloatConfig
-from profiler.metrics import step_metrics
-from profiler.mission import parse_mission
-from profiler import runner
-from profiler.sink import NullSink
-from profiler.model import LinearModel
-from profiler.trajectory import PlanLimits, fastest
+from profiler.brain.config import FloatConfig
+from profiler.flight.metrics import step_metrics
+from profiler.brain.mission import parse_mission
+from profiler.flight import runner
+from profiler.log.sink import NullSink
+from profiler.brain.model import LinearModel
+from profiler.brain.trajectory import PlanLimits, fastest
 from common.yamlfile import parse
 from sim import PlantConfig
 

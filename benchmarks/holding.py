@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from control import fly
-from profiler.config import FloatConfig
+from profiler.brain.config import FloatConfig
 from sim import PlantConfig
 
 SEEDS = range(4)

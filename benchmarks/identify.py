@@ -1,7 +1,7 @@
 """Model identification from the experiment missions (issue 7, §3.2), through the whole
 pipeline: `profiler simulate` flies missions/experiment-actuator.yaml and
 missions/experiment-body.yaml on a simulated plant with the default sensor noise, then
-profiler.identify (what `profiler identify` runs) fits eq. 9 (with eq. 7's pressure term) and
+profiler.tools.identify (what `profiler identify` runs) fits eq. 9 (with eq. 7's pressure term) and
 eq. 10 to the logs. The brain is never told the plant: it believes the paper's float.
 
 - the paper's identified plant, seed 0, and the spread over seeds 0..N-1 beside the intervals;
@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from profiler import identify as ident
+from profiler.tools import identify as ident
 from profiler.cli import main as profiler
 from profiler.log import read_log
-from profiler.metrics import step_metrics
-from profiler.report import embedded_config
+from profiler.flight.metrics import step_metrics
+from profiler.tools.report import embedded_config
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = [ROOT / "missions" / "experiment-actuator.yaml", ROOT / "missions" / "experiment-body.yaml"]

@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from profiler.log import read_log  # noqa: E402
-from profiler.timing import percentile  # noqa: E402
+from profiler.flight.timing import percentile  # noqa: E402
 from sim import hil  # noqa: E402
 
 MISSION = """\

@@ -18,7 +18,7 @@ import numpy as np
 
 from profiler.cli import main as profiler
 from profiler.log import read_log
-from profiler.metrics import step_metrics
+from profiler.flight.metrics import step_metrics
 
 TRIALS = [  # (controller, start m, target m, hold s, what the paper or docs/design.md says)
     ("pi", 0.5, 1.5, 300, "about 34 % / 45 s"),

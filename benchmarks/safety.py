@@ -34,8 +34,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from profiler.sink import NullSink  # noqa: E402
-from profiler.sweep import LocalRuns, RunJob, RunResult, SweepInputs  # noqa: E402
+from profiler.log.sink import NullSink  # noqa: E402
+from profiler.tools.sweep import LocalRuns, RunJob, RunResult, SweepInputs  # noqa: E402
 
 RESCUE_DEADLINE_S = 120.0  # the drop weight must go within this of the first sign, s
 SURFACE_M = 0.3            # "at the surface": true depth at most this, m
@@ -86,9 +86,9 @@ def combinations(quick: bool = False) -> list[tuple[str, ...]]:
 
 def phase_starts_s() -> dict[str, float]:
     """Each phase's fault time on a fault-free flight of MISSION (nominal deep float)."""
-    from profiler.config import FloatConfig
-    from profiler.mission import parse_mission
-    from profiler.runner import fly
+    from profiler.brain.config import FloatConfig
+    from profiler.brain.mission import parse_mission
+    from profiler.flight.runner import fly
     from common.yamlfile import parse
     from profiler.cli import build_brain
     from sim.plant import PlantConfig
@@ -154,10 +154,10 @@ def invariant(surfaced: bool, first_sign_t_s: float | None, drop_t_s: float | No
 
 def fly_case(case: dict) -> dict:
     from profiler.cli import build_brain
-    from profiler.config import FloatConfig
-    from profiler.mission import parse_mission
+    from profiler.brain.config import FloatConfig
+    from profiler.brain.mission import parse_mission
     from profiler.cli.common import flight_status
-    from profiler.runner import fly
+    from profiler.flight.runner import fly
     from common.yamlfile import parse
     from sim.plant import PlantConfig
     from sim.simhal import SimHal

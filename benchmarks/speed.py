@@ -30,8 +30,8 @@ from profiler.cli import compose
 
 import numpy as np
 
-from profiler.config import FloatConfig
-from profiler.mission import load_mission
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import load_mission
 from sim import PlantConfig
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,6 +1,7 @@
 """Writes the reference pages in docs/reference/ from the code, so that they cannot drift from it:
 the file models' pydantic fields (key, type, default, bounds, description), the log's record
-field tables (profiler/log/topics.py, which the records of profiler/records.py are held to), the command line's argument parser (profiler/cli/) and
+field tables (profiler/log/topics.py, which the records of profiler/brain/records.py are held
+to), the command line's argument parser (profiler/cli/) and
 the wire protocol's frame definitions (hal/wire.py: each field's meaning is the comment on
 its line, continued by comment lines right under it).
 
@@ -275,7 +276,7 @@ _COMMON_RULES = (
 
 
 def float_config_page() -> str:
-    from profiler.config import FloatConfig
+    from profiler.brain.config import FloatConfig
 
     intro = ("`--config FLOAT.yaml`: everything the brain believes about the float (never the "
              "plant file: that is the simulated truth). Every key is optional; the defaults are the "
@@ -286,7 +287,7 @@ def float_config_page() -> str:
 
 
 def mission_page() -> str:
-    from profiler.mission import KINDS, MAX_SEGMENTS, MissionHead
+    from profiler.brain.mission import KINDS, MAX_SEGMENTS, MissionHead
 
     intro = ("A mission file (`profiler simulate MISSION.yaml`, `run`, `validate`): a name, an "
              "optional controller and limits, and the segments flown in order. What each segment does, "
@@ -341,7 +342,7 @@ def plant_page() -> str:
 
 
 def calibration_page() -> str:
-    from profiler.calibration import CalibrationFile
+    from profiler.tools.calibration import CalibrationFile
 
     intro = ("What `profiler calibrate` writes (`--out CAL.yaml`) and `--calibration CAL.yaml` (or "
              "the float configuration's `calibration:` key) reads. How it is measured and used: "
@@ -350,10 +351,10 @@ def calibration_page() -> str:
 
 
 def sweep_spec_page() -> str:
-    from profiler.sweep import spec
-    from profiler.sweep.distributions import DISTRIBUTIONS
+    from profiler.tools.sweep import spec
+    from profiler.tools.sweep.distributions import DISTRIBUTIONS
 
-    parts = [_banner("`profiler.sweep.spec` and `profiler.sweep.distributions`"),
+    parts = [_banner("`profiler.tools.sweep.spec` and `profiler.tools.sweep.distributions`"),
              "# Reference: the sweep's plant spec\n",
              "`profiler sweep MISSION.yaml --plants SPEC.yaml`: a [plant file](docs/reference/plant.md) in which any "
              "value may be a distribution. How a sweep runs and what it writes: [Sweeps](docs/sweeps.md).\n",

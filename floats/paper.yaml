@@ -21,7 +21,7 @@ sensors:  # Depth (Bar30, I2C) and piston (FESTO SDAT-MHS, analog) sensors, §2 
   piston_noise_mm: 0.3  # piston noise standard deviation, mm (§4.2: noisy)
 neutral_offset_mm: 0.0  # believed x_n at the surface before calibration, mm (the paper assumes 0)
 neutral_drift_mm_per_m: 0.0  # believed d x_n / dz, mm/m
-estimation:  # the Kalman filters (profiler.estimation): process noise is what the model misses
+estimation:  # the Kalman filters (profiler.brain.estimation): process noise is what the model misses
   depth_accel_psd_m2_s3: 1.0e-6  # white vertical acceleration the body model misses, m²/s³
   neutral_psd_mm2_s: 0.01  # random walk of the neutral piston position, mm²/s: learns an untold offset of a few mm in about 20 s
   piston_accel_psd_mm2_s3: 100.0  # white piston acceleration the actuator model misses while driven, mm²/s³
@@ -33,7 +33,7 @@ estimation:  # the Kalman filters (profiler.estimation): process noise is what t
   neutral_max_speed_m_s: 0.02  # ... and only while the estimated vertical speed is under this, m/s, until the float's own moves confirm the body model
   gate_sigma: 6.0  # a reading this many innovation sigmas off is an outlier
   reacquire_after: 25  # ... unless this many in a row: then it is followed
-tracking:  # the project's controller (profiler.tracking): a planned move plus feedback
+tracking:  # the project's controller (profiler.brain.tracking): a planned move plus feedback
   plan_voltage_fraction: 0.65  # the plan uses this share of max_voltage_v; the rest is the feedback's (an actuator 30 % slower than believed can still follow)
   replan_error_m: 0.05  # replan from where the float is when it is this far from the plan, m
   replan_interval_s: 3.0  # ... but not more often than this, s
@@ -50,9 +50,9 @@ tracking:  # the project's controller (profiler.tracking): a planned move plus f
   hold_damping: 0.7  # depth loop damping ratio while holding
   inner_kp_v_per_mm: 15.44  # piston loop gain, V/mm (Table 1's C_x)
   hold_smoothing_s: 3.0  # while holding, the piston command is low-passed with this time constant, s: piston travel is energy
-learning:  # what the brain learns of its float in flight (profiler.learning)
+learning:  # what the brain learns of its float in flight (profiler.brain.learning)
   enabled: true  # learn the actuator's and the body's gains in flight and plan with them
-  learn_drift: true  # ... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.learning.DriftFit)
+  learn_drift: true  # ... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.brain.learning.DriftFit)
   actuator_block_s: 0.5  # block length of the actuator fit, s (several tau_x of eq. 9)
   body_block_s: 1.0  # block length of the body fit, s (a tenth of tau_b, eq. 10)
   memory_s: 900.0  # the fits forget data older than about this, s
@@ -62,12 +62,12 @@ learning:  # what the brain learns of its float in flight (profiler.learning)
   min_body_speed_m_s: 0.01  # a body block counts when the float moved at least this fast, m/s
   prior_uncertainty: 0.5  # before any data the configuration's gains and time constants are believed within this share (one standard deviation): the fits' prior
   neutral_prior_mm: 1.0  # ... and the neutral position within this, mm
-  plan_drag_sigmas: 0.0  # moves are planned on the body with the drag at the low end of what is known: tau_b this many standard deviations longer (profiler.learning.planning_body)
+  plan_drag_sigmas: 0.0  # moves are planned on the body with the drag at the low end of what is known: tau_b this many standard deviations longer (profiler.brain.learning.planning_body)
   plan_rel_uncertainty: 0.25  # a body model this well known (the acceleration per mm, K_b / tau_b) replans the move under way, before it is known well enough to filter and hold with
   max_rel_uncertainty: 0.08  # an estimate is used once its standard uncertainty is at most this share of it
   max_factor: 3.0  # learnt values are kept within this factor of the configuration's
   min_change: 0.05  # the brain switches to a new estimate only when it differs by more than this share from the one it flies with
-safety:  # Thresholds of the safety supervisor (profiler.supervisor); docs/faults.md.
+safety:  # Thresholds of the safety supervisor (profiler.brain.supervisor); docs/faults.md.
   frozen_after_s: 0.5  # a noisy reading unchanged this long is frozen, s (2 mm noise on a 2 mm step: 25 equal samples happen about once in 1e10)
   depth_range_margin_m: 1.0  # a depth reading above the surface by more than this is out of range, m
   piston_range_margin_mm: 3.0  # a piston reading this far outside the travel is out of range, mm
@@ -100,7 +100,7 @@ dive_timeout_s: 600.0  # timeout of a dive that gives none, s
 surface_timeout_s: 600.0  # timeout of a surface segment that gives none, s
 link_timeout_s: 0.2  # abort after no depth reading for this long, s (a few ticks)
 calibration: null  # calibration file, relative to this file
-calibrate:  # profiler calibrate's settings (profiler.calibration)
+calibrate:  # profiler calibrate's settings (profiler.tools.calibration)
   depth_m: 2.0  # depth to calibrate at when no --depth is given, m (mid-water in the 5 m test pool, §2)
   target_uncertainty_mm: 0.05  # converged once the estimate's standard uncertainty is at most this, mm (half of 's 0.1 mm: the truth within about 2 sigma)
   min_window_s: 20.0  # the estimate uses at least this much of the hold, s
@@ -131,7 +131,7 @@ serial:  # the serial link and the I/O board's calibration (profiler run --hal s
   max_backlog_frames: 25  # queued telemetry beyond this is dropped as late (the loop fell behind)
   clock_slack_s: 1.0  # the board's clock may run this far ahead of what the host's clock and the sequence numbers explain before a frame is a clock jump (a fault), s
   max_clock_rate: 10.0  # the board's clock may run at most this many times faster than the host's (a board that runs on alone while the host is stalled)
-link:  # when the serial link cannot be trusted: abort (profiler.link)
+link:  # when the serial link cannot be trusted: abort (profiler.brain.link)
   window_s: 1.0  # the window the fractions are counted over, s
   max_bad_fraction: 0.5  # abort when more of the telemetry frames in the window were bad or lost
   max_rejected_fraction: 0.5  # abort when the board rejected more of our commands in the window

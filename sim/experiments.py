@@ -33,7 +33,7 @@ MAX_TRIAL_S = 600.0               # a trial that never reaches a contact is cut 
 @dataclass(frozen=True)
 class SimulatedTrial:
     """One trial of the paper's experiments (§3.2) flown on the simulator, recorded at RATE_HZ
-    (a log's trial for `profiler identify` is profiler.identify.Trial): t_s[k], and the input
+    (a log's trial for `profiler identify` is profiler.tools.identify.Trial): t_s[k], and the input
     held over [t_k, t_k+1) (u, V, in experiment 1; the sampled piston x, mm, in experiment 2),
     the velocity (piston mm/s, or float m/s) and the position (piston mm, or depth m) at t_k."""
 

@@ -30,7 +30,7 @@ def _duration() -> Any:
 
 class InjectedFault(Params):
     """Common part of every fault the plant file injects (what the brain detects is
-    profiler.supervisor's Fault)."""
+    profiler.brain.supervisor's Fault)."""
 
     at_s: float
 

@@ -51,9 +51,9 @@ def check_log(path: Path, *flags: str, null_readings_ok: bool = False) -> None:
 
 
 def tick_record(**fields):
-    """A profiler.records.Tick of plain values (t_s 0, at 1 m, holding in segment 0), with
+    """A profiler.brain.records.Tick of plain values (t_s 0, at 1 m, holding in segment 0), with
     `fields` instead, for a test that writes a log by hand."""
-    from profiler.records import Tick
+    from profiler.brain.records import Tick
 
     values = dict(t_s=0.0, depth_m=1.0, piston_mm=0.0, depth_est_m=1.0, velocity_est_m_s=0.0,
                   piston_est_mm=0.0, piston_ref_mm=0.0, voltage_v=0.0, target_depth_m=1.0,
@@ -95,13 +95,13 @@ class Flight(NamedTuple):
 def fly_simulated(mission_text: str, plant: dict | None = None, *, config=None, seed: int = 0) -> Flight:
     """Fly a mission (YAML text) on the simulator with the brain of `config` (default: the
     default float), built by the composition as `profiler simulate` builds them and flown by
-    profiler.runner.fly, with no log."""
+    profiler.flight.runner.fly, with no log."""
     from common.yamlfile import parse
     from profiler.cli import compose
-    from profiler.config import FloatConfig
-    from profiler.mission import parse_mission
-    from profiler.runner import fly
-    from profiler.sink import NullSink
+    from profiler.brain.config import FloatConfig
+    from profiler.brain.mission import parse_mission
+    from profiler.flight.runner import fly
+    from profiler.log.sink import NullSink
 
     config = config or FloatConfig()
     brain = compose.build_brain(parse_mission(parse(mission_text), config), config)

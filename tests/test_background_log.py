@@ -17,12 +17,12 @@ import profiler.log as log_module
 from hal.types import Truth
 from profiler.log import BackgroundLog, LogError, open_log
 from profiler.brain import Brain
-from profiler.config import FloatConfig
+from profiler.brain.config import FloatConfig
 from profiler.log import FLOAT_STATE, RunLog, read_log
-from profiler.mission import parse_mission
-from profiler.records import MissionEvent, Tick
+from profiler.brain.mission import parse_mission
+from profiler.brain.records import MissionEvent, Tick
 from common.yamlfile import parse
-from profiler.runner import fly
+from profiler.flight.runner import fly
 from sim import PlantConfig, SimHal
 
 REPO = Path(__file__).resolve().parents[1]
@@ -122,9 +122,9 @@ def test_records_built_every_tick_have_all_their_fields():
     """hal.types.make_record skips the NamedTuple constructor's count of fields: check it
     here on every record a simulated tick makes, through every branch of a mission."""
     from hal.types import Sample
-    from profiler.brain import Command
-    from profiler.executive import Decision, ExecutiveInput
-    from profiler.tracking import TrackingTerms
+    from profiler.brain.tick import Command
+    from profiler.brain.executive import Decision, ExecutiveInput
+    from profiler.brain.tracking import TrackingTerms
     from sim.state import PlantState
 
     config = FloatConfig()

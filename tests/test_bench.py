@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from profiler.config import load_config
+from profiler.brain.config import load_config
 from sim.plant import PlantConfig
 from sim.virtual_arduino import BoardParams, VirtualArduino
 
@@ -67,7 +67,7 @@ def test_bench_calibrates_the_transmitter_into_the_configuration(tmp_path, capsy
 
 def test_with_serial_keys_keeps_the_file_and_refuses_flow_style(tmp_path):
     from common.errors import InputError
-    from profiler.bench import with_serial_keys
+    from profiler.tools.bench import with_serial_keys
 
     block = "# c\nserial:\n    baud_rate: 115200  # the UART\nlimits: {max_depth_m: 4}\n"
     out = with_serial_keys(block, "f.yaml", {"piston_zero_counts": 500.0})

@@ -8,14 +8,14 @@ import pytest
 
 from common.errors import InputError
 from common.model_params import BodyParams, SensorParams
-from profiler.calibration import (CalibrationFile, CalibrationPoint, apply_calibration, calibration_text,
+from profiler.tools.calibration import (CalibrationFile, CalibrationPoint, apply_calibration, calibration_text,
                                   fit_line, load_calibration, neutral_from_hold, parse_calibration,
                                   write_atomically)
 from profiler.cli import main
-from profiler.config import CalibrateParams, FloatConfig
-from profiler.executive import Executive, ExecutiveInput, State
+from profiler.brain.config import CalibrateParams, FloatConfig
+from profiler.brain.executive import Executive, ExecutiveInput, State
 from profiler.log import read_log
-from profiler.mission import parse_mission
+from profiler.brain.mission import parse_mission
 from common.yamlfile import parse
 from sim.plant import IdentifiedPlant, PlantConfig
 

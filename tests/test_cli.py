@@ -9,11 +9,11 @@ from mcap.reader import make_reader
 from hal.types import Sample
 from profiler.brain import Brain
 from profiler.cli import main
-from profiler.config import FloatConfig
+from profiler.brain.config import FloatConfig
 from profiler.log import read_log
-from profiler.mission import parse_mission
-from profiler.runner import fly
-from profiler.sink import NullSink
+from profiler.brain.mission import parse_mission
+from profiler.flight.runner import fly
+from profiler.log.sink import NullSink
 from common.yamlfile import parse
 
 from conftest import ROOT, check_log, write
@@ -215,7 +215,7 @@ def test_sigint_on_a_running_simulation_surfaces_and_exits_3(tmp_path):
     log = tmp_path / "run.mcap"
     code = f"""
 import os, signal, sys
-import profiler.runner as r
+import profiler.flight.runner as r
 from profiler.cli import main
 fly = r.fly
 def fly_and_signal(hal, brain, log, **kw):

@@ -43,10 +43,10 @@ def test_links_inside_a_page_name_its_headings():
 
 
 def test_every_key_of_the_file_models_is_on_its_page():
-    from profiler.calibration import CalibrationFile
-    from profiler.config import FloatConfig
+    from profiler.tools.calibration import CalibrationFile
+    from profiler.brain.config import FloatConfig
     from profiler.log.topics import TOPICS
-    from profiler.mission import KINDS, MissionHead
+    from profiler.brain.mission import KINDS, MissionHead
     from sim.plant_file import PlantConfig
 
     pages = _generator().render()

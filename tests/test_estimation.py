@@ -5,8 +5,8 @@ import pytest
 
 from common.model_params import ActuatorParams, BodyParams, SensorParams
 from conftest import fly_simulated
-from profiler.config import FloatConfig
-from profiler.estimation import LinearFilter, depth_design, piston_design
+from profiler.brain.config import FloatConfig
+from profiler.brain.estimation import LinearFilter, depth_design, piston_design
 
 
 def _hold_mission(seconds: float) -> str:

@@ -1,9 +1,9 @@
 """The state machine: transitions, segment semantics and aborts, fed estimates directly."""
 import pytest
 
-from profiler.config import FloatConfig
-from profiler.executive import NEXT, TRANSITIONS, Executive, ExecutiveInput, State
-from profiler.mission import parse_mission
+from profiler.brain.config import FloatConfig
+from profiler.brain.executive import NEXT, TRANSITIONS, Executive, ExecutiveInput, State
+from profiler.brain.mission import parse_mission
 from common.yamlfile import parse
 
 DT = 0.02

@@ -14,7 +14,7 @@ spec.loader.exec_module(matrix)
 # kind -> (aborts?, detected within s (None: not claimed)) as docs/faults.md documents.
 EXPECTED = {
     "depth_dropout": (True, 0.3),
-    "depth_frozen": (True, 2.5),      # judged against how often the readings change (profiler.supervisor.FrozenReading)
+    "depth_frozen": (True, 2.5),      # judged against how often the readings change (the supervisor's FrozenReading)
     "depth_spike": (False, 0.02),
     "depth_drift": (True, None),        # undetectable while holding; the surface times out
     "piston_frozen": (True, 0.6),

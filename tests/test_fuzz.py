@@ -24,8 +24,8 @@ GUARD_S = 20.0
 
 
 def _mission(path):
-    from profiler.config import FloatConfig
-    from profiler.mission import load_mission
+    from profiler.brain.config import FloatConfig
+    from profiler.brain.mission import load_mission
     from profiler.cli import build_brain
     config = FloatConfig()
     build_brain(load_mission(path, config), config)
@@ -33,8 +33,8 @@ def _mission(path):
 
 def _config(path):
     from common import yamlfile
-    from profiler.config import load_config
-    from profiler.mission import parse_mission
+    from profiler.brain.config import load_config
+    from profiler.brain.mission import parse_mission
     from profiler.cli import build_brain
     from hal.types import Sample
     config, _ = load_config(path)
@@ -56,14 +56,14 @@ def _plant(path):
 
 
 def _calibration(path):
-    from profiler.calibration import apply_calibration, load_calibration
-    from profiler.config import FloatConfig
+    from profiler.tools.calibration import apply_calibration, load_calibration
+    from profiler.brain.config import FloatConfig
     cal, _ = load_calibration(path)
     apply_calibration(FloatConfig(), cal)
 
 
 def _sweep(path):
-    from profiler.sweep import load_spec, plan_runs
+    from profiler.tools.sweep import load_spec, plan_runs
     plan_runs(load_spec(path), 0, 3)
 
 
@@ -133,8 +133,8 @@ def _dump(data):
 
 
 def _models():
-    from profiler.calibration import CalibrationFile
-    from profiler.config import FloatConfig
+    from profiler.tools.calibration import CalibrationFile
+    from profiler.brain.config import FloatConfig
     from sim.plant import PlantConfig
     return {"config": FloatConfig, "plant": PlantConfig, "calibration": CalibrationFile}
 

@@ -187,8 +187,8 @@ def _nest(path, value):
 
 def test_every_numeric_key_of_every_file_kind_is_bounded():
     from pydantic import ValidationError
-    from profiler.calibration import CalibrationFile
-    from profiler.config import FloatConfig
+    from profiler.tools.calibration import CalibrationFile
+    from profiler.brain.config import FloatConfig
     from sim.plant import PlantConfig
     for model in (FloatConfig, PlantConfig):
         leaves = list(_numeric_leaves(model))
@@ -244,7 +244,7 @@ def test_no_message_echoes_a_long_value(tmp_path, capsys, kind, text):
     ("depth_m: 1.0e6\nneutral_piston_mm: 1.0\nuncertainty_mm: 0.05\n", "depth_m"),
 ])
 def test_calibration_numbers_are_bounded(tmp_path, text, key):
-    from profiler.calibration import load_calibration
+    from profiler.tools.calibration import load_calibration
     p = tmp_path / "cal.yaml"
     p.write_text(text)
     with pytest.raises(InputError, match=key):

@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 
 from common.errors import InputError
-from profiler import identify as ident
+from profiler.tools import identify as ident
 from profiler.cli import main
-from profiler.config import FloatConfig, load_config
-from profiler.executive import TRANSITIONS, Executive, ExecutiveInput, State
+from profiler.brain.config import FloatConfig, load_config
+from profiler.brain.executive import TRANSITIONS, Executive, ExecutiveInput, State
 from profiler.log import LogContents, RunLog, read_log
-from profiler.mission import load_mission, parse_mission
-from profiler.report import embedded_config
+from profiler.brain.mission import load_mission, parse_mission
+from profiler.tools.report import embedded_config
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 
@@ -388,12 +388,12 @@ segments:
 
 
 def test_plot_without_matplotlib_says_how_to_install_it(default_logs, capsys, monkeypatch, tmp_path):
-    import profiler
+    import profiler.tools.identify
 
     for name in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")] + ["matplotlib"]:
         monkeypatch.setitem(sys.modules, name, None)
-    monkeypatch.delitem(sys.modules, "profiler.identify_plot", raising=False)
-    monkeypatch.delattr(profiler, "identify_plot", raising=False)
+    monkeypatch.delitem(sys.modules, "profiler.tools.identify.plot", raising=False)
+    monkeypatch.delattr(profiler.tools.identify, "plot", raising=False)
     status, out, err = identify_cli(capsys, default_logs[0], "--plot", tmp_path / "f.png")
     assert status == 2 and "pip install 'profiler[plot]'" in err and out == ""
 

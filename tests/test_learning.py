@@ -1,4 +1,4 @@
-"""In-flight learning of the float's model (profiler.learning), on the simulator's truth."""
+"""In-flight learning of the float's model (profiler.brain.learning), on the simulator's truth."""
 from __future__ import annotations
 
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from common.model_params import ActuatorParams, BodyParams, SensorParams
-from profiler.config import FloatConfig
-from profiler.learning import LearningParams, ModelLearner
+from profiler.brain.config import FloatConfig
+from profiler.brain.learning import LearningParams, ModelLearner
 from test_tracking import fly_mission
 
 DOWN_UP_DOWN = """name: down-up-down

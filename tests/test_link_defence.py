@@ -10,7 +10,7 @@ from hal.serial_hal import SerialHal
 from hal.serial_params import SerialParams
 from hal.types import LinkStatus
 from hal.wire import Config, Info, Motor, Release, Status, Telemetry, encode
-from profiler.link import LinkLimits, LinkMonitor
+from profiler.brain.link import LinkLimits, LinkMonitor
 
 OK = int(Status.CONFIGURED)
 

@@ -18,8 +18,8 @@ websockets = pytest.importorskip("websockets")
 
 from conftest import tick_record  # noqa: E402
 from hal.types import Truth  # noqa: E402
-from profiler import live  # noqa: E402
-from profiler.records import MissionEvent  # noqa: E402
+from profiler.flight import live  # noqa: E402
+from profiler.brain.records import MissionEvent  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SUBPROTOCOL = "foxglove.sdk.v1"

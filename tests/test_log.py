@@ -16,7 +16,7 @@ import profiler.log as log_module
 from common.errors import InputError
 from hal.types import Truth
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
-from profiler.records import MissionEvent, Tick
+from profiler.brain.records import MissionEvent, Tick
 
 REPO = Path(__file__).resolve().parents[1]
 CHECK_LOG = Path(__file__).resolve().parents[2] / "shared" / "tools" / "check_log.py"
@@ -346,7 +346,7 @@ log = getattr(importlib.import_module(module), name)(sys.argv[1], simulated=True
 log.metadata("run", {"seed": "3"})
 log.attach("mission.yaml", "name: killed\\n")
 from hal.types import Truth
-from profiler.records import Tick
+from profiler.brain.records import Tick
 for k in range(int(sys.argv[2])):
     t = k * 0.02
     log.tick(Tick(t_s=t, depth_m=1.0 + math.sin(k), piston_mm=1.8, depth_est_m=1.0, velocity_est_m_s=0.0,

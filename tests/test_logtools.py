@@ -12,25 +12,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import profiler
+import profiler.tools
 from profiler.cli import compose
 from profiler.brain import Brain
 from profiler.cli import build_brain, main
-from profiler.config import FloatConfig
-from profiler.export import csv_name
+from profiler.brain.config import FloatConfig
+from profiler.tools.export import csv_name
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
-from profiler.mission import parse_mission
-from profiler.replay import LogHal
-from profiler.report import embedded_config, embedded_mission
-from profiler.runner import fly
-from profiler.status import status_line
+from profiler.brain.mission import parse_mission
+from profiler.tools.replay import LogHal
+from profiler.tools.report import embedded_config, embedded_mission
+from profiler.flight.runner import fly
+from profiler.flight.status import status_line
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
 
 from conftest import tick_record
-from profiler.records import Tick
-from profiler.sink import NullSink
+from profiler.brain.records import Tick
+from profiler.log.sink import NullSink
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -145,7 +145,7 @@ def png_size(path: Path) -> tuple[int, int]:
 
 
 def test_plot_figure_has_the_panels_and_lines(run):
-    from profiler import plot
+    from profiler.tools import plot
 
     log, _ = run
     contents = read_log(log)
@@ -179,8 +179,8 @@ def test_plot_without_matplotlib_says_how_to_install_it(run, monkeypatch, capsys
     log, _ = run
     for name in [m for m in sys.modules if m.split(".")[0] == "matplotlib"] + ["matplotlib"]:
         monkeypatch.setitem(sys.modules, name, None)  # import matplotlib... -> ImportError
-    monkeypatch.delitem(sys.modules, "profiler.plot", raising=False)
-    monkeypatch.delattr(profiler, "plot", raising=False)  # `from profiler import plot` looks here first
+    monkeypatch.delitem(sys.modules, "profiler.tools.plot", raising=False)
+    monkeypatch.delattr(profiler.tools, "plot", raising=False)  # `from profiler.tools import plot` looks here first
     assert main(["plot", str(log)]) == 2
     err = capsys.readouterr().err
     assert "pip install 'profiler[plot]'" in err and "Traceback" not in err

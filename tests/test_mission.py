@@ -5,8 +5,8 @@ import pytest
 
 from common.errors import InputError
 from profiler.cli import main
-from profiler.config import FloatConfig
-from profiler.mission import Dive, Hold, load_mission, parse_mission
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import Dive, Hold, load_mission, parse_mission
 from common.yamlfile import parse
 
 GOOD = """\

@@ -1,4 +1,4 @@
-"""The brain's linear model (profiler.model): eq. 9 and 10 in continuous time, its exact
+"""The brain's linear model (profiler.brain.model): eq. 9 and 10 in continuous time, its exact
 discretisation, its rest states, and the filters' views of it in their own state orders."""
 import numpy as np
 import pytest
@@ -6,8 +6,8 @@ from scipy.linalg import expm
 from scipy.signal import cont2discrete
 
 from common.model_params import ActuatorParams, BodyParams, SensorParams
-from profiler.estimation import DEPTH_STATES, PISTON_STATES, depth_design, piston_design
-from profiler.model import STATES, V, W, X, Z, LinearModel, actuator_rates, body_rates, discretise
+from profiler.brain.estimation import DEPTH_STATES, PISTON_STATES, depth_design, piston_design
+from profiler.brain.model import STATES, V, W, X, Z, LinearModel, actuator_rates, body_rates, discretise
 
 ACTUATOR = ActuatorParams(gain_mm_per_s_per_v=0.5, time_constant_s=0.12)
 BODY = BodyParams(gain_m_per_s_per_mm=0.02, time_constant_s=8.0)

@@ -7,7 +7,7 @@ import pytest
 
 from common.errors import InputError
 from profiler.cli import main
-from profiler.outfile import write_atomically
+from common.outfile import write_atomically
 
 
 @pytest.fixture

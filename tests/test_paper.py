@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from conftest import fly_simulated
-from profiler.config import FloatConfig
-from profiler.control import PidState, pid_step
-from profiler.metrics import MissionMetrics, step_metrics
+from profiler.brain.config import FloatConfig
+from profiler.brain.control import PidState, pid_step
+from profiler.flight.metrics import MissionMetrics, step_metrics
 
 QUIET = {"depth_noise_m": 0.0, "depth_resolution_m": 0.0, "piston_noise_mm": 0.0}
 

@@ -102,7 +102,7 @@ def test_every_example_float_loads_and_flies(tmp_path, capsys, config):
 
 
 def test_the_paper_float_file_is_the_default_with_every_key():
-    from profiler.config import FloatConfig, load_config
+    from profiler.brain.config import FloatConfig, load_config
 
     config, text = load_config(ROOT / "floats/paper.yaml")
     assert config.model_dump().items() <= FloatConfig().model_dump().items()
@@ -128,7 +128,7 @@ def test_the_readme_calibrate_command_works_with_the_example_plant(tmp_path, cap
     code, out, err = cli(capsys, "calibrate", "--plant", ROOT / "plants/heavy-3mm.yaml", "--out", "cal.yaml",
                          "--log", "cal.mcap", "--quiet")
     assert code == 0, err
-    from profiler.calibration import load_calibration
+    from profiler.tools.calibration import load_calibration
 
     cal, _ = load_calibration(tmp_path / "cal.yaml")
     assert cal.neutral_piston_mm == pytest.approx(3.0, abs=0.15)
@@ -237,7 +237,7 @@ segments:
 # -- honest status: estimates marked, events printed, Ctrl-C acknowledged --------------------
 
 def _tick(**kw):
-    from profiler.records import Tick
+    from profiler.brain.records import Tick
 
     base = dict(t_s=42.0, depth_m=None, depth_est_m=0.0, velocity_est_m_s=0.0, piston_mm=None,
                 piston_est_mm=25.0, piston_ref_mm=25.0, voltage_v=0.0, target_depth_m=None,
@@ -248,7 +248,7 @@ def _tick(**kw):
 
 
 def test_a_link_loss_shows_estimates_not_a_surfacing():
-    from profiler.status import reading_ages, status_line
+    from profiler.flight.status import reading_ages, status_line
 
     tick = _tick()
     assert "depth ~0.000 m" in status_line(tick, 3) and "piston ~+25.00 mm" in status_line(tick, 3)
@@ -259,9 +259,9 @@ def test_a_link_loss_shows_estimates_not_a_surfacing():
 
 def test_run_prints_a_line_for_each_event(capsys):
     from profiler.cli import terminal
-    from profiler.mission import load_mission
-    from profiler.records import MissionEvent as Event
-    from profiler.config import FloatConfig
+    from profiler.brain.mission import load_mission
+    from profiler.brain.records import MissionEvent as Event
+    from profiler.brain.config import FloatConfig
 
     mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())
     with terminal.live_status(mission, True, lambda: "") as on_tick:

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 
 from common.errors import InputError
 from hal.wire import Decoder, Motor, cobs_decode, cobs_encode, encode
-from profiler.config import FloatConfig, parse_config
-from profiler.mission import parse_mission
+from profiler.brain.config import FloatConfig, parse_config
+from profiler.brain.mission import parse_mission
 from common.yamlfile import parse, validate
 from sim.plant import PlantConfig
 

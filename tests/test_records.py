@@ -1,4 +1,4 @@
-"""The tick's records (profiler.records): each holds to its topic's field table, is frozen,
+"""The tick's records (profiler.brain.records): each holds to its topic's field table, is frozen,
 and is read by name only."""
 from __future__ import annotations
 
@@ -8,11 +8,16 @@ import pickle
 import pytest
 
 from hal.types import LinkStatus, Truth
-from profiler.executive import ExecutiveInput
+from profiler.brain.executive import ExecutiveInput
 from profiler.log import topics
-from profiler.records import NOT_LOGGED as TICK_NOT_LOGGED
-from profiler.records import RECORDS, LoopTiming, MissionEvent, Tick
+from profiler.brain.records import NOT_LOGGED as TICK_NOT_LOGGED
+from profiler.brain.records import LoopTiming, MissionEvent, Tick
 
+# Each topic's record, whose fields (and properties) are its table's names (the brain's records
+# do not import the log, so the pairing is the test's).
+RECORDS: dict[str, type] = {topics.FLOAT_STATE: Tick, topics.SIM_TRUTH: Truth,
+                            topics.MISSION_EVENT: MissionEvent, topics.FLOAT_TIMING: LoopTiming,
+                            topics.FLOAT_LINK: LinkStatus}
 # The records' fields that no topic logs, and the topics whose records do not carry t_s
 # (the log gives them the t_s of their tick).
 NOT_LOGGED = {Tick: set(TICK_NOT_LOGGED)}

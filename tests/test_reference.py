@@ -9,8 +9,8 @@ When this fails, either the change was not meant (fix the code) or it was: then 
 import importlib.util
 from pathlib import Path
 
-from profiler.config import FloatConfig
-from profiler.mission import KINDS, load_mission
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import KINDS, load_mission
 
 _SPEC = importlib.util.spec_from_file_location(
     "reference_update", Path(__file__).resolve().parent / "reference" / "update.py")

@@ -23,9 +23,9 @@ from hal.serial_params import (SerialParams, counts_from_piston_mm, depth_from_p
 from hal.types import LinkStatus, Sample
 from hal.wire import Decoder, Motor, Status, Telemetry, encode
 from profiler.cli import main
-from profiler.link import LinkLimits, LinkMonitor
+from profiler.brain.link import LinkLimits, LinkMonitor
 from profiler.log import read_log
-from profiler.timing import TickTimer
+from profiler.flight.timing import TickTimer
 from sim.board import FirmwareModel
 from sim.virtual_arduino import VirtualArduino
 
@@ -321,7 +321,7 @@ def test_sigterm_on_a_real_time_simulation_surfaces_and_closes_the_log(tmp_path)
     log = tmp_path / "run.mcap"
     code = f"""
 import os, signal, sys
-import profiler.runner as r
+import profiler.flight.runner as r
 from profiler.cli import main
 fly = r.fly
 def fly_and_signal(hal, brain, log, **kw):

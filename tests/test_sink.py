@@ -1,4 +1,4 @@
-"""The sink protocol (profiler.sink): every sink takes the same calls; the tee forwards each
+"""The sink protocol (profiler.log.sink): every sink takes the same calls; the tee forwards each
 to all its sinks, in order, and closes them all."""
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 from conftest import tick_record
 from hal.types import LinkStatus, Truth
 from profiler.log import RunLog, open_log
-from profiler.metrics import MetricsRecorder, MissionMetrics
-from profiler.records import LoopTiming, MissionEvent
-from profiler.sink import NullSink, Sink, Tee
+from profiler.flight.metrics import MetricsRecorder, MissionMetrics
+from profiler.brain.records import LoopTiming, MissionEvent
+from profiler.log.sink import NullSink, Sink, Tee
 
 CALLS = ("tick", "event", "timing", "link", "close")
 

@@ -10,7 +10,7 @@ import pytest
 
 from conftest import tick_record
 from profiler.cli import main
-from profiler.records import MissionEvent
+from profiler.brain.records import MissionEvent
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = "name: storage\nsegments:\n  - dive: {depth_m: 2.0, timeout_s: 300}\n  - hold: {duration_s: 60}\n" \
@@ -113,10 +113,10 @@ class _Full:
 
 
 def test_an_in_process_log_that_fills_up_aborts_and_surfaces(tmp_path):
-    from profiler.config import FloatConfig
+    from profiler.brain.config import FloatConfig
     from profiler.log import RunLog
-    from profiler.mission import parse_mission
-    from profiler.runner import fly
+    from profiler.brain.mission import parse_mission
+    from profiler.flight.runner import fly
     from common import yamlfile
     from profiler.cli import build_brain
     from sim.plant import PlantConfig

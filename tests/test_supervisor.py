@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from profiler.config import FloatConfig
-from profiler.executive import State
-from profiler.supervisor import (
+from profiler.brain.config import FloatConfig
+from profiler.brain.executive import State
+from profiler.brain.supervisor import (
     REPORT_EVERY_S,
     Ascent,
     DepthFrozen,
@@ -435,7 +435,7 @@ def test_the_brain_gives_the_supervisor_its_readings_by_name():
     from common.yamlfile import parse
     from hal.types import Sample
     from profiler.brain import Brain
-    from profiler.mission import parse_mission
+    from profiler.brain.mission import parse_mission
 
     config = FloatConfig()
     brain = Brain(parse_mission(parse("name: m\nsegments:\n  - dive: {depth_m: 2.0}\n"), config), config)

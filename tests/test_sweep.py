@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from common.errors import InputError
-from profiler import sweep
+from profiler.tools import sweep
 from profiler.cli import main
 from profiler.cli.sweep_worker import run_one
 from common.yamlfile import parse

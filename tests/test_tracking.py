@@ -1,15 +1,15 @@
-"""The project's controller (profiler.tracking) over chained moves, on the simulator's truth."""
+"""The project's controller (profiler.brain.tracking) over chained moves, on the simulator's truth."""
 from __future__ import annotations
 
 import numpy as np
 
 from conftest import fly_simulated
 from profiler.cli import compose
-from profiler.config import FloatConfig
-from profiler.mission import parse_mission
-from profiler.runner import fly
-from profiler.sink import NullSink
-from profiler.tracking import TrackingController
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import parse_mission
+from profiler.flight.runner import fly
+from profiler.log.sink import NullSink
+from profiler.brain.tracking import TrackingController
 from common.yamlfile import parse
 
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from common.model_params import ActuatorParams, BodyParams
-from profiler.model import LinearModel
-from profiler.trajectory import PlanLimits, fastest
+from profiler.brain.model import LinearModel
+from profiler.brain.trajectory import PlanLimits, fastest
 
 MODEL = LinearModel(ActuatorParams(), BodyParams())
 

@@ -26,8 +26,8 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from profiler import bench
-    from profiler.config import load_config
+    from profiler.tools import bench
+    from profiler.brain.config import load_config
 
     config, config_text = load_config(args.config)
     port = args.port or DEFAULT_PORT
@@ -53,7 +53,7 @@ def command(args: argparse.Namespace) -> int:
 
 
 def _calibrate_transmitter(hal, config, config_text: str, port: str, config_file: str | None) -> None:
-    from profiler import bench
+    from profiler.tools import bench
 
     cal = bench.calibrate_transmitter(hal, config, port)
     print(f"piston transmitter: {cal.low_counts:.0f} counts driven in ({config.actuator.travel_mm[0]:g} mm), "

@@ -31,11 +31,11 @@ from profiler.cli.common import (
     stop_on_signals,
 )
 from profiler.cli.terminal import progress
-from profiler.config import FloatConfig, load_config
+from profiler.brain.config import FloatConfig, load_config
 
 if TYPE_CHECKING:
-    from profiler.records import Tick
-    from profiler.calibration import Calibrator
+    from profiler.brain.records import Tick
+    from profiler.tools.calibration import Calibrator
 
 
 def add_parser(sub: "argparse._SubParsersAction") -> None:
@@ -93,7 +93,7 @@ def _writable(path: Path, what: str) -> None:
 
 def _output(args: argparse.Namespace) -> Path:
     """The calibration file to write: refused before anything moves unless it can be."""
-    from profiler.outfile import output_target
+    from common.outfile import output_target
 
     out = Path(args.out)
     if not args.force and (out.exists() or out.is_symlink()):
@@ -106,9 +106,9 @@ def _output(args: argparse.Namespace) -> Path:
 
 def _setup(args: argparse.Namespace, kind: str) -> tuple[list[float], Path, compose.Setup]:
     """Every input checked (InputError, nothing started): the depths, the output, the brain."""
-    from profiler.calibration import calibration_mission_text
+    from profiler.tools.calibration import calibration_mission_text
     from profiler.log import check_log_path
-    from profiler.mission import parse_mission
+    from profiler.brain.mission import parse_mission
 
     check_seed(args)
     config, config_text = load_config(args.config)
@@ -140,7 +140,7 @@ class _Run:
 
 def _result_text(run: _Run, args: argparse.Namespace, kind: str, where: str, setup: compose.Setup,
                  depths: list[float]) -> str:
-    from profiler.calibration import calibration_text
+    from profiler.tools.calibration import calibration_text
 
     brain = setup.brain
     n = len(depths)
@@ -168,9 +168,9 @@ def _record_result(log, run: _Run) -> None:
 
 def _fly(args: argparse.Namespace, kind: str, hal, run_meta: dict[str, str], where: str,
          setup: compose.Setup, depths: list[float]) -> _Run:
-    from profiler.calibration import Calibrator
-    from profiler.runner import fly
-    from profiler.timing import TickTimer
+    from profiler.tools.calibration import Calibrator
+    from profiler.flight.runner import fly
+    from profiler.flight.timing import TickTimer
 
     config, brain, run = setup.config, setup.brain, _Run()
 
@@ -203,7 +203,7 @@ def _fly(args: argparse.Namespace, kind: str, hal, run_meta: dict[str, str], whe
 
 
 def _print_estimates(run: _Run) -> None:
-    from profiler.calibration import window_mean
+    from profiler.tools.calibration import window_mean
 
     for r in run.calibrator.results:
         e = r.estimate
@@ -230,7 +230,7 @@ def _no_result(run: _Run, out: Path, speed: str, setup: compose.Setup) -> int:
 
 
 def command(args: argparse.Namespace) -> int:
-    from profiler.calibration import write_atomically
+    from profiler.tools.calibration import write_atomically
 
     kind = hal_kind(args)
     depths, out, setup = _setup(args, kind)

@@ -8,13 +8,12 @@ import sys
 from typing import TYPE_CHECKING, TextIO
 
 from common.errors import InputError
-from profiler import preflight
-from profiler.cli.common import print_lines
-from profiler.config import FloatConfig
+from profiler.tools import preflight
+from profiler.cli.common import LoadedCalibration, print_lines
+from profiler.brain.config import FloatConfig
 
 if TYPE_CHECKING:
-    from profiler.cli.compose import LoadedCalibration
-    from profiler.mission import Mission
+    from profiler.brain.mission import Mission
 
 
 def add_water_depth(p: argparse.ArgumentParser) -> None:
@@ -70,8 +69,8 @@ def confirm(args: argparse.Namespace, stops: list[str]) -> None:
 
 
 def hardware(hal: object, config: FloatConfig, where: str, out: TextIO | None) -> None:
-    """The board, the readings, a bench move (profiler.bench); BenchError refuses."""
-    from profiler import bench
+    """The board, the readings, a bench move (profiler.tools.bench); BenchError refuses."""
+    from profiler.tools import bench
 
     lines = bench.check_board(hal, config, where)  # type: ignore[arg-type]
     moved, _ = bench.check_moves(hal, config, where)  # type: ignore[arg-type]

@@ -6,19 +6,21 @@ import math
 import signal
 import sys
 from contextlib import contextmanager
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterator, TextIO
 
 from common.errors import InputError, Problem
-from profiler.config import FloatConfig
-from profiler.mission import Mission
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import Mission
 
 if TYPE_CHECKING:
     from profiler.brain import Brain
     from profiler.log import LogContents
-    from profiler.runner import Outcome
+    from profiler.tools.calibration import CalibrationFile
+    from profiler.flight.runner import Outcome
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_ABORTED, EXIT_NO_RESULT, EXIT_NOT_SURFACED = 0, 1, 2, 3, 4, 5
 #: What each exit status means, whatever the command (docs/commands.md has the details).
@@ -39,6 +41,17 @@ DEFAULT_PORT = "/dev/ttyACM0"  # an Uno on USB (its ATmega16U2 is a CDC ACM devi
 CALIBRATION_HELP = ("start at the neutral position of this calibration file (profiler calibrate; "
                     "default: the float configuration's calibration:, else none)")
 PORT_HELP = f"the board's serial port (default {DEFAULT_PORT}) or a pyserial URL"
+
+
+@dataclass(frozen=True)
+class LoadedCalibration:
+    """A calibration file a run starts from, and where it came from (the composition loads
+    it, the checks read it)."""
+
+    file: "CalibrationFile"
+    text: str
+    source: str      # its path, or LOG:calibration.yaml
+    how: str         # --calibration | the float configuration | embedded in the log
 
 
 # -- the options several commands take, with the same help -----------------------------------
@@ -190,7 +203,7 @@ def print_summary(outcome, out: TextIO) -> None:
 
 
 def print_ending(brain: "Brain") -> None:
-    from profiler.status import ending
+    from profiler.flight.status import ending
 
     for line in ending(brain):
         print(line)
@@ -205,7 +218,7 @@ def print_lines(lines: list[str], out: TextIO) -> None:
 def read_run_log(path: str, *topics: str) -> "LogContents":
     """Read a log; say where a truncated one ends; InputError if a needed topic is empty."""
     from profiler.log import read_log
-    from profiler.report import require_topics, truncation_note
+    from profiler.tools.report import require_topics, truncation_note
 
     contents = read_log(path)
     note = truncation_note(contents)
@@ -218,7 +231,7 @@ def read_run_log(path: str, *topics: str) -> "LogContents":
 def embedded(contents: "LogContents", need_mission: bool) -> tuple[FloatConfig, Mission | None]:
     """The log's float configuration and mission. A report or plot goes on without them
     (defaults, a warning); a replay cannot."""
-    from profiler.report import embedded_config, embedded_mission
+    from profiler.tools.report import embedded_config, embedded_mission
 
     try:
         config, _ = embedded_config(contents)

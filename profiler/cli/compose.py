@@ -16,15 +16,15 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 from common.errors import InputError
 from common import yamlfile
-from profiler.cli.common import DEFAULT_PORT, check_seed, default_log_path, package_version
-from profiler.config import FloatConfig, load_config
-from profiler.mission import Mission, load_mission
+from profiler.cli.common import DEFAULT_PORT, LoadedCalibration, check_seed, default_log_path, package_version
+from profiler.brain.config import FloatConfig, load_config
+from profiler.brain.mission import Mission, load_mission
 
 if TYPE_CHECKING:
     from profiler.brain import Brain
-    from profiler.calibration import CalibrationFile
+    from profiler.tools.calibration import CalibrationFile
     from profiler.log import LogContents, RunLog
-    from profiler.preflight import FlightPlan
+    from profiler.tools.preflight import FlightPlan
 
 
 def build_brain(mission: Mission, config: FloatConfig,
@@ -38,7 +38,7 @@ def build_brain(mission: Mission, config: FloatConfig,
 
     if calibration is None:
         return Brain(mission, config)
-    from profiler.calibration import apply_calibration
+    from profiler.tools.calibration import apply_calibration
 
     config = apply_calibration(config, calibration)
     return Brain(mission, config, neutral_mm=config.neutral_offset_mm)
@@ -46,22 +46,12 @@ def build_brain(mission: Mission, config: FloatConfig,
 
 # -- the calibration a run starts from ------------------------------------------------------
 
-@dataclass(frozen=True)
-class LoadedCalibration:
-    """A calibration file a run starts from, and where it came from."""
-
-    file: "CalibrationFile"
-    text: str
-    source: str      # its path, or LOG:calibration.yaml
-    how: str         # --calibration | the float configuration | embedded in the log
-
-
 def load_calibration(given: str | None, config: FloatConfig, config_text: str,
                      config_file: str | None) -> LoadedCalibration | None:
     """`given` (--calibration), else the float configuration's `calibration:` (relative to
     that file), else none: a calibration is never picked up silently. Bad files are
     InputErrors."""
-    from profiler.calibration import load_calibration as load
+    from profiler.tools.calibration import load_calibration as load
 
     if given:
         cal, text = load(given)
@@ -81,7 +71,7 @@ def load_calibration(given: str | None, config: FloatConfig, config_text: str,
 def embedded_calibration(contents: "LogContents") -> LoadedCalibration | None:
     """The calibration a logged run started from (attachment calibration.yaml): a replay
     starts from it too, whatever the embedded float.yaml's calibration: names."""
-    from profiler.calibration import parse_calibration
+    from profiler.tools.calibration import parse_calibration
 
     text = contents.attachments.get("calibration.yaml")
     if text is None:
@@ -141,7 +131,7 @@ def paced_sim_hal(plant: Any, seed: int) -> Any:
 
 def replay_hal(contents: "LogContents") -> Any:
     """The samples a log recorded, handed out as a HAL would (`profiler replay`)."""
-    from profiler.replay import LogHal
+    from profiler.tools.replay import LogHal
 
     return LogHal(contents)
 

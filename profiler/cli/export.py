@@ -15,7 +15,7 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from profiler.export import write_csv
+    from profiler.tools.export import write_csv
 
     contents = read_run_log(args.source)
     if not contents.messages:

@@ -40,7 +40,7 @@ def _check(result, logs: list[str]) -> None:
 
 
 def _write_model(result, args: argparse.Namespace) -> None:
-    from profiler import identify
+    from profiler.tools import identify
 
     text = identify.model_yaml(result, "profiler identify " + " ".join(args.logs) + f" --out {args.out}")
     out = Path(args.out)
@@ -55,13 +55,13 @@ def _write_model(result, args: argparse.Namespace) -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from profiler import identify
+    from profiler.tools import identify
     from profiler.log import FLOAT_STATE, MISSION_EVENT
 
     plot = None
     if args.plot:
         try:
-            from profiler import identify_plot as plot
+            from profiler.tools.identify import plot
         except ModuleNotFoundError as e:
             if not matplotlib_missing(e, "identify --plot"):
                 raise

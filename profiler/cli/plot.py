@@ -22,7 +22,7 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
 
 def command(args: argparse.Namespace) -> int:
     try:
-        from profiler import plot
+        from profiler.tools import plot
     except ModuleNotFoundError as e:
         if not matplotlib_missing(e, "plot"):
             raise

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from profiler import preflight
+from profiler.tools import preflight
 from profiler.cli import compose
 from profiler.cli.checks import add_water_depth, hardware, plan
 from profiler.cli.common import (

@@ -39,7 +39,7 @@ def _start_log(log, args: argparse.Namespace, contents, mission, brain) -> None:
 
 def command(args: argparse.Namespace) -> int:
     from profiler.log import FLOAT_STATE, check_log_path
-    from profiler.runner import fly
+    from profiler.flight.runner import fly
 
     contents = read_run_log(args.source, FLOAT_STATE)
     config, mission = embedded(contents, need_mission=True)

@@ -17,7 +17,7 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
 
 def command(args: argparse.Namespace) -> int:
     from profiler.log import FLOAT_STATE
-    from profiler.report import report
+    from profiler.tools.report import report
 
     contents = read_run_log(args.source, FLOAT_STATE)
     config, mission = embedded(contents, need_mission=False)

@@ -59,11 +59,11 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
 
 @contextmanager
 def _live_view(args: argparse.Namespace) -> Iterator[object | None]:
-    """The Foxglove live view when --foxglove is given (profiler.live), else None."""
+    """The Foxglove live view when --foxglove is given (profiler.flight.live), else None."""
     if args.foxglove is None:
         yield None
         return
-    from profiler.live import LiveView
+    from profiler.flight.live import LiveView
 
     with LiveView(args.foxglove, args.foxglove_host) as view:
         print(f"live view: {view.url} (Foxglove: Open connection, Foxglove WebSocket; layout "
@@ -92,9 +92,9 @@ def _print_link(hal) -> None:
 
 def command(args: argparse.Namespace) -> int:
     from hal.errors import LinkLost
-    from profiler import preflight
-    from profiler.runner import fly
-    from profiler.timing import TickTimer
+    from profiler.tools import preflight
+    from profiler.flight.runner import fly
+    from profiler.flight.timing import TickTimer
 
     kind = hal_kind(args)
     setup = compose.setup(args, simulated_plant=kind == "sim")
@@ -118,7 +118,7 @@ def command(args: argparse.Namespace) -> int:
     # input, with nothing started and no log
     def ready() -> None:
         if kind == "serial":  # the board, the readings; then the one question; then a bench move
-            from profiler import bench
+            from profiler.tools import bench
 
             print_lines(bench.check_board(hal, config, hal.port), sys.stdout)
             confirm(args, stops)
@@ -138,7 +138,7 @@ def command(args: argparse.Namespace) -> int:
         extra_kw = {"on_tick": on_tick} if on_tick else {}
         try:
             if view is not None:
-                from profiler.live import LiveLog
+                from profiler.flight.live import LiveLog
 
                 log = LiveLog(log, view)
             outcome = fly(hal, brain, log, stop_requested=acknowledging(stops, _WHAT_NEXT), timer=timer, **extra_kw)

@@ -33,7 +33,7 @@ def add_parser(sub: "argparse._SubParsersAction") -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from profiler.runner import fly
+    from profiler.flight.runner import fly
 
     setup = compose.setup(args, simulated_plant=True)
     mission, brain, log_path = setup.mission, setup.brain, setup.log_path

@@ -24,7 +24,7 @@ from profiler.cli.common import (
     utc_stamp,
 )
 from profiler.cli.terminal import sweep_progress
-from profiler.mission import Mission
+from profiler.brain.mission import Mission
 
 _SHOWN_WORST = 12
 
@@ -111,7 +111,7 @@ class _Sweep:
     calibration: compose.LoadedCalibration | None
 
     def plant_path(self, plan) -> Path:
-        from profiler import sweep
+        from profiler.tools import sweep
 
         return self.out / f"{sweep.run_name(plan.index, self.args.runs)}.plant.yaml"
 
@@ -129,7 +129,7 @@ class _Sweep:
                 f"re-run it alone: {self.rerun(plan, self.plant_path(plan))}"]
 
     def jobs(self, on_cluster: bool) -> list:
-        from profiler import sweep
+        from profiler.tools import sweep
 
         args = self.args
         return [sweep.RunJob(p.index, p.sensor_seed, p.plant,  # the plant text goes into a run's log
@@ -142,7 +142,7 @@ class _Sweep:
 
 def _plan(args: argparse.Namespace) -> _Sweep:
     """Every input checked and every run planned (InputError, nothing started)."""
-    from profiler import sweep
+    from profiler.tools import sweep
 
     config, config_text, calibration, mission = compose.load_inputs(args)
     controller = compose.build_brain(mission, config, calibration.file if calibration else None).controller
@@ -159,7 +159,7 @@ def _plan(args: argparse.Namespace) -> _Sweep:
 
 def _backend(args: argparse.Namespace, client, workers: int, jobs: list) -> tuple[Any, str, dict[str, Any]]:
     """The runs (on the cluster, or in local processes), where they run, and that as a record."""
-    from profiler import sweep
+    from profiler.tools import sweep
     from profiler.cli.sweep_worker import run_one
 
     if client is not None:
@@ -201,7 +201,7 @@ def _collect(runs, total: int, quiet: bool, client) -> tuple[list, bool]:
 
 
 def _summary(plan: _Sweep, results: list, interrupted: bool, execution: dict[str, Any], wall: float) -> dict:
-    from profiler import sweep
+    from profiler.tools import sweep
     from profiler.cli.sweep_worker import code_fingerprint
 
     args, mission = plan.args, plan.mission
@@ -219,7 +219,7 @@ def _summary(plan: _Sweep, results: list, interrupted: bool, execution: dict[str
 
 
 def _print_summary(summary: dict, out: Path) -> None:
-    from profiler import sweep
+    from profiler.tools import sweep
 
     for line in sweep.format_summary(summary):
         print(line)
@@ -233,7 +233,7 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from profiler import sweep
+    from profiler.tools import sweep
 
     workers = _local_workers(args)
     plan = _plan(args)

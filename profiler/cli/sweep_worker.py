@@ -3,7 +3,7 @@
 `run_one` is a module-level function so that local processes and Dask workers can unpickle
 it by name (`profiler` must be installed where the workers run). It gets its brain, its
 simulator and its log from the composition (profiler/cli/compose.py), like every other flight;
-profiler/sweep, which plans the runs and summarises them, never touches the simulator.
+profiler/tools/sweep, which plans the runs and summarises them, never touches the simulator.
 """
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ from pathlib import Path
 
 from profiler.cli import compose
 from profiler.cli.common import package_version
-from profiler.sink import NullSink
-from profiler.sweep import RunJob, RunResult, failed_result, segment_metrics
+from profiler.log.sink import NullSink
+from profiler.tools.sweep import RunJob, RunResult, failed_result, segment_metrics
 
 
 def run_one(job: RunJob) -> RunResult:
@@ -35,15 +35,15 @@ def run_one(job: RunJob) -> RunResult:
 def _mission_and_brain(job: RunJob):
     """The mission, and the brain `profiler simulate` would build from the sweep's files."""
     from common import yamlfile
-    from profiler.config import parse_config
-    from profiler.mission import parse_mission
+    from profiler.brain.config import parse_config
+    from profiler.brain.mission import parse_mission
 
     inp = job.inputs
     config, _ = parse_config(yamlfile.parse(inp.config_text, inp.config_file))
     mission = parse_mission(yamlfile.parse(inp.mission_text, inp.mission_file), config)
     calibration = None
     if inp.calibration_text is not None:
-        from profiler.calibration import parse_calibration
+        from profiler.tools.calibration import parse_calibration
 
         calibration = parse_calibration(yamlfile.parse(inp.calibration_text, inp.calibration_file))
     return mission, compose.build_brain(mission, config, calibration)
@@ -51,7 +51,7 @@ def _mission_and_brain(job: RunJob):
 
 def _fly_logged(job: RunJob, hal, mission, brain, path: Path):
     """Fly with a log at path, with the run's metadata and the files to re-run it alone."""
-    from profiler.runner import fly
+    from profiler.flight.runner import fly
 
     inp = job.inputs
     with compose.run_log(path, simulated=True) as log:
@@ -69,7 +69,7 @@ def _fly_logged(job: RunJob, hal, mission, brain, path: Path):
 
 
 def _fly(job: RunJob, wall0: float) -> RunResult:
-    from profiler.runner import fly
+    from profiler.flight.runner import fly
 
     mission, brain = _mission_and_brain(job)
     plant = compose.plant_from_data(job.plant)

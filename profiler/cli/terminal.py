@@ -6,10 +6,10 @@ import time
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Callable, Iterator
 
-from profiler.mission import Mission
+from profiler.brain.mission import Mission
 
 if TYPE_CHECKING:
-    from profiler.records import Tick
+    from profiler.brain.records import Tick
 
 _LOUD_EVENTS = ("fault", "abort", "drop_weight")
 
@@ -34,7 +34,7 @@ def progress(mission: Mission, enabled: bool) -> Iterator[Callable[["Tick"], Non
     if tqdm is None:
         yield None
         return
-    from profiler.status import status_line
+    from profiler.flight.status import status_line
 
     total = len(mission.segments)
     with tqdm(total=total, desc=mission.name, file=sys.stderr, leave=False, dynamic_ncols=True,
@@ -63,7 +63,7 @@ class _StatusLine:
     rewritten in place, at most 5 times a second."""
 
     def __init__(self, total: int, extra: Callable[[], str]):
-        from profiler.status import reading_ages, status_line
+        from profiler.flight.status import reading_ages, status_line
 
         self.reading_ages, self.status_line = reading_ages, status_line
         self.total = total

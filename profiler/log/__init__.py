@@ -8,6 +8,7 @@ As mcap's own package, in small modules:
 - `reader`     `read_log` and `LogContents`, also for a truncated file
 - `background` `BackgroundLog`: a RunLog's calls carried out by a child process
 - `errors`     `LogError`: a log that cannot be written
+- `sink`       the `Sink` protocol every taker of a flight's records keeps, `NullSink`, `Tee`
 
 Everything a caller needs is importable from `profiler.log` itself.
 """

@@ -1,7 +1,7 @@
 """A run log written by a child process, so that the tick loop does not wait for it.
 
 Formatting JSON, compressing chunks and writing the file cost about as much per tick as the
-brain itself. `BackgroundLog` is a sink (profiler.sink.Sink) that opens a
+brain itself. `BackgroundLog` is a sink (profiler.log.sink.Sink) that opens a
 `profiler.log.RunLog` and forks: the child owns the file and writes exactly the records the
 loop was given, in the same order, so the file is byte for byte the one the RunLog would have
 written in the loop's own process. The loop only appends each record's values (by name, in
@@ -36,7 +36,8 @@ from operator import itemgetter
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
-from hal.types import make_record
+from hal.types import Truth, make_record
+from profiler.brain.records import Tick
 from profiler.log.errors import LogError
 from profiler.log.topics import STATE, TRUTH
 from profiler.log.writer import (
@@ -51,9 +52,9 @@ from profiler.log.writer import (
 )
 
 if TYPE_CHECKING:
-    from hal.types import LinkStatus, Truth
-    from profiler.records import LoopTiming, MissionEvent, Tick
-    from profiler.sink import Sink
+    from hal.types import LinkStatus
+    from profiler.brain.records import LoopTiming, MissionEvent
+    from profiler.log.sink import Sink
 
 __all__ = ["BackgroundLog", "LogError", "open_log"]
 
@@ -117,7 +118,7 @@ class BackgroundLog:
                  tb: TracebackType | None) -> None:
         self.close()
 
-    # -- the sink's calls (profiler.sink.Sink), as RunLog's ----------------------------------
+    # -- the sink's calls (profiler.log.sink.Sink), as RunLog's ----------------------------------
 
     def tick(self, tick: Tick, truth: Truth | None = None) -> None:
         """RunLog.tick: consecutive ticks go over as one call."""
@@ -272,9 +273,6 @@ class _Writer:
     sinks beside it (BackgroundLog.beside), as rows of the records' fields, read by name."""
 
     def __init__(self, log: RunLog) -> None:
-        from hal.types import Truth
-        from profiler.records import Tick  # here: profiler.records imports profiler.log
-
         self.log = log
         self.sinks: list[Sink] = []
         self._tick_row = namedtuple("TickRow", Tick._fields)  # type: ignore[misc]

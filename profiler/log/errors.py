@@ -1,7 +1,7 @@
 """The log's one error: a log that cannot be written (a full disk, a file-size limit).
 
 A write that fails raises LogError; the caller decides what a lost log means
-(profiler.runner: abort and surface) and `abandon()`s the log.
+(profiler.flight.runner: abort and surface) and `abandon()`s the log.
 """
 from __future__ import annotations
 

@@ -119,6 +119,8 @@ EVENT_FIELDS = (
     Field("to_state", "string", "", False, "executive state after the event"),
     Field("reason", "string", "", False, "why, in words"),
     Field("segment", "segment", "", True, "index of the mission segment (0-based); null when none"),
+    # the description is the logs' schema, which names the trials' module as it was when the
+    # field was added (now profiler.brain.experiment): a schema changes only with a reason
     Field("trial", "object", "", True,
           "an identification trial's parameters by name, each with its unit in its name "
           "(profiler.experiment): on trial_start the trial's `number` and settings, on trial_end "

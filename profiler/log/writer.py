@@ -6,7 +6,7 @@ UTC nanoseconds at the write: the UTC time at open plus the monotonic clock sinc
 NTP step of the system clock mid-run cannot make log_time go backwards.
 
 A write that fails (a full disk, a file-size limit) raises LogError; the caller decides
-what a lost log means (profiler.runner: abort and surface) and `abandon()`s the log.
+what a lost log means (profiler.flight.runner: abort and surface) and `abandon()`s the log.
 
 Crash safety: the file is chunked (zstd) and every chunk is handed to the OS once
 `flush_period_s` of log time has passed since the last flush, and at every event, attachment
@@ -15,7 +15,7 @@ and metadata record, so a SIGKILL loses at most about `flush_period_s` of log.
 Speed: the file is written by `McapFile` (profiler.log.mcap_file), whose per-message cost is
 one struct.pack, and the JSON text comes from precompiled format strings, not dicts and
 json.dumps; `write_ticks()` is the per-tick path in one call. `RunLog` is a sink
-(profiler.sink.Sink): it takes the records of profiler.records and writes their fields by
+(profiler.log.sink.Sink): it takes the records of profiler.brain.records and writes their fields by
 name, in their tables' order. `profiler simulate` runs all of it in
 a second process (profiler.log.background), same bytes.
 """
@@ -36,11 +36,11 @@ from common.errors import InputError, Problem
 from profiler.log.errors import LogError, os_cause
 from profiler.log.mcap_file import McapFile
 from profiler.log.topics import EVENT, LINK, STATE, TIMING, TRUTH, TopicSpec, schema
-from profiler.outfile import stat_or_none
+from common.outfile import stat_or_none
 
 if TYPE_CHECKING:
     from hal.types import LinkStatus, Truth
-    from profiler.records import LoopTiming, MissionEvent, Tick
+    from profiler.brain.records import LoopTiming, MissionEvent, Tick
 
 __all__ = ["WRITING_CALLS", "RunLog", "check_log_path", "disable"]
 
@@ -245,7 +245,7 @@ class RunLog:
             return
         self.hand_over()
 
-    # -- the sink's calls (profiler.sink.Sink) ------------------------------------------------
+    # -- the sink's calls (profiler.log.sink.Sink) ------------------------------------------------
 
     def tick(self, tick: Tick, truth: Truth | None = None) -> None:
         """Log one tick on /float/state and, in simulation, its truth on /sim/truth at the

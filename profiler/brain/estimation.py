@@ -1,0 +1,231 @@
+"""Kalman filters on the depth and the piston, built from the model the brain believes
+(profiler.brain.model).
+
+- Piston: states (x mm, v mm/s), eq. 9 driven by the commanded voltage, measured x.
+- Depth: states (z m, w m/s, b mm), eq. 10 driven by the piston estimate, measured z; b is
+  the neutral piston position at the surface, a slowly drifting state (a random walk), so
+  the filter finds x_n(z) = b + drift z by itself (what calibration reads).
+
+The model and noise figures are constant, so each filter runs at its steady-state gain: the
+filter is designed once (the discretised matrices, scipy's Riccati solution, the gain; the
+same filter as a filterpy KalmanFilter for checks: `FilterDesign.kalman_filter`) and each tick
+costs a few float operations (docs/design.md#facts-found-by-trying).
+A reading whose innovation is more than `gate_sigma` standard deviations off is rejected
+(predict only) and counted; after `reacquire_after` rejections in a row the filter takes
+the reading anyway (a real step, not a spike) and counts a re-acquisition.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from common.model_params import ActuatorParams, BodyParams, SensorParams
+from profiler.brain.model import V, W, X, Z, actuator_rates, body_rates, discretise
+
+if TYPE_CHECKING:
+    from filterpy.kalman import KalmanFilter
+
+
+@dataclass(frozen=True, slots=True)
+class FilterDesign:
+    """A linear filter x' = F x + B u (+ c), z = H x + noise, at its steady-state gain."""
+
+    F: np.ndarray
+    B: np.ndarray
+    c: np.ndarray
+    H: np.ndarray
+    Q: np.ndarray
+    R: float
+    K: np.ndarray            # steady-state Kalman gain
+    P: np.ndarray            # steady-state posterior covariance
+    innovation_std: float    # sqrt(H P_prior H' + R)
+
+    def kalman_filter(self) -> KalmanFilter:
+        """A filterpy filter with the same matrices and gain (for checks and offline work)."""
+        # imported here: filterpy pulls in scipy.stats, half a second at every start-up
+        from filterpy.kalman import KalmanFilter
+
+        n = self.F.shape[0]
+        kf = KalmanFilter(dim_x=n, dim_z=1, dim_u=self.B.shape[1])
+        kf.F, kf.B, kf.H, kf.Q = self.F.copy(), self.B.copy(), self.H.copy(), self.Q.copy()
+        kf.R = np.array([[self.R]])
+        kf.K = self.K.copy()
+        kf.P = self.P.copy()
+        return kf
+
+
+def _design(f: np.ndarray, bd: np.ndarray, cd: np.ndarray, h: np.ndarray, qd: np.ndarray,
+            r: float) -> FilterDesign:
+    p_prior = solve_discrete_are(f.T, h.T, qd, np.array([[r]]))
+    s = float((h @ p_prior @ h.T)[0, 0]) + r
+    k = p_prior @ h.T / s
+    p_post = (np.eye(f.shape[0]) - k @ h) @ p_prior
+    return FilterDesign(f, bd, cd, h, qd, r, k, p_post, math.sqrt(s))
+
+
+#: The filters' states in the model's indices (profiler.brain.model): the piston's (x, v), the
+#: depth's (z, w), each followed by its own extra states.
+PISTON_STATES = (X, V)
+DEPTH_STATES = (Z, W)
+
+
+def piston_design(actuator: ActuatorParams, sensors: SensorParams, accel_psd_mm2_s3: float,
+                  load_psd_v2_s: float = 0.0) -> FilterDesign:
+    """States (x, v): x' = v, tau_x v' + v = K_x u (eq. 9); white acceleration of PSD
+    accel_psd (mm²/s³) stands for the model's error; measured x with piston_noise_mm.
+
+    With load_psd > 0 a third state d (V): tau_x v' + v = K_x (u + d), the voltage the load
+    on the piston takes (the water pressure, eq. 7), a random walk of PSD load_psd (V²/s)."""
+    rates, drive = actuator_rates(actuator)
+    idx = list(PISTON_STATES)
+    a2, b2 = rates[np.ix_(idx, idx)], drive[idx]
+    r = max(sensors.piston_noise_mm, 1e-3) ** 2
+    if load_psd_v2_s > 0:
+        a = np.zeros((3, 3))
+        a[:2, :2], a[:2, 2] = a2, b2  # the load enters as a voltage
+        b = np.append(b2, 0.0)[:, None]
+        g = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+        q = np.diag([accel_psd_mm2_s3, load_psd_v2_s])
+        d = discretise(a, b, np.zeros(3), sensors.dt_s, g, q)
+        return _design(d.F, d.G, d.h, np.array([[1.0, 0.0, 0.0]]), d.Q, r)
+    g = np.array([[0.0], [1.0]])
+    d = discretise(a2, b2[:, None], np.zeros(2), sensors.dt_s, g, np.array([[accel_psd_mm2_s3]]))
+    return _design(d.F, d.G, d.h, np.array([[1.0, 0.0]]), d.Q, r)
+
+
+def depth_design(body: BodyParams, sensors: SensorParams, drift_mm_per_m: float,
+                 accel_psd_m2_s3: float, neutral_psd_mm2_s: float) -> FilterDesign:
+    """States (z, w, b): z' = w, tau_b w' + w = -K_b (x - b - drift z) (eq. 10), b' = 0 plus
+    a random walk of PSD neutral_psd (mm²/s); white acceleration accel_psd (m²/s³) for the
+    model's error; input the piston position x (mm); measured z, with the sensor's noise
+    and its quantisation (uniform, res²/12)."""
+    rates, _ = body_rates(body, 0.0, drift_mm_per_m)
+    _, per_mm = body_rates(body, 1.0, drift_mm_per_m)  # what 1 mm of b adds
+    idx = list(DEPTH_STATES)
+    a = np.zeros((3, 3))
+    a[:2, :2], a[:2, 2] = rates[np.ix_(idx, idx)], per_mm[idx]
+    b = np.zeros((3, 1))
+    b[:2, 0] = rates[idx, X]
+    g = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    q = np.diag([accel_psd_m2_s3, neutral_psd_mm2_s])
+    d = discretise(a, b, np.zeros(3), sensors.dt_s, g, q)
+    r = sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0
+    return _design(d.F, d.G, d.h, np.array([[1.0, 0.0, 0.0]]), d.Q, max(r, 1e-10))
+
+
+class FilterStep(NamedTuple):
+    """What one step of a filter did: its posterior, and what happened to the reading."""
+
+    x: tuple[float, ...]
+    innovation: float | None      # reading minus prediction; None when there was no reading
+    rejected: bool                # the reading was an outlier and was not used
+
+
+class LinearFilter:
+    """Steady-state Kalman filter with outlier gating, unrolled for speed.
+
+    `step(reading, u)` predicts with input u over one sample period, then updates with the
+    reading (or not, if None or rejected). Counters: `rejected`, `reacquired`.
+
+    With `still` (a second design of the same model with less process noise) the filter
+    uses that one's gain while |u| < still_below: a piston that is not driven does not move,
+    so its estimate can average the noise much longer than while it travels.
+    """
+
+    def __init__(self, design: FilterDesign, gate_sigma: float = 6.0, reacquire_after: int = 25,
+                 still: FilterDesign | None = None, still_below: float = 0.0):
+        self.design = design
+        self.gate_sigma = gate_sigma
+        self.reacquire_after = reacquire_after
+        self._f = design.F.tolist()
+        self._b = design.B[:, 0].tolist()
+        self._gains = (design.K[:, 0].tolist(), gate_sigma * design.innovation_std)
+        still = still or design
+        self._still = (still.K[:, 0].tolist(), gate_sigma * still.innovation_std)
+        self._still_below = still_below
+        self._n = design.F.shape[0]
+        self._predict = _predictor(self._f, self._b)
+        self.x: list[float] | None = None
+        self.rejected = 0
+        self.reacquired = 0
+        self._in_a_row = 0
+
+    def initialise(self, x: list[float]) -> None:
+        self.x = list(x)
+
+    def predict(self, u: float) -> list[float]:
+        """The prior after one period with input u (the state is not changed)."""
+        assert self.x is not None
+        return self._predict(self.x, u)
+
+    def step(self, reading: float | None, u: float) -> FilterStep:
+        """`update`, and what it did with the reading."""
+        rejected = self.rejected
+        innovation = self.update(reading, u)
+        assert self.x is not None
+        return FilterStep(tuple(self.x), innovation, self.rejected != rejected)
+
+    def update(self, reading: float | None, u: float) -> float | None:
+        """Predict with input u over one period, then correct with the reading (None: no
+        reading); the innovation (reading minus prediction), or None without a reading."""
+        x = self.x
+        if x is None:
+            raise RuntimeError("filter used before initialise()")  # a bug of ours
+        prior = self._predict(x, u)
+        if reading is None:
+            self.x = prior
+            return None
+        gain, gate = self._still if -self._still_below < u < self._still_below else self._gains
+        r = reading - prior[0]
+        if abs(r) > gate:
+            self._in_a_row += 1
+            if self._in_a_row <= self.reacquire_after:
+                self.rejected += 1
+                self.x = prior
+                return r
+            # Not a spike: the reading has moved. Follow it, from the reading itself.
+            self.reacquired += 1
+            self._in_a_row = 0
+            prior[0] = reading
+            self.x = prior
+            return r
+        self._in_a_row = 0
+        if self._n == 2:  # unrolled: this runs twice every tick
+            self.x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r]
+        elif self._n == 3:
+            self.x = [prior[0] + gain[0] * r, prior[1] + gain[1] * r, prior[2] + gain[2] * r]
+        else:
+            self.x = [p + k * r for p, k in zip(prior, gain)]
+        return r
+
+
+def _predictor(f: list[list[float]], b: list[float]):
+    """x, u -> F x + B u as a list, unrolled for the filters' 2 and 3 states (this runs twice
+    every tick), in the same order of operations as the general sum."""
+    n = len(f)
+    if n == 2:
+        (f00, f01), (f10, f11) = f
+        b0, b1 = b
+
+        def predict2(x: list[float], u: float) -> list[float]:
+            x0, x1 = x
+            return [f00 * x0 + f01 * x1 + b0 * u, f10 * x0 + f11 * x1 + b1 * u]
+        return predict2
+    if n == 3:
+        (f00, f01, f02), (f10, f11, f12), (f20, f21, f22) = f
+        b0, b1, b2 = b
+
+        def predict3(x: list[float], u: float) -> list[float]:
+            x0, x1, x2 = x
+            return [f00 * x0 + f01 * x1 + f02 * x2 + b0 * u,
+                    f10 * x0 + f11 * x1 + f12 * x2 + b1 * u,
+                    f20 * x0 + f21 * x1 + f22 * x2 + b2 * u]
+        return predict3
+
+    def predict(x: list[float], u: float) -> list[float]:
+        return [sum(fi[j] * x[j] for j in range(n)) + b[i] * u for i, fi in enumerate(f)]
+    return predict
