@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from control import fly
-from profiler.config import FloatConfig
+from profiler.brain.config import FloatConfig
 from sim import PlantConfig
 from stamp import document, read_results, stamp, write_table
 

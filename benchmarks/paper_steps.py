@@ -20,7 +20,7 @@ import numpy as np
 
 from profiler.cli import main as profiler
 from profiler.log import read_log
-from profiler.metrics import step_metrics
+from profiler.flight.metrics import step_metrics
 from stamp import document, read_results, stamp, write_table
 
 TRIALS = [  # (controller, start m, target m, hold s, what the paper or docs/design.md says)

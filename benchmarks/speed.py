@@ -31,8 +31,8 @@ from profiler.cli import compose
 
 import numpy as np
 
-from profiler.config import FloatConfig
-from profiler.mission import load_mission
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import load_mission
 from sim import PlantConfig
 from stamp import commit, document, read_results, reference_loop_s, write_table
 

@@ -1,15 +1,15 @@
-"""The project's controller (profiler.tracking) over chained moves, on the simulator's truth."""
+"""The project's controller (profiler.brain.tracking) over chained moves, on the simulator's truth."""
 from __future__ import annotations
 
 import numpy as np
 
 from conftest import fly_simulated
 from profiler.cli import compose
-from profiler.config import FloatConfig
-from profiler.mission import parse_mission
-from profiler.runner import fly
-from profiler.sink import NullSink
-from profiler.tracking import TrackingController
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import parse_mission
+from profiler.flight.runner import fly
+from profiler.log.sink import NullSink
+from profiler.brain.tracking import TrackingController
 from common.yamlfile import parse
 
 
@@ -172,8 +172,8 @@ def test_a_move_on_its_plan_is_not_replanned_for_a_model_learnt_late_in_it():
 
 def test_a_plan_holds_on_the_model_it_was_made_for_and_not_on_another():
     from common.model_params import ActuatorParams, BodyParams
-    from profiler.model import LinearModel
-    from profiler.tracking import plan_holds
+    from profiler.brain.model import LinearModel
+    from profiler.brain.tracking import plan_holds
 
     config = FloatConfig()
     tc = TrackingController(config)
