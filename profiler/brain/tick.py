@@ -238,7 +238,7 @@ class Brain:
             b_est = self.depth_filter.x[2]
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
-        faults = self._supervise(t_s, depth, piston, z_est, w_est, neutral, x_est, out_of_range)
+        faults = self._supervise(t_s, depth, piston, neutral, x_est, out_of_range)
         # ExecutiveInput's fields, in its order (t_s, depth_m, velocity_m_s, depth_valid, ...)
         now = make_record(ExecutiveInput, (t_s, z_est, w_est, depth is not None, x_est, v_est, neutral, piston))
         decision = self.executive.step(now)
@@ -453,9 +453,8 @@ class Brain:
         self._tau_sd = learnt.body_time_constant_uncertainty
         self._tracking.set_model(actuator, planning_body(body, self._tau_sd, cfg.learning, cfg.body))
 
-    def _supervise(self, t_s: float, depth: float | None, piston: float | None, z_est: float | None,
-                   w_est: float | None, neutral: float | None, x_est: float | None,
-                   out_of_range: str) -> list:
+    def _supervise(self, t_s: float, depth: float | None, piston: float | None, neutral: float | None,
+                   x_est: float | None, out_of_range: str) -> list:
         """Run the supervisor on this tick; its aborts reach the executive this very tick."""
         state = self.executive.state
         if state == State.HOLD:
