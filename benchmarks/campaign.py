@@ -1,4 +1,4 @@
-"""Campaign (issue 13, scope 1): realistic missions over a population of fault-free floats,
+"""Campaign: realistic missions over a population of fault-free floats,
 the default controller ("tracking") and the paper's PI ("pi") side by side.
 
 Missions: dives up and down with holds, surface then dive again, profiles up and down at
@@ -17,10 +17,10 @@ Per run: exit status (0 completed, 3 aborted), faults, drop weight, abort reason
 (profiler.brain.trajectory.fastest, full voltage and travel, overshoot allowed; the physical plant:
 the nominal identified model's), overshoot, final error. Per hold: true RMS and final error,
 steady offset (mean error over the hold's last half). Summaries per float class and
-controller, and issue 13's "Done means" as pass/fail.
+controller, and the campaign's criteria (benchmarks/campaign_summary.py) as pass/fail.
 
-    python benchmarks/campaign.py --workers 2          # the full campaign (~10 min)
-    python benchmarks/campaign.py --quick              # a small subset (~1 min)
+    python benchmarks/campaign.py --workers 2          # the full campaign
+    python benchmarks/campaign.py --quick              # a small subset, for trying changes
     python benchmarks/campaign.py --controllers tracking --out /tmp/c.json
     python benchmarks/campaign.py --table              # the .md again from the .json
 """
@@ -150,7 +150,7 @@ def mission_text(name: str, controller: str) -> str:
 ON_MODEL_CLASSES = ("nominal", "physical", "offsets/drifts", "sensors")
 GRID_MISSIONS = ("updown", "surface-dive", "profiles", "cycle", "pool-fig11")
 #: seeds per mission: floats whose model the brain knows (the sensor noise matters more), and
-#: floats with model error (each run costs the tracking controller 2-15x more planning today)
+#: floats with model error (fewer: the tracking controller plans more on them, so each run costs more)
 ON_MODEL_SEEDS = {m: SEEDS for m in GRID_MISSIONS}
 OFF_MODEL_SEEDS = {"updown": SEEDS[:2], "surface-dive": SEEDS[:2], "profiles": SEEDS[:1],
                    "cycle": SEEDS[:1], "pool-fig11": SEEDS[:1]}
@@ -204,7 +204,7 @@ class _Trace(NullSink):
                                 "segment": event.segment})
 
 
-BOUND_DT_S = 0.1  # the minimum-time LP's step: the bound is within 0.1 s (0.05 s: 5-10x slower)
+BOUND_DT_S = 0.1  # the minimum-time LP's step: the bound is within 0.1 s (a 0.05 s step costs several times as much)
 
 
 def _bound(plant_json: str, start_m: float, target_m: float) -> float:
@@ -216,7 +216,7 @@ def _bound(plant_json: str, start_m: float, target_m: float) -> float:
     plant = PlantConfig.model_validate_json(plant_json)
     if plant.model == "identified":
         act, body = plant.actuator, plant.body
-    else:  # the physical plant: the nominal identified model's minimum (issue 13)
+    else:  # the physical plant: the nominal identified model's minimum
         act, body = ActuatorParams(max_voltage_v=plant.actuator.max_voltage_v,
                                    travel_mm=plant.actuator.travel_mm), BodyParams()
     model = LinearModel(act, body, plant.neutral_offset_mm, plant.neutral_drift_mm_per_m)

@@ -1,4 +1,4 @@
-"""The campaign's summaries, issue 13's "Done means" as pass/fail, and its Markdown
+"""The campaign's summaries, its criteria as pass/fail, and its Markdown
 (benchmarks/campaign.py flies the runs; this reads only their rows).
 
 Per (class, controller): counts and median / worst of each figure. Per controller: the criteria
@@ -11,7 +11,8 @@ import statistics
 
 from stamp import document
 
-# issue 13's "Done means"
+# the criteria: the campaign's target of docs/design.md#targets, with the number of runs, the
+# median hold and the steady offset beside it
 MIN_RUNS = 500
 OVERSHOOT_MAX_PCT = {"pm30": 2.0, "x0.5-2": 5.0, "physical": 5.0}
 RATIO_MAX = {"pm30": 1.3, "x0.5-2": 2.0, "physical": 2.5}
@@ -68,7 +69,7 @@ def _worst(items: list[tuple[float, dict, dict]]) -> str:
 
 
 def criteria(rows: list[dict], controller: str) -> list[dict]:
-    """Issue 13's "Done means" for one controller: [{name, passed, detail}]."""
+    """The campaign's criteria for one controller: [{name, passed, detail}]."""
     rs = [r for r in rows if r["controller"] == controller]
     return [_fault_free(rs), *_dive_criteria(rs), *_hold_criteria(rs), *_offset_criteria(rs)]
 
@@ -162,7 +163,7 @@ def markdown(results: dict) -> str:
             f"{_f(s['hold_rms_mm_median'])} / {_f(s['hold_rms_mm_worst'])} | "
             f"{_f(s['steady_offset_mm_median'])} / {_f(s['steady_offset_mm_worst'])} |")
     for c, crit in results["criteria"].items():
-        lines += ["", f"Issue 13's \"Done means\", controller {c}:", "",
+        lines += ["", f"The campaign's criteria, controller {c}:", "",
                   "| criterion | result | detail |", "|---|---|---|"]
         lines += [f"| {k['name']} | {'pass' if k['passed'] else 'FAIL'} | {k['detail']} |" for k in crit]
     aborted = [r for r in results["rows"] if r["status"] != "completed" or r.get("drop_weight")]

@@ -1,4 +1,4 @@
-"""Model identification from the experiment missions (issue 7, §3.2), through the whole
+"""Model identification from the experiment missions (§3.2), through the whole
 pipeline: `profiler simulate` flies missions/experiment-actuator.yaml and
 missions/experiment-body.yaml on a simulated plant with the default sensor noise, then
 profiler.tools.identify (what `profiler identify` runs) fits eq. 9 (with eq. 7's pressure term) and

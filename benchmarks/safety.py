@@ -1,4 +1,4 @@
-"""Fault-combination campaign (issue 14, scope 6): every single fault and every pair of faults
+"""Fault-combination campaign: every single fault and every pair of faults
 of sim/faults.py's list, injected while diving, holding or surfacing, on floats in deep water
 (bottom 60-80 m, max_depth_m 40 so the float may sink past the mission), some heavier than
 full buoyancy can correct.

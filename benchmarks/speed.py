@@ -8,8 +8,8 @@ simulated mission with full logging.
   machine's speed varies from run to run by about 10 %: median, fastest and slowest;
 - the log of every run is checked against LOG_SHA256, the log this mission gives with seed 0:
   an optimisation must not change a byte; a change of behaviour updates it on purpose (the
-  speed work of issue 9 kept the log of commit 524c904, 24f70585...; the load state of the
-  piston filter changed it after, at commit c5e3431).
+  optimisations kept the log of commit 524c904, 24f70585...; the load state of the piston
+  filter changed it after, at commit c5e3431).
 
     python benchmarks/speed.py          # writes benchmarks/results/speed.json and .md
     python benchmarks/speed.py --table  # the .md again from the .json
@@ -48,8 +48,8 @@ def tick_costs(controller: str | None) -> dict:
     `profiler simulate`.
 
     The loop is this one, not runner.fly: fly records the metrics and reads the truth
-    between ticks, and the tick, run colder, measures about 10 % slower there although it
-    does the same work; this loop keeps the figure comparable with the earlier ones."""
+    between ticks, and the tick, run colder, measures slower there although it does the
+    same work (docs/speed.md); this loop keeps the figure comparable with the earlier ones."""
     config = FloatConfig()
     mission = load_mission(MISSION, config)
     if controller:

@@ -1,4 +1,4 @@
-"""Neutral-buoyancy calibration (issue 4): the estimator, the calibration file, `profiler
+"""Neutral-buoyancy calibration: the estimator, the calibration file, `profiler
 calibrate` on plants whose neutral position the brain is not told, and runs that start from a
 calibration."""
 import os

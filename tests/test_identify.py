@@ -1,4 +1,4 @@
-"""Issue 7: the experiment segments (actuator_step, piston_step), the ready experiment
+"""Model identification: the experiment segments (actuator_step, piston_step), the ready experiment
 missions, and `profiler identify` on simulated logs: accuracy on the identified plant and on
 plants the brain is not told, the model file, bad input. The missions run in the simulator
 through the CLI; the default-plant logs are shared by the tests of this module."""

@@ -1,4 +1,4 @@
-"""Looking at logs: plot, report, export, replay, bad input, the progress bar (issue 8)."""
+"""Looking at logs: plot, report, export, replay, bad input, the progress bar."""
 from __future__ import annotations
 
 import csv
