@@ -2,12 +2,12 @@
 
 The records that cross modules every tick (the brain's tick, the executive's input, the
 simulator's truth) are named tuples made with `hal.types.make_record`, one C call; a frozen
-dataclass costs ten times as much to make (its constructor stores each field through a call,
-and a faster one still stores them one by one), about 0.6 µs of the 11 µs a simulated tick
-takes. What the frozen dataclass would give besides immutability, that a record is read by
-name and never by position, `by_name` gives the named tuple: indexing, slicing, iterating
-and unpacking it raise TypeError, so `tick[:17]` or `t, depth, *rest = truth` cannot creep
-back. Attributes, equality, hashing, repr and pickling work as for any named tuple.
+dataclass costs several times as much to make (its constructor stores each field through a
+call, and a faster one still stores them one by one), and a simulated tick does little else
+(docs/speed.md). What the frozen dataclass would give besides immutability, that a record is
+read by name and never by position, `by_name` gives the named tuple: indexing, slicing,
+iterating and unpacking it raise TypeError, so `tick[:17]` or `t, depth, *rest = truth` cannot
+creep back. Attributes, equality, hashing, repr and pickling work as for any named tuple.
 """
 from __future__ import annotations
 

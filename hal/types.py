@@ -65,8 +65,8 @@ class Truth(NamedTuple):
 
 
 #: `make_record(Cls, (all fields in order))` builds a NamedTuple without its own constructor,
-#: a Python function: the records made every tick (samples, plant states, decisions, ticks,
-#: truths) cost about 0.25 µs less each this way.
+#: a Python function: made this way, one C call, the records made every tick (samples, plant
+#: states, decisions, ticks, truths) cost less each (docs/speed.md).
 make_record = tuple.__new__
 
 

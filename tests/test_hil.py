@@ -2,7 +2,7 @@
 with avr-gcc, runs in simavr (firmware/hil/profiler_hil.c) against the simulated plant
 (sim.hil), and `profiler run --hal serial` flies it over a pseudo-terminal.
 
-The emulator runs free (about 4 times real time here); the host's timeouts are wall-clock
+The emulator runs free, unpaced; the host's timeouts are wall-clock
 ones, so the float configuration below gives them room (a loaded machine slows the AVR
 down). Needs gcc-avr, avr-libc, arduino-core-avr, simavr and libsimavr-dev (Debian); without
 them these tests are skipped with that message. Marked `hil`: `python -m pytest -m hil`.

@@ -46,7 +46,7 @@ class FilterDesign:
 
     def kalman_filter(self) -> KalmanFilter:
         """A filterpy filter with the same matrices and gain (for checks and offline work)."""
-        # imported here: filterpy pulls in scipy.stats, half a second at every start-up
+        # imported here: filterpy pulls in scipy.stats, which would slow every start-up (docs/speed.md)
         from filterpy.kalman import KalmanFilter
 
         n = self.F.shape[0]

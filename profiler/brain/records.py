@@ -9,7 +9,7 @@
 - `LinkStatus`   /float/link: the serial link's counters (hal.types), logged with a t_s
 
 A record made every tick (the tick, the truth) is a named tuple read by name only
-(common.records: making a frozen dataclass costs ten times as much), the others are frozen
+(common.records: a frozen dataclass costs several times as much to make), the others are frozen
 dataclasses. Each field is named, described and given its unit once, in its topic's field table
 (profiler.log.topics); the log's JSON schemas and the writer's templates are built from the
 same tables, and a test holds every record to its table, so a field is added by adding it to

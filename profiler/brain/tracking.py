@@ -221,7 +221,7 @@ class TrackingController:
     def prepare(self, moves: list[tuple[float, float, float | None]], neutral_mm: float) -> None:
         """Plan ahead the moves a mission will make from rest, (start m, target m, speed or
         None), so that the tick that starts them does not wait for the LP (on the float a
-        tick has 20 ms; the LP takes tens to hundreds)."""
+        tick has 20 ms, and the LP takes longer)."""
         for z0, target_m, speed in moves:
             target_m = self._aim(target_m, speed, z0)
             key = self._key(z0, target_m, speed, neutral_mm)

@@ -85,8 +85,8 @@ class _Flight:
     def __init__(self, hal: Hal, brain: Brain, sink: Sink, timer: TickTimer | None):
         self.hal, self.brain, self.sink, self.timer = hal, brain, sink, timer
         # The metrics read the same records the log gets, as a report reads the log: beside
-        # a background log's writer, off the tick loop, where the sink offers (about 1 µs of
-        # a tick's 11), else here.
+        # a background log's writer, off the tick loop (the busier of the two processes),
+        # where the sink offers, else here.
         self.recorder = MetricsRecorder(MissionMetrics(
             brain.config.settle.band_fraction, [(s.kind, s.describe()) for s in brain.mission.segments]))
         beside = getattr(sink, "beside", None)

@@ -1,7 +1,8 @@
 """A small chunked MCAP writer (https://mcap.dev/spec) for the log's per-message path.
 
-mcap's own Writer spends about 3 µs of Python per message; here a message costs one
-struct.pack, and every other record is written with mcap's own record classes.
+mcap's own Writer does more Python work per message than the log needs (docs/speed.md); here
+a message costs one struct.pack, and every other record is written with mcap's own record
+classes.
 """
 from __future__ import annotations
 
@@ -49,9 +50,9 @@ _ZSTD_CHUNK_HEAD = struct.Struct("<BQQQQII4sQ").pack
 class McapFile:
     """A minimal chunked MCAP writer (https://mcap.dev/spec) tuned for the per-message path.
 
-    mcap's Writer spends about 3 µs of Python per message (a dataclass, statistics, index
-    bookkeeping, six struct calls): a third of the simulated tick's budget for two topics.
-    Here a message costs one struct.pack and two list appends; every other record is written
+    mcap's Writer does more Python work per message than the log needs (a dataclass,
+    statistics, index bookkeeping, six struct calls), and a simulated tick writes two topics'
+    messages (docs/speed.md). Here a message costs one struct.pack and two list appends; every other record is written
     with mcap's own record classes, and the tests read the files back with mcap's readers.
     Schemas and channels go in the data section at registration, before any message uses
     them, so a stream reader of a cut file always has them.
@@ -62,7 +63,8 @@ class McapFile:
         self._name = name
         self._offset = 0  # bytes handed to `file` so far
         self._builder = RecordBuilder()
-        self._zstd = zstandard.ZstdCompressor(level=_ZSTD_LEVEL)  # reused: saves ~15 µs/chunk
+        # reused: making a compressor costs more than compressing a small chunk
+        self._zstd = zstandard.ZstdCompressor(level=_ZSTD_LEVEL)
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._indexes: list[list[tuple[int, int]]] = [[]]  # per channel id (from 1) in the chunk

@@ -138,7 +138,7 @@ class RunLog:
 
     Floats a replay needs (t_s, measured depth and piston) are written with 17 significant
     digits, so they round-trip exactly; the others with `float_digits` (12: a relative 1e-12,
-    far below any sensor), about half the cost for full-precision doubles; None writes every
+    far below any sensor), cheaper to format than full-precision doubles; None writes every
     float exactly. Readers see the same values a repr would give (0.1 reads back as 0.1),
     though the text may be longer, and an integral value is written without a point, so it
     may read back as an int.
