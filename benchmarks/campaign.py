@@ -150,7 +150,8 @@ def mission_text(name: str, controller: str) -> str:
 ON_MODEL_CLASSES = ("nominal", "physical", "offsets/drifts", "sensors")
 GRID_MISSIONS = ("updown", "surface-dive", "profiles", "cycle", "pool-fig11")
 #: seeds per mission: floats whose model the brain knows (the sensor noise matters more), and
-#: floats with model error (fewer: the tracking controller plans more on them, so each run costs more)
+#: floats with model error (fewer: the tracking controller plans more on them, so each run
+#: costs more)
 ON_MODEL_SEEDS = {m: SEEDS for m in GRID_MISSIONS}
 OFF_MODEL_SEEDS = {"updown": SEEDS[:2], "surface-dive": SEEDS[:2], "profiles": SEEDS[:1],
                    "cycle": SEEDS[:1], "pool-fig11": SEEDS[:1]}

@@ -52,8 +52,9 @@ class McapFile:
 
     mcap's Writer does more Python work per message than the log needs (a dataclass,
     statistics, index bookkeeping, six struct calls), and a simulated tick writes two topics'
-    messages (docs/speed.md). Here a message costs one struct.pack and two list appends; every other record is written
-    with mcap's own record classes, and the tests read the files back with mcap's readers.
+    messages (docs/speed.md). Here a message costs one struct.pack and two list appends;
+    every other record is written with mcap's own record classes, and the tests read the
+    files back with mcap's readers.
     Schemas and channels go in the data section at registration, before any message uses
     them, so a stream reader of a cut file always has them.
     """
