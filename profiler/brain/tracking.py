@@ -221,10 +221,15 @@ class TrackingController:
     def prepare(self, moves: list[tuple[float, float, float | None]], neutral_mm: float) -> None:
         """Plan ahead the moves a mission will make from rest, (start m, target m, speed or
         None), so that the tick that starts them does not wait for the LP (on the float a
-        tick has 20 ms, and the LP takes longer)."""
+        tick has 20 ms, and the LP takes longer). Only the first move that aims short is
+        planned short: the body is confirmed during it, and the later ones aim at their
+        targets (a later move flown unconfirmed is planned when it starts)."""
+        short = False
         for z0, target_m, speed in moves:
-            target_m = self._aim(target_m, speed, z0)
-            key = self._key(z0, target_m, speed, neutral_mm)
+            aim = target_m if short else self._aim(target_m, speed, z0)
+            short = short or aim != target_m
+            key = self._key(z0, aim, speed, neutral_mm)
+            target_m = aim
             if key not in self._cache:
                 x0 = neutral_mm + self.drift_mm_per_m * max(z0, 0.0)
                 self._cache[key] = self._solve(target_m, speed, z0, 0.0, neutral_mm, x0, 0.0)
