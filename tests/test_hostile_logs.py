@@ -78,7 +78,7 @@ _DELETE = object()
 
 
 @pytest.mark.parametrize("field, value, says", [
-    ("depth_est_m", None, "depth_est_m = None is null"),
+    ("voltage_v", None, "voltage_v = None is null"),
     ("t_s", "0.0", "t_s = '0.0' is not a number"),
     ("state", 3, "state = 3 is not a string"),
     ("segment", -1, "segment = -1 is not a segment index"),

@@ -205,6 +205,19 @@ def test_none_nan_and_infinity_are_null(tmp_path: Path):
                      "neutral_piston_mm": None}
 
 
+def test_a_tick_before_the_first_readings_is_logged_and_read_back(tmp_path: Path):
+    # A serial run whose first sample has neither reading (the board not ready, a frame lost):
+    # the brain has no estimate yet, the log says null, and its own reader takes the file.
+    path = tmp_path / "first.mcap"
+    with RunLog(path, simulated=False) as log:
+        log.tick(tick(0, depth_m=None, piston_mm=None, depth_est_m=None, velocity_est_m_s=None,
+                      piston_est_mm=None))
+        log.tick(tick(1))
+    state = read_log(path).topic(FLOAT_STATE)
+    assert [state[0][key] for key in ("depth_est_m", "velocity_est_m_s", "piston_est_mm")] == [None] * 3
+    assert state[1]["depth_est_m"] == pytest.approx(state_args(1)["depth_est_m"])
+
+
 @pytest.mark.parametrize("float_digits", [None, 12])
 def test_odd_inputs_still_give_valid_json(tmp_path: Path, float_digits: int | None):
     np = pytest.importorskip("numpy")
