@@ -95,6 +95,10 @@ class Tracking(Params):
     replan_error_m: float = Field(
         0.05, gt=0, description="replan from where the float is when it is this far from the plan, m")
     replan_interval_s: float = Field(3.0, gt=0, le=600, description="... but not more often than this, s")
+    model_replan_error_m: float = Field(
+        0.02, gt=0, description=(
+            "a model learnt during a move replans it when, on the new model, the float would leave the plan by "
+            "more than this, m (the plan is followed otherwise: profiler.brain.tracking.plan_holds)"))
     unconfirmed_aim_short: float = Field(
         0.2, ge=0, lt=0.5, description=(
             "until the float's own moves confirm the body model (profiler.brain.learning), a move from rest aims this "

@@ -334,7 +334,7 @@ class TrackingController:
             if not self._replan_now and k < len(rows) - 1:
                 model = LinearModel(self.actuator, self.body, neutral_mm, self.drift_mm_per_m)
                 self._replan_now = not plan_holds(model, rows[k:], (v, x, w, z), neutral_mm - self._plan_neutral[0],
-                                                  self._dt, tr.replan_error_m, self._max_voltage_v)
+                                                  self._dt, tr.model_replan_error_m, self._max_voltage_v)
         if self._predive:
             if x < rows[0][1] + 0.5 and abs(v) < 0.5:
                 self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
