@@ -75,7 +75,9 @@ def test_the_server_advertises_every_topic_and_sends_a_subscriber_its_messages()
         channels, got = asyncio.run(_subscribe(view.url, "/float/state", 1, publish))
     assert set(live.TOPICS) <= set(channels)
     assert channels["/float/state"]["schemaEncoding"] == "jsonschema"
-    assert json.loads(channels["/float/state"]["schema"])["properties"]["depth_est_m"]["type"] == "number"
+    properties = json.loads(channels["/float/state"]["schema"])["properties"]
+    assert properties["voltage_v"]["type"] == "number"
+    assert properties["depth_est_m"]["type"] == ["number", "null"]  # null before the first reading
     state = got[0]
     assert state["t_s"] == 1.5 and state["depth_est_m"] == 2.01 and state["reference_depth_m"] is None
     assert state["state"] == "hold" and state["segment"] == 1 and state["saturated"] is False
