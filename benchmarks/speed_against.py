@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -36,7 +37,6 @@ TICK = ("import sys; sys.path.insert(0, 'benchmarks'); import speed; "
 
 
 def _env(tree: Path) -> dict:
-    import os
     return {**os.environ, "PYTHONPATH": str(tree)}
 
 

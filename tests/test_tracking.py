@@ -178,13 +178,13 @@ def test_a_plan_holds_on_the_model_it_was_made_for_and_not_on_another():
     config = FloatConfig()
     tc = TrackingController(config)
     rows, _, _ = tc._solve(1.5, None, 0.5, 0.0, 0.0, 0.0, 0.0)
-    start = (0.0, 0.0, 0.0, 0.5)
+    start = (0.0, 0.5)  # at rest at 0.5 m (w m/s, z m)
     dt, tol, u_max = config.sensors.dt_s, config.tracking.replan_error_m, config.actuator.max_voltage_v
     same = LinearModel(config.actuator, config.body)
-    assert plan_holds(same, rows, start, 0.0, dt, tol, u_max)
+    assert plan_holds(same, rows, *start, 0.0, dt, tol, u_max)
     slow_body = LinearModel(config.actuator, BodyParams(gain_m_per_s_per_mm=0.0078, time_constant_s=10.1))
-    assert not plan_holds(slow_body, rows, start, 0.0, dt, tol, u_max)
+    assert not plan_holds(slow_body, rows, *start, 0.0, dt, tol, u_max)
     weak_motor = LinearModel(ActuatorParams(gain_mm_per_s_per_v=0.15, time_constant_s=0.09), config.body)
-    assert not plan_holds(weak_motor, rows, start, 0.0, dt, tol, u_max)
+    assert not plan_holds(weak_motor, rows, *start, 0.0, dt, tol, u_max)
     # nor with the piston 4 mm off the neutral the plan was made for
-    assert not plan_holds(same, rows, start, 4.0, dt, tol, u_max)
+    assert not plan_holds(same, rows, *start, 4.0, dt, tol, u_max)

@@ -202,7 +202,7 @@ class Brain:
         if learner.plan_model is not self._known_from or self.body is not self._known_body:
             self._known_from, self._known_body = learner.plan_model, self.body
             self._body_known = self._body_confirmed()
-            # K_b is a tau_b: known once tau_b is learnt, or while near the configuration's
+            # K_b = a tau_b: known once tau_b is learnt, or while near the configuration's
             self._drag_known = self._body_known and (
                 learner.model.body_time_constant_uncertainty is not None
                 or not differs(self.body.gain_m_per_s_per_mm, self.config.body.gain_m_per_s_per_mm,

@@ -19,7 +19,7 @@ holding float does not chase noise.
 from __future__ import annotations
 
 import math
-
+from itertools import chain, repeat
 from typing import NamedTuple
 
 import numpy as np
@@ -48,9 +48,9 @@ def loop_gains(body: BodyParams, damping: float, omega_rad_s: float) -> tuple[fl
     return omega_rad_s ** 2 / a, 2.0 * damping * omega_rad_s / a
 
 
-def plan_holds(model: LinearModel, rows: list, start: tuple[float, float, float, float], shift_mm: float,
+def plan_holds(model: LinearModel, rows: list, w_m_s: float, z_m: float, shift_mm: float,
                dt_s: float, tolerance_m: float, max_voltage_v: float) -> bool:
-    """Whether `model` says the float, from `start` (v mm/s, x mm, w m/s, z m), stays within
+    """Whether `model` says the float, from speed `w_m_s` at depth `z_m`, stays within
     `tolerance_m` of the plan's rest `rows` (v, x, w, z, u each dt_s, for a neutral `shift_mm`
     below the model's) with its piston on the plan's, and whether its actuator can move the
     piston so within `max_voltage_v` (eq. 9 solved for u). The body is stepped by eq. 10
@@ -62,9 +62,8 @@ def plan_holds(model: LinearModel, rows: list, start: tuple[float, float, float,
         if abs((tx * (r[0] - v_prev) / dt_s + r[0]) / kx) > max_voltage_v:
             return False
         v_prev = r[0]
-    _, _, w, z = start
-    tail = [rows[-1]] * max(1, round(tb / dt_s))
-    for r in (*rows, *tail):
+    w, z = w_m_s, z_m
+    for r in chain(rows, repeat(rows[-1], max(1, round(tb / dt_s)))):
         x_mm = r[1] + shift_mm
         w += dt_s * (-kb * (x_mm - model.neutral_at(z)) - w) / tb
         z += dt_s * w
@@ -139,12 +138,10 @@ class TrackingController:
         self.actuator, self.body = actuator, body
         self._set_gains(body)
         self._cache.clear()
-        # A move under way is planned again from where the float is, on the new model.
-        # (Not a profile: its speed limit, not the model, sets its pace.)
-        # (Not a profile: its speed limit, not the model, sets its pace.) It is planned again
-        # only if the new model says the plan no longer holds: replanning a float that is on
-        # its plan, late in the move, can only find a worse move from where it is (one that
-        # brakes past rest and comes back).
+        # A move under way (not a profile: its speed limit, not the model, sets its pace) is
+        # planned again from where the float is, on the new model, only if that model says
+        # the plan no longer holds: replanning a float that is on its plan, late in the move,
+        # can only find a worse move from where it is (one that brakes past rest and comes back).
         self._check_plan = self._plan_end_s > 0 and not self._predive and self._speed is None
 
     def confirm(self, confirmed: bool) -> None:
@@ -229,10 +226,9 @@ class TrackingController:
             aim = target_m if short else self._aim(target_m, speed, z0)
             short = short or aim != target_m
             key = self._key(z0, aim, speed, neutral_mm)
-            target_m = aim
             if key not in self._cache:
                 x0 = neutral_mm + self.drift_mm_per_m * max(z0, 0.0)
-                self._cache[key] = self._solve(target_m, speed, z0, 0.0, neutral_mm, x0, 0.0)
+                self._cache[key] = self._solve(aim, speed, z0, 0.0, neutral_mm, x0, 0.0)
 
     def _solve(self, target_m: float, speed: float | None, z: float, w: float, neutral_mm: float,
                x: float, v: float) -> tuple[list, float, float] | None:
@@ -333,7 +329,7 @@ class TrackingController:
             self._check_plan = False
             if not self._replan_now and k < len(rows) - 1:
                 model = LinearModel(self.actuator, self.body, neutral_mm, self.drift_mm_per_m)
-                self._replan_now = not plan_holds(model, rows[k:], (v, x, w, z), neutral_mm - self._plan_neutral[0],
+                self._replan_now = not plan_holds(model, rows[k:], w, z, neutral_mm - self._plan_neutral[0],
                                                   self._dt, tr.model_replan_error_m, self._max_voltage_v)
         if self._predive:
             if x < rows[0][1] + 0.5 and abs(v) < 0.5:
