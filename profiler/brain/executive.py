@@ -62,6 +62,9 @@ TRANSITIONS: dict[State, dict[Trigger, State | str]] = {
     State.ABORTED: {},
 }
 FINAL = (State.DONE, State.ABORTED)
+# (an enum member's attribute look-up is slow and the tick reads these every time: once here)
+_IDLE, _PROFILE, _ABORT = State.IDLE, State.PROFILE, State.ABORT
+_NO_ABORT_CAUSE = (*FINAL, State.ABORT)   # the states in which nothing more aborts
 _NO_TRIAL_COMMAND = TrialCommand()
 
 
@@ -122,6 +125,7 @@ class Executive:
         self._trial_timeout_s: float | None = None
         self._limit_s: float | None = None      # the segment's timeout (a trial's: its own)
         self._now: ExecutiveInput | None = None   # this tick's input
+        self._done = self._dive_done   # the segment's "is it done?", set at its start
         self.trials = 0                                         # trials begun so far
         self._abort_limits = (mission.limits.max_depth_m, mission.limits.max_duration_s,
                               config.link_timeout_s)
@@ -165,13 +169,17 @@ class Executive:
         spec = seg.spec
         if isinstance(spec, Dive):
             self._target = spec.depth_m
+            self._done = self._dive_done
         elif isinstance(spec, Hold):
             self._target = spec.depth_m if spec.depth_m is not None else previous
+            self._done = self._hold_done
         elif isinstance(spec, Profile):
             self._ref_start = previous if previous is not None else 0.0
             self._target = spec.to_depth_m
+            self._done = self._profile_done
         else:
             self._target = None
+            self._done = self._surface_done if isinstance(spec, Surface) else self._experiment_done
         self._trial = None
         if isinstance(spec, ActuatorStep):
             self._trial = ActuatorTrial(spec, self.config, self.trials)
@@ -222,26 +230,29 @@ class Executive:
 
     def step(self, now: ExecutiveInput) -> Decision:
         """Advance with this tick's estimates."""
-        self.events = []
+        if self.events:
+            self.events = []
         self._reset = False
         self._now = now
         self._trial_command = _NO_TRIAL_COMMAND
-        cfg = self.config
-        t_s, depth_m, velocity_m_s = now.t_s, now.depth_m, now.velocity_m_s
+        t_s, depth_m = now.t_s, now.depth_m
         if now.depth_valid:
             self._last_depth_t = t_s
-        if self.state == State.IDLE:
+        if self.state == _IDLE:
             self._t0 = t_s
             self._last_depth_t = t_s
             self._fire(Trigger.START, t_s, f"mission {self.mission.name} started", depth_m)
-        if self.state not in FINAL and self.state != State.ABORT:
+        if self.state not in _NO_ABORT_CAUSE:
             reason = self._abort_cause(t_s, depth_m)
             if reason:
                 self._fire(Trigger.ABORT, t_s, reason, depth_m)
         # One segment may finish and the next begin in the same tick.
         while self.state in SEGMENT_STATES:
             seg = self.mission.segments[self.index]  # type: ignore[index]
-            done = self._segment_done(seg, t_s, depth_m, velocity_m_s)
+            if self._end_reason is not None:
+                done, self._end_reason = self._end_reason, None
+            else:
+                done = self._done(seg, t_s, depth_m, now.velocity_m_s)
             if done:
                 self._fire(Trigger.SEGMENT_DONE, t_s, done, depth_m)
                 continue
@@ -251,17 +262,11 @@ class Executive:
                 self._fire(Trigger.ABORT, t_s, f"segment {seg.index} ({seg.describe()}) timed out "
                                                f"after {limit:g} s", depth_m)
             break
-        if self.state == State.ABORT:
-            surfaced = depth_m is not None and now.depth_valid and self._held(
-                depth_m < cfg.surface_threshold_m, t_s, cfg.surface_duration_s)
-            if surfaced:
-                self._fire(Trigger.SURFACED, t_s, f"surfaced after abort: {self.abort_reason}", depth_m)
-            elif t_s - self._seg_t0 > cfg.surface_timeout_s:
-                self.surfacing_unconfirmed = True
-                self._fire(Trigger.SURFACED, t_s, f"surfacing not confirmed after "
-                                                  f"{cfg.surface_timeout_s:g} s", depth_m)
         state = self.state
-        if state == State.PROFILE:
+        if state == _ABORT:
+            self._surfacing(t_s, depth_m, now.depth_valid)
+            state = self.state
+        if state == _PROFILE:
             speed = self.mission.segments[self.index].spec.speed_m_s  # type: ignore[index,union-attr]
             return make_record(Decision, (state, self.index, self._target, self._reference(t_s),
                                           self._reset, speed, None, None))
@@ -272,6 +277,18 @@ class Executive:
             return make_record(Decision, (state, self.index, self._target, reference, self._reset,
                                           None, cmd.voltage_v, cmd.piston_ref_mm))
         return make_record(Decision, (state, self.index, self._target, reference, self._reset, None, None, None))
+
+    def _surfacing(self, t_s: float, depth_m: float | None, depth_valid: bool) -> None:
+        """After an abort: surfaced once held above the surface threshold, or given up on."""
+        cfg = self.config
+        surfaced = depth_m is not None and depth_valid and self._held(
+            depth_m < cfg.surface_threshold_m, t_s, cfg.surface_duration_s)
+        if surfaced:
+            self._fire(Trigger.SURFACED, t_s, f"surfaced after abort: {self.abort_reason}", depth_m)
+        elif t_s - self._seg_t0 > cfg.surface_timeout_s:
+            self.surfacing_unconfirmed = True
+            self._fire(Trigger.SURFACED, t_s, f"surfacing not confirmed after "
+                                              f"{cfg.surface_timeout_s:g} s", depth_m)
 
     def _abort_cause(self, t_s: float, depth_m: float | None) -> str | None:
         if self._stop_reason:
@@ -285,36 +302,50 @@ class Executive:
             return f"no depth reading for {t_s - self._last_depth_t:.2f} s"
         return None
 
-    def _segment_done(self, seg: Segment, t_s: float, depth_m: float | None,
+    # -- is the segment done? One per kind, chosen at the segment's start (_begin) ------
+    def _hold_done(self, seg: Segment, t_s: float, depth_m: float | None,
+                   velocity_m_s: float | None) -> str | None:
+        duration_s = seg.spec.duration_s  # type: ignore[union-attr]
+        return f"held for {duration_s:g} s" if t_s - self._seg_t0 >= duration_s else None
+
+    def _surface_done(self, seg: Segment, t_s: float, depth_m: float | None,
                       velocity_m_s: float | None) -> str | None:
-        if self._end_reason is not None:
-            reason, self._end_reason = self._end_reason, None
-            return reason
         cfg = self.config
-        spec = seg.spec
-        elapsed = t_s - self._seg_t0
-        if self._trial is not None:
-            return self._trial_step(seg, t_s, depth_m)
-        if isinstance(spec, Hold):
-            return f"held for {spec.duration_s:g} s" if elapsed >= spec.duration_s else None
-        if isinstance(spec, Surface):
-            up = depth_m is not None and self._held(depth_m < cfg.surface_threshold_m, t_s,
-                                                    cfg.surface_duration_s + spec.hold_s)
-            return f"at the surface after {elapsed:.1f} s" if up else None
-        target = self._target
-        assert target is not None
-        if isinstance(spec, Profile) and target == 0.0:
+        up = depth_m is not None and self._held(depth_m < cfg.surface_threshold_m, t_s,
+                                                cfg.surface_duration_s + seg.spec.hold_s)  # type: ignore[union-attr]
+        return f"at the surface after {t_s - self._seg_t0:.1f} s" if up else None
+
+    def _profile_done(self, seg: Segment, t_s: float, depth_m: float | None,
+                      velocity_m_s: float | None) -> str | None:
+        if self._target == 0.0:
             # up to the surface: at its speed, then full buoyancy until surfaced
+            cfg = self.config
             up = self._reference(t_s) is None and depth_m is not None and self._held(
                 depth_m < cfg.surface_threshold_m, t_s, cfg.surface_duration_s)
-            return f"at the surface after {elapsed:.1f} s" if up else None
-        if isinstance(spec, Profile) and self._reference(t_s) != target:
+            return f"at the surface after {t_s - self._seg_t0:.1f} s" if up else None
+        if self._reference(t_s) != self._target:
             return None  # the reference is still moving
-        s = cfg.settle
+        return self._settled(t_s, depth_m, velocity_m_s)
+
+    def _settled(self, t_s: float, depth_m: float | None, velocity_m_s: float | None) -> str | None:
+        """A dive's (and a profile's, at its end): settled at the target."""
+        target = self._target
+        assert target is not None
+        s = self.config.settle
         settled = (depth_m is not None and velocity_m_s is not None
                    and abs(depth_m - target) <= s.band_fraction * target
                    and abs(velocity_m_s) < s.max_speed_m_s)
-        return f"settled at {target:g} m after {elapsed:.1f} s" if self._held(settled, t_s, s.duration_s) else None
+        if self._held(settled, t_s, s.duration_s):
+            return f"settled at {target:g} m after {t_s - self._seg_t0:.1f} s"
+        return None
+
+    def _dive_done(self, seg: Segment, t_s: float, depth_m: float | None,
+                   velocity_m_s: float | None) -> str | None:
+        return self._settled(t_s, depth_m, velocity_m_s)
+
+    def _experiment_done(self, seg: Segment, t_s: float, depth_m: float | None,
+                         velocity_m_s: float | None) -> str | None:
+        return self._trial_step(seg, t_s, depth_m) if self._trial is not None else None
 
     def _trial_step(self, seg: Segment, t_s: float, depth_m: float | None) -> str | None:
         """Step the experiment segment's trial; its marks become events; done once it is."""

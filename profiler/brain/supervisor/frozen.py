@@ -54,12 +54,13 @@ class FrozenReading:
         self._forget = 1.0 - math.exp(-dt_s / memory_s)   # a new reading's weight once the memory is full
         self._seen = 0
         self._prior_weight = 2 * min_ticks   # the prior counts as this many readings
+        self._memory_full = False            # a new reading's weight is `_forget` from now on
         self._rate = prior_rate
         self._margin = margin
         self._last: float | None = None
         # the longest run of equal readings in each of the last six blocks of memory_s / 3
         self._block_len = max(1, round(memory_s / 3.0 / dt_s))
-        self._block_ticks = 0
+        self._block_left = self._block_len   # ticks until the next block starts
         self._block_max: deque[int] = deque([0], maxlen=6)
         self.run = 0
         self.frozen = False
@@ -83,33 +84,47 @@ class FrozenReading:
             return None
         last = self._last
         self._last = reading
-        same = reading == last
-        if same:
+        if reading == last:
             run = self.run = self.run + 1
+            changed = 0.0
         else:
-            if not self.frozen:
-                self._block_max[-1] = max(self._block_max[-1], self.run)
-            run = self.run = 0
-            self.frozen = False
-        self._block_ticks += 1
-        if self._block_ticks >= self._block_len:
-            self._block_ticks = 0
+            # a run ends (none, most ticks, on a noisy sensor); a run being frozen is a fault,
+            # not the sensor's record
+            run = self.run
+            if run:
+                if not self.frozen and run > self._block_max[-1]:
+                    self._block_max[-1] = run
+                run = self.run = 0
+                self.frozen = False
+            changed = 1.0
+        left = self._block_left - 1
+        if left:
+            self._block_left = left
+        else:
+            self._block_left = self._block_len
             self._block_max.append(0)
-        if last is None:
-            return None
         if run < self._min_ticks:
+            if last is None:
+                return None
             # outside long runs: what this sensor does when it works (a running mean until
             # the memory is full, so that the configuration's prior gives way quickly)
-            self._seen += 1
-            w = 1.0 / (self._prior_weight + self._seen)
-            if w <= self._forget:
-                w = self._forget
-            self._rate += w * ((0.0 if same else 1.0) - self._rate)
+            self._rate += self._weight() * (changed - self._rate)
             return None
         if not self.frozen and run >= self.limit_ticks():
             self.frozen = True
             return Fault(self.kind, self._describe.format(reading=reading, run_s=run * self._dt_s), True)
         return None
+
+    def _weight(self) -> float:
+        """The next reading's weight in the change rate."""
+        if self._memory_full:
+            return self._forget
+        self._seen += 1
+        w = 1.0 / (self._prior_weight + self._seen)
+        if w > self._forget:
+            return w
+        self._memory_full = True
+        return self._forget
 
 
 def frozen_after_ticks(config: FloatConfig) -> int:

@@ -35,6 +35,8 @@ class PistonStall:
         self._fraction = s.stall_fraction
         self._samples: deque[tuple[float | None, float, int]] = deque(maxlen=self.window)
         self._steps: deque[float] = deque(maxlen=self.window - 1)
+        self._full_steps = self.window - 1
+        self._min_path_mm = self._min_move - 1e-6
         self._path_mm = 0.0
         self.stalled = False
 
@@ -53,17 +55,20 @@ class PistonStall:
         step = v * self._dt
         if piston_est_mm is not None and not self._lo <= piston_est_mm + step <= self._hi:
             step = self._stopped(step, piston_est_mm)
-        self._x_model += step
-        self._samples.append((piston_mm, self._x_model, rejected))
+        x_model = self._x_model = self._x_model + step
+        samples = self._samples
+        samples.append((piston_mm, x_model, rejected))
         steps = self._steps
         size = step if step >= 0.0 else -step
-        self._path_mm += size - steps[0] if len(steps) == self.window - 1 else size
+        if len(steps) == self._full_steps:
+            path_mm = self._path_mm = self._path_mm + (size - steps[0])
+        else:
+            path_mm = self._path_mm = self._path_mm + size
         steps.append(size)
         # A window with rejected piston readings is a noisy sensor, not a stalled piston. The
         # model's path over the window bounds what it expects (the margin covers the running
         # sum's rounding): most ticks need no more.
-        samples = self._samples
-        if (self.stalled or self._path_mm <= self._min_move - 1e-6 or len(samples) < self.window
+        if (path_mm <= self._min_path_mm or self.stalled or len(samples) < self.window
                 or samples[0][2] != rejected or piston_mm is None):
             return None
         return self._judge()
