@@ -8,7 +8,7 @@ import pytest
 
 from common.model_params import ActuatorParams, BodyParams, SensorParams
 from profiler.brain.config import FloatConfig
-from profiler.brain.learning import LearningParams, ModelLearner
+from profiler.brain.learning import DriftFit, LearningParams, ModelLearner
 from test_tracking import fly_mission
 
 DOWN_UP_DOWN = """name: down-up-down
@@ -116,3 +116,40 @@ def test_a_fast_move_on_a_body_far_from_the_configuration_is_not_read_as_a_neutr
     assert outcome.completed
     hold = depths[1] - 3.0
     assert np.sqrt(np.mean(hold ** 2)) < 0.003
+
+
+def _hover_fit(slope_mm_per_m: float, hovering: bool = True, seed: int = 0):
+    """A DriftFit fed ten minutes of hovers at 0.5, 1.5 and 2.5 m, its neutral read with the
+    filter's noise; the slopes it offered, in order."""
+    rng = np.random.default_rng(seed)
+    fit, offered = DriftFit(0.1), []
+    for depth_m in (0.5, 1.5, 2.5) * 2:
+        for _ in range(1000):
+            if fit.due():
+                b_mm = 10.0 + slope_mm_per_m * depth_m + rng.normal(0.0, 0.02)
+                slope = fit.update(depth_m, b_mm, hovering)
+                if slope is not None:
+                    offered.append(slope)
+    return offered
+
+
+def test_the_drift_fit_samples_once_a_second_and_finds_the_slope_of_the_neutral_with_depth():
+    fit = DriftFit(0.1)
+    assert [fit.due() for _ in range(20)].count(True) == 2
+    offered = _hover_fit(0.8)
+    assert offered and abs(offered[0] - 0.8) < 0.05
+    assert _hover_fit(0.8, hovering=False) == []
+
+
+def test_the_drift_fit_re_referred_to_a_slope_finds_what_is_left():
+    fit = DriftFit(0.1)
+    for depth_m in (0.5, 2.5):
+        for _ in range(300):
+            if fit.due():
+                fit.update(depth_m, 10.0 + 0.8 * depth_m, True)
+    fit.shift(0.8)
+    slope = None
+    for _ in range(10):
+        if fit.due():
+            slope = fit.update(2.5, 10.0, True)
+    assert slope is not None and abs(slope) < 1e-6

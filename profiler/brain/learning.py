@@ -341,11 +341,16 @@ class DriftFit:
         self._n = self._sz = self._sb = self._szz = self._szb = self._sbb = 0.0
         self._zmin, self._zmax = math.inf, -math.inf
 
-    def update(self, depth_m: float, neutral_surface_mm: float, hovering: bool) -> float | None:
-        """A hover sample (depth, the filter's neutral at the surface); the slope of the
-        neutral against the depth (mm/m) when it is known, else None."""
+    def due(self) -> bool:
+        """Count a tick: is a sample taken on this one (one a second)? `update` follows on
+        the ticks that are."""
         self._k += 1
-        if not hovering or self._k % self._every:
+        return not self._k % self._every
+
+    def update(self, depth_m: float, neutral_surface_mm: float, hovering: bool) -> float | None:
+        """A hover sample (depth, the filter's neutral at the surface), on a tick `due` said
+        is one; the slope of the neutral against the depth (mm/m) when it is known, else None."""
+        if not hovering:
             return None
         k = self._keep
         z, b = depth_m, neutral_surface_mm

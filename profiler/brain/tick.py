@@ -24,6 +24,11 @@ __all__ = ["DEFAULT_CONTROLLER", "Brain", "Command", "Tick", "planned_moves"]
 # A mission that names no controller gets ours ("tracking"); "pi" and "pid" are the paper's.
 DEFAULT_CONTROLLER = "tracking"
 
+# States the tick tests every time (an enum member's attribute look-up is slow: once here)
+_HOLD, _DONE = State.HOLD, State.DONE
+_ABORTING = (State.ABORT, State.ABORTED)
+_FULL_BUOYANCY = (*_ABORTING, State.DONE)   # the states in which nothing is controlled
+
 
 class Command(NamedTuple):
     """What the controller commands this tick, with its terms: TrackingTerms' fields in its
@@ -250,8 +255,8 @@ class Brain:
             decision, t_s, depth, piston, z_est, w_est, b_est, x_est, v_est, neutral, dt)
         decided = decision.state
         self._full_buoyancy = ((decision.reference_depth_m is None and not self._experiment)
-                               or decided in (State.ABORT, State.ABORTED, State.DONE))
-        if decided == State.DONE:
+                               or decided in _FULL_BUOYANCY)
+        if decided == _DONE:
             voltage = 0.0
         if self.supervisor.open_loop:
             voltage, piston_ref = self._open_loop(t_s, decided, voltage, piston_ref)
@@ -366,7 +371,7 @@ class Brain:
                                         f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
                                         segment) for f in faults) + tuple(self.executive.events)
         supervisor = self.supervisor
-        drop = supervisor.drop_weight and not self._dropped and decided in (State.ABORT, State.ABORTED)
+        drop = supervisor.drop_weight and not self._dropped and decided in _ABORTING
         if drop:
             self._dropped = True
             events += (MissionEvent(t_s, "drop_weight", state, state, supervisor.drop_reason, segment),)
@@ -386,6 +391,8 @@ class Brain:
     def _learn_drift(self, z_m: float, w_m_s: float | None, b_mm: float, x_mm: float) -> None:
         """Feed the drift fit a hover sample; fly with the drift it finds once it differs."""
         assert self._drift_fit is not None
+        if not self._drift_fit.due():
+            return
         hovering = (not self._full_buoyancy and not self._experiment and z_m > 0.3 and w_m_s is not None
                     and abs(w_m_s) < 0.003 and abs(x_mm - b_mm - self._drift_mm_per_m * z_m) < 1.0)
         slope = self._drift_fit.update(z_m, b_mm, hovering)
@@ -457,7 +464,7 @@ class Brain:
                    x_est: float | None, out_of_range: str) -> list:
         """Run the supervisor on this tick; its aborts reach the executive this very tick."""
         state = self.executive.state
-        if state == State.HOLD:
+        if state == _HOLD:
             self._hold_since = t_s if self._hold_since is None else self._hold_since
         else:
             self._hold_since = None
@@ -475,7 +482,7 @@ class Brain:
     def _open_loop(self, t_s: float, state: State, voltage: float, piston_ref: float) -> tuple[float, float]:
         """With the piston sensor at fault, full buoyancy open loop: the full voltage toward
         the high stop for the full-travel time (and a half), then nothing (docs/design.md#safety)."""
-        if not self.supervisor.open_loop or state not in (State.ABORT, State.ABORTED):
+        if not self.supervisor.open_loop or state not in _ABORTING:
             return voltage, piston_ref
         if self._abort_t is None:
             self._abort_t = t_s

@@ -114,6 +114,7 @@ class TrackingController:
         self._travel_mm = config.actuator.travel_mm
         self._max_voltage_v = config.actuator.max_voltage_v
         self._inner_kp_v_per_mm = tr.inner_kp_v_per_mm
+        self._replan_error_m, self._replan_interval_s = tr.replan_error_m, tr.replan_interval_s
         # the hold's low-pass on the command: its gain per tick, or None for none
         self._smoothing = min(1.0, self._dt / tr.hold_smoothing_s) if tr.hold_smoothing_s > 0 else None
         self._arrival_smoothing = min(1.0, self._dt / tr.arrival_smoothing_s) if tr.arrival_smoothing_s > 0 else None
@@ -360,17 +361,30 @@ class TrackingController:
             self._target, self._speed = target_m, speed_m_s
             self._final = False
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-        k, rows = self._follow(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+        k = round((t_s - self._t0) / self._dt)
+        rows = self._rows
         last = len(rows) - 1
+        # most ticks the float is on a plan that holds, with nothing to plan again
+        if (self._check_plan or self._predive or self._replan_now or self._short
+                or (k <= last and abs(z - rows[k][3]) > self._replan_error_m
+                    and t_s - self._t0 >= self._replan_interval_s)):
+            k, rows = self._follow(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+            last = len(rows) - 1
         if k < last:
             _, x_p, w_p, z_p, u_p = rows[k]
         else:
             _, x_p, w_p, z_p, _ = rows[-1]  # the plan's end: hold there
             u_p = 0.0
         after = t_s - self._plan_end_s
-        if self._arrival_s > after > self.BLEND_S:
-            self._note_arrival(t_s, after, abs(z - z_p) < self.ARRIVED_M and abs(w) < self.ARRIVED_M_S)
-        k_z, k_w = self._gains(after)
+        blend = self.BLEND_S
+        # the rest of a hold (most ticks): the hold's gains and low-pass, as _gains and _smooth give them
+        holding = after >= self._arrival_s + blend and after >= blend
+        if holding:
+            k_z, k_w = self._hold
+        else:
+            if self._arrival_s > after > blend:
+                self._note_arrival(t_s, after, abs(z - z_p) < self.ARRIVED_M and abs(w) < self.ARRIVED_M_S)
+            k_z, k_w = self._gains(after)
         plan_n, drift = self._plan_neutral
         # the neutral here with the drift known now; the plan's offset with the plan's own
         neutral_here = neutral_mm + self.drift_mm_per_m * z
@@ -385,7 +399,12 @@ class TrackingController:
         lo, hi = self._travel_mm
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
         x_cmd = lo if raw < lo else hi if raw > hi else raw  # clamp, inline: every tick
-        x_cmd = self._smooth(x_cmd, after)
+        if not holding:
+            x_cmd = self._smooth(x_cmd, after)
+        elif self._smoothing is not None and self._smoothed is not None:
+            x_cmd = self._smoothed = self._smoothed + (x_cmd - self._smoothed) * self._smoothing
+        else:
+            self._smoothed = x_cmd
         error = x_cmd - x
         u_max = self._max_voltage_v
         u_raw = u_p + self._inner_kp_v_per_mm * error - load_v
