@@ -117,29 +117,37 @@ def run(workdir: Path, kind: str, params: dict, at_s: float, depth_m: float, see
     with contextlib.redirect_stdout(io.StringIO()):
         status = profiler(["simulate", str(m), "--plant", str(p), "--seed", str(seed), "--log", str(log)])
     c = read_log(log)
-    events = c.topic("/mission/event")
-    alarms = [e for e in events if e["kind"] in ("fault", "abort")]
-    after = [e for e in alarms if e["t_s"] >= at_s - 1e-9]
-    early = [e for e in alarms if e["t_s"] < at_s - 1e-9]
-    first = after[0] if after else None
-    abort = next((e for e in events if e["kind"] == "abort"), None)
-    drop_t_s = next((e["t_s"] for e in events if e["kind"] == "drop_weight"), None)
     truth = c.topic("/sim/truth")
     stall = (at_s, at_s + params.get("duration_s", float("inf"))) if kind == "piston_stall" else None
-    spare_mm = None if drop_t_s is None else spare_buoyancy_mm(truth, stall, drop_t_s)
     return {
         "fault": kind, "parameters": params, "at_s": at_s, "depth_m": depth_m, "seed": seed,
-        "exit_status": status,
+        "exit_status": status, **_events(c.topic("/mission/event"), at_s, truth, stall),
+        "surfaced": truth[-1]["depth_m"] < SURFACE_M,
+        "end_t_s": round(truth[-1]["t_s"], 2), "end_depth_m": round(truth[-1]["depth_m"], 3),
+        "end_velocity_m_s": round(truth[-1]["velocity_m_s"], 4),
+        "log_complete": not c.truncated, "check_log_ok": check_log(log),
+    }
+
+
+def _events(events: list[dict], at_s: float, truth: list[dict], stall: tuple[float, float] | None) -> dict:
+    """What the log's events say: the first detection at or after the onset, any before it,
+    the abort, the drop weight and, by the truth, whether the float needed it."""
+    alarms = [e for e in events if e["kind"] in ("fault", "abort")]
+    first = next((e for e in alarms if e["t_s"] >= at_s - 1e-9), None)
+    early = next((e for e in alarms if e["t_s"] < at_s - 1e-9), None)
+    abort = next((e for e in events if e["kind"] == "abort"), None)
+    drop_t_s = next((e["t_s"] for e in events if e["kind"] == "drop_weight"), None)
+    spare_mm = None if drop_t_s is None else spare_buoyancy_mm(truth, stall, drop_t_s)
+    return {
         "detected_after_s": round(first["t_s"] - at_s, 2) if first else None,
         "detected_as": _detected_as(first),
-        "early_detection": {"t_s": round(early[0]["t_s"], 2), "reason": early[0]["reason"]} if early else None,
+        "early_detection": {"t_s": round(early["t_s"], 2), "reason": early["reason"]} if early else None,
         "aborted": abort is not None, "abort_reason": abort["reason"] if abort else None,
+        "abort_t_s": round(abort["t_s"], 2) if abort else None,
         "drop_weight": drop_t_s is not None,
         "drop_weight_t_s": None if drop_t_s is None else round(drop_t_s, 2),
         "spare_buoyancy_at_drop_mm": spare_mm,
         "needless_drop": spare_mm is not None and spare_mm >= rising_margin_mm(),
-        "surfaced": truth[-1]["depth_m"] < SURFACE_M,
-        "log_complete": not c.truncated, "check_log_ok": check_log(log),
     }
 
 
@@ -219,7 +227,7 @@ def _summary(rs: list[dict]) -> dict:
         "detected_as": _counts(r["detected_as"] or "not detected" for r in rs),
         "did": _counts(_did(r) for r in rs),
         "surfaced": sum(r["surfaced"] for r in rs),
-        **_failing(rs, ref is not None and ref["detected_after_s"] is not None),
+        **_failing(rs, ref),
     }
 
 
@@ -230,13 +238,17 @@ def _delays(rs: list[dict]) -> dict:
             "worst_after_s": max(delays) if delays else None}
 
 
-def _failing(rs: list[dict], detected_as_before: bool) -> dict:
+def _failing(rs: list[dict], ref: dict | None) -> dict:
     """The failing runs' names: missed (only when the run as before detects the fault), early
-    detections, needless drops, logs the checker refuses."""
-    return {"log_failures": [r["name"] for r in rs if not _log_ok(r)],
-            "missed": [r["name"] for r in rs if detected_as_before and r["detected_after_s"] is None],
+    detections, needless drops, not at the surface at the end, logs the checker refuses; and,
+    not failures, the runs whose float did otherwise than in the run as before."""
+    detected_as_before = ref is not None and ref["detected_after_s"] is not None
+    return {"missed": [r["name"] for r in rs if detected_as_before and r["detected_after_s"] is None],
             "early": [r["name"] for r in rs if r["early_detection"]],
-            "needless_drops": [r["name"] for r in rs if r["needless_drop"]]}
+            "needless_drops": [r["name"] for r in rs if r["needless_drop"]],
+            "not_surfaced": [r["name"] for r in rs if not r["surfaced"]],
+            "log_failures": [r["name"] for r in rs if not _log_ok(r)],
+            "did_otherwise": [r["name"] for r in rs if ref is not None and _did(r) != _did(ref)]}
 
 
 def _counts(items) -> dict[str, int]:
@@ -270,8 +282,8 @@ def main(argv: list[str] | None = None) -> int:
         return only(args.only, args.keep)
     command = " ".join(["python benchmarks/faults.py", *(argv if argv is not None else sys.argv[1:])])
     results = {"command": command, **stamp(), "workers": args.workers, "quick": args.quick,
-               "onsets_s": {sc.name: list(sc.onsets_s) for sc in SCENARIOS},
-               "as_before_s": {sc.name: sc.at_s for sc in SCENARIOS}, "seeds": list(SEEDS)}
+               "onsets_s": {sc.name: [sc.at_s] if args.quick else list(sc.onsets_s) for sc in SCENARIOS},
+               "as_before_s": {sc.name: sc.at_s for sc in SCENARIOS}, "seeds": list(SEEDS[:1] if args.quick else SEEDS)}
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         rows = fly_all(cases(args.quick), Path(tmp), args.workers)
@@ -314,11 +326,14 @@ def _listed(counts: dict[str, int]) -> str:
     return ", ".join(f"{n} {what}" for what, n in counts.items())
 
 
-def _failures(s: dict) -> tuple[str, str]:
-    missed = str(len(s["missed"])) if s["missed"] else "0"
-    alarms = [f"{len(s['early'])} early"] * bool(s["early"]) + [f"{len(s['needless_drops'])} needless drop"
-                                                                 ] * bool(s["needless_drops"])
-    return missed, ", ".join(alarms) or "0"
+#: (the summary's key, as the tables name it), the failures first
+FAILURES = (("missed", "missed"), ("early", "early"), ("needless_drops", "needless drop"),
+            ("not_surfaced", "not at the surface"), ("log_failures", "log refused"))
+
+
+def _false_alarms(s: dict) -> str:
+    alarms = [f"{len(s[k])} {what}" for k, what in (("early", "early"), ("needless_drops", "needless drop")) if s[k]]
+    return ", ".join(alarms) or "0"
 
 
 def _times(ts) -> str:
@@ -327,45 +342,49 @@ def _times(ts) -> str:
 
 def markdown(results: dict) -> str:
     """benchmarks/results/faults.md (docs/faults.md's table), from the results alone."""
-    summary = results["summary"]
+    summary, runs = results["summary"], len(results["runs"])
     onsets = "; ".join(f"{name} at {_times(ts)} s" for name, ts in results["onsets_s"].items())
-    head = (f"{len(results['runs'])} runs in {results['wall_s']:.0f} s on {results['workers']} worker(s). Onsets: "
-            f"{onsets}; seeds {_times(results['seeds'])}. \"seed 0, as before\": the single run of the matrix "
-            f"before (onset {_times(results['as_before_s'].values())} s, seed 0). Delays run from the onset to "
-            "the first `fault` or `abort` event. Failures: missed (not detected, though the run as before is), "
-            "early (a `fault` or `abort` before the onset), needless drop (the weight released while, by the "
-            "simulator's truth, full buoyancy could lift the float).")
-    totals = [sum(len(s[k]) for s in summary) for k in ("missed", "early", "needless_drops")]
-    head += (f"\n\n**{totals[0]} missed, {totals[1]} early, {totals[2]} needless drops in "
-             f"{len(results['runs'])} runs.**")
+    workers = f"{results['workers']} worker" + "s" * (results["workers"] != 1)
+    head = (f"{runs} runs in {results['wall_s']:.0f} s on {workers}. Onsets: {onsets}; seeds "
+            f"{_times(results['seeds'])}. \"seed 0, as before\": the single run of the matrix before (onset "
+            f"{_times(results['as_before_s'].values())} s, seed 0). Delays run from the onset to the first `fault` "
+            "or `abort` event. Failures: missed (not detected, though the run as before is), false alarms: early "
+            "(a `fault` or `abort` before the onset) and needless drop (the weight released while, by the "
+            "simulator's truth, full buoyancy could lift the float); and a float not at the surface when the "
+            "run ends, a log the checker refuses. \"did otherwise\": runs whose float did otherwise than in the "
+            "run as before (listed, not counted as failures).")
+    counts = {k: sum(len(s[k]) for s in summary) for k, _ in FAILURES}
+    head += (f"\n\n**{sum(counts.values())} failures in {runs} runs** ("
+             + ", ".join(f"{what} {counts[k]}" for k, what in FAILURES)
+             + f"); {sum(len(s['did_otherwise']) for s in summary)} runs did otherwise than the run as before.")
     lines = ["| fault | when | runs | detected | seed 0, as before | median | worst | detected as "
-             "| what the float did | surfaced | log | missed | false alarms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| what the float did | surfaced | log | missed | false alarms | did otherwise |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary:
         params = ", ".join(f"{k} {v}" for k, v in s["parameters"].items())
         log_ok = "ok" if not s["log_failures"] else f"{len(s['log_failures'])} PROBLEM"
-        missed, alarms = _failures(s)
         lines.append(f"| {s['fault']} ({params}) | {s['scenario']} | {s['runs']} | {s['detected']} | "
                      f"{_delay(s['as_before_after_s'])} | {_delay(s['median_after_s'])} | "
-                     f"{_delay(s['worst_after_s'])} | {_listed(s['detected_as'])} | "
-                     f"{_listed(s['did'])} | {s['surfaced']} | {log_ok} | {missed} | {alarms} |")
-    return document("The fault matrix", results, head, "\n".join(lines), failure_list(results))
+                     f"{_delay(s['worst_after_s'])} | {_listed(s['detected_as'])} | {_listed(s['did'])} | "
+                     f"{s['surfaced']} | {log_ok} | {len(s['missed'])} | {_false_alarms(s)} | "
+                     f"{len(s['did_otherwise'])} |")
+    return document("The fault matrix", results, head, "\n".join(lines),
+                    run_list(results, FAILURES, "Failing runs"),
+                    run_list(results, (("did_otherwise", "did otherwise"),), "Runs that did otherwise"))
 
 
-def failure_list(results: dict) -> str:
-    """Every failing run: fault, scenario, onset, seed and what happened; how to fly one again."""
+def run_list(results: dict, kinds: tuple, title: str) -> str:
+    """The runs of these kinds: fault, scenario, onset, seed and what happened."""
     rows = {r["name"]: r for r in results["runs"]}
-    lines = ["| run (`--only`) | fault | when | onset | seed | failure | what happened |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| run (`--only`) | fault | when | onset | seed | | what happened |", "|---|---|---|---|---|---|---|"]
     for s in results["summary"]:
-        for what, key in (("missed", "missed"), ("early", "early"), ("needless drop", "needless_drops"),
-                          ("log", "log_failures")):
+        for key, what in kinds:
             for name in s[key]:
                 lines.append(f"| {name} | {s['fault']} | {s['scenario']} | {rows[name]['at_s']:g} s | "
                              f"{rows[name]['seed']} | {what} | {_happened(rows[name])} |")
     if len(lines) == 2:
-        return "No failing run."
-    return ("Failing runs (`python benchmarks/faults.py --only NAME --keep DIR` flies one again and keeps its "
+        return f"{title}: none."
+    return (f"{title} (`python benchmarks/faults.py --only NAME --keep DIR` flies one again and keeps its "
             "files):\n\n" + "\n".join(lines))
 
 
@@ -375,11 +394,14 @@ def _happened(r: dict) -> str:
     parts.append(f"first detection after the onset: {r['detected_as']} after {r['detected_after_s']:g} s"
                  if r["detected_as"] else "not detected")
     parts.append(_did(r))
+    if r["aborted"]:
+        parts.append(f"abort at {r['abort_t_s']:g} s: {r['abort_reason']}")
     if r["drop_weight"]:
         parts.append(f"weight at {r['drop_weight_t_s']:g} s, full buoyancy "
                      f"{r['spare_buoyancy_at_drop_mm']:+g} mm from neutral (truth)")
     if not r["surfaced"]:
-        parts.append("NOT at the surface")
+        parts.append(f"the run ends at {r['end_t_s']:g} s with the float at {r['end_depth_m']:g} m, "
+                     f"{r['end_velocity_m_s']:+g} m/s (truth; + is down)")
     return "; ".join(parts)
 
 

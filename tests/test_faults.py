@@ -70,20 +70,23 @@ def _row(name, at_s, seed, after_s, early=None, needless=False, **kw):
     return {"name": name, "fault": "leak", "parameters": {"rate_mm_per_min": 3.0}, "scenario": "holding 2 m",
             "at_s": at_s, "depth_m": 2.0, "seed": seed, "exit_status": 3, "detected_after_s": after_s,
             "detected_as": None if after_s is None else "neutral_drift", "early_detection": early,
-            "aborted": True, "abort_reason": "x", "drop_weight": needless,
+            "aborted": True, "abort_reason": "neutral_drift: x", "abort_t_s": 150.0, "drop_weight": needless,
             "drop_weight_t_s": 300.0 if needless else None, "spare_buoyancy_at_drop_mm": 20.0 if needless else None,
-            "needless_drop": needless, "surfaced": True, "log_complete": True, "check_log_ok": "ok", **kw}
+            "needless_drop": needless, "surfaced": True, "end_t_s": 320.0, "end_depth_m": 0.0,
+            "end_velocity_m_s": 0.0, "log_complete": True, "check_log_ok": "ok", **kw}
 
 
 def test_a_population_counts_its_misses_and_false_alarms():
     rows = [_row("as-before", 60.0, 0, 91.0), _row("late", 120.0, 1, 120.0), _row("missed", 180.0, 2, None),
             _row("early", 120.0, 0, 80.0, early={"t_s": 100.0, "reason": "neutral_drift: ..."}),
-            _row("dropped", 60.0, 1, 95.0, needless=True), _row("bad log", 60.0, 2, 90.0, check_log_ok="x")]
+            _row("dropped", 60.0, 1, 95.0, needless=True), _row("bad log", 60.0, 2, 90.0, check_log_ok="x"),
+            _row("sunk", 180.0, 0, 70.0, surfaced=False, end_depth_m=0.9)]
     (s,) = matrix.summarise(rows)
-    assert (s["runs"], s["detected"], s["as_before_after_s"]) == (6, 5, 91.0)
-    assert (s["median_after_s"], s["worst_after_s"]) == (91.0, 120.0)
-    assert (s["missed"], s["early"], s["needless_drops"], s["log_failures"]) == (
-        ["missed"], ["early"], ["dropped"], ["bad log"])
+    assert (s["runs"], s["detected"], s["as_before_after_s"]) == (7, 6, 91.0)
+    assert (s["median_after_s"], s["worst_after_s"]) == (90.5, 120.0)
+    assert (s["missed"], s["early"], s["needless_drops"], s["not_surfaced"], s["log_failures"]) == (
+        ["missed"], ["early"], ["dropped"], ["sunk"], ["bad log"])
+    assert s["did_otherwise"] == ["dropped"]  # aborted, drop weight: the run as before aborted only
     # not detected as before: an undetected run is no miss
     (s,) = matrix.summarise([_row("as-before", 60.0, 0, None), _row("other", 120.0, 0, None)])
     assert (s["detected"], s["missed"], s["median_after_s"]) == (0, [], None)
@@ -96,6 +99,8 @@ def test_the_table_shows_the_failures_and_the_figure_as_before():
                "as_before_s": {"holding 2 m": 60.0}, "seeds": [0, 2], "wall_s": 3.0,
                "summary": matrix.summarise(rows), "runs": rows}
     md = matrix.markdown(results)
-    assert "**1 missed, 0 early, 0 needless drops in 2 runs.**" in md
+    assert "**1 failures in 2 runs** (missed 1, early 0, needless drop 0, not at the surface 0, log refused 0)" in md
     assert "| leak (rate_mm_per_min 3.0) | holding 2 m | 2 | 1 | 91.26 s | 91.26 s | 91.26 s |" in md
-    assert "| missed | leak | holding 2 m | 180 s | 2 | missed | not detected; aborted (exit 3) |" in md
+    assert "| 2 | ok | 1 | 0 | 0 |" in md  # surfaced, log, missed, false alarms, did otherwise
+    assert "| missed | leak | holding 2 m | 180 s | 2 | missed | not detected; aborted (exit 3); abort at" in md
+    assert "Runs that did otherwise: none." in md
