@@ -244,8 +244,10 @@ class Brain:
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
         faults = self._supervise(t_s, depth, piston, neutral, x_est, out_of_range)
-        # ExecutiveInput's fields, in its order (t_s, depth_m, velocity_m_s, depth_valid, ...)
-        now = make_record(ExecutiveInput, (t_s, z_est, w_est, depth is not None, x_est, v_est, neutral, piston))
+        # ExecutiveInput's fields, in its order (t_s, depth_m, velocity_m_s, depth_valid, ...):
+        # a reading flagged frozen is not a valid one (it cannot confirm a surfacing)
+        now = make_record(ExecutiveInput, (t_s, z_est, w_est, depth is not None and self.supervisor.depth_trusted,
+                                           x_est, v_est, neutral, piston))
         decision = self.executive.step(now)
         dt = t_s - self._last_t if self._last_t is not None else self.config.sensors.dt_s
         self._last_t = t_s

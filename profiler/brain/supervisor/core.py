@@ -39,7 +39,7 @@ class SupervisorInput(NamedTuple):
 
 class Supervisor:
     """Fault detection over the tick's signals. `check` once per tick; read the flags
-    (`open_loop`, `drop_weight`, `drop_reason`) and `faults`, every fault so far."""
+    (`open_loop`, `drop_weight`, `drop_reason`, `depth_trusted`) and `faults`, every fault so far."""
 
     def __init__(self, config: FloatConfig):
         self.config = config
@@ -59,6 +59,7 @@ class Supervisor:
         # check changes them (set at its end).
         self.open_loop = False     # the piston's sensor is at fault: full buoyancy open loop
         self.drop_weight = False   # the float cannot come up by itself: let the weight go
+        self.depth_trusted = True  # the depth reading can be believed (not flagged frozen)
 
     def set_actuator(self, actuator: ActuatorParams) -> None:
         """The actuator the brain has learnt and flies with, for the detectors that model it."""
@@ -101,6 +102,7 @@ class Supervisor:
         if (f := self._drop.check(t_s, state, aborting, estimate_mm)) is not None:
             out.append(f)
         self.open_loop, self.drop_weight = self._open_loop.on, self._drop.released
+        self.depth_trusted = not self._depth_frozen.frozen
         if out:
             self.faults.extend(out)
         return out
