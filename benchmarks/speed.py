@@ -6,10 +6,10 @@ simulated mission with full logging.
 - whole process: `profiler simulate missions/hour.yaml` as a subprocess (start-up, planning,
   plant, brain, log), simulated time divided by wall time; RUNS runs, as this shared 2-core
   machine's speed varies from run to run by about 10 %: median, fastest and slowest;
-- the log of every run is checked against LOG_SHA256, the log this mission gives with seed 0:
-  an optimisation must not change a byte; a change of behaviour updates it on purpose (the
-  optimisations kept the log of commit 524c904, 24f70585...; the load state of the piston
-  filter changed it after, at commit c5e3431).
+- the logs of the runs must be the same bytes (the run is deterministic). Whether an
+  optimisation changed behaviour is tests/test_reference.py's question (the reference
+  simulation's messages, decoded): a log's bytes differ between machines with other versions
+  of numpy, scipy or zstandard, so no hash of them is committed.
 
     python benchmarks/speed.py          # writes benchmarks/results/speed.json and .md
     python benchmarks/speed.py --table  # the .md again from the .json
@@ -39,8 +39,6 @@ from stamp import commit, document, read_results, reference_loop_s, write_table
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = ROOT / "missions" / "hour.yaml"
 RUNS = 7
-#: sha256 of `profiler simulate missions/hour.yaml --seed 0`'s log (commit c5e3431 on)
-LOG_SHA256 = "bdae2f7cd23a736235a0ad2eac04c200882950d5bc6438753a9692e4fb6237b3"
 
 
 def tick_costs(controller: str | None) -> dict:
@@ -97,7 +95,7 @@ def whole_process() -> dict:
             "times_real_time_median": round(simulated / statistics.median(walls), 1),
             "times_real_time_range": [round(simulated / walls[-1], 1), round(simulated / walls[0], 1)],
             "log_bytes": runs[0][3], "log_sha256": sorted(hashes),
-            "log_unchanged": hashes == {LOG_SHA256}}
+            "logs_agree": len(hashes) == 1}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -118,6 +116,13 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _log_words(s: dict) -> str:
+    """What the runs' logs were (results before logs_agree checked them against a hash)."""
+    if "log_unchanged" in s:
+        return "the expected bytes" if s["log_unchanged"] else "LOG CHANGED"
+    return "every run's log the same bytes" if s["logs_agree"] else "THE RUNS' LOGS DIFFER"
+
+
 def markdown(results: dict) -> str:
     """benchmarks/results/speed.md (docs/speed.md's table), from the results alone."""
     lines = ["| controller | ticks | median | p99 | max | planning before the first tick |",
@@ -130,7 +135,7 @@ def markdown(results: dict) -> str:
     lines += ["", f"`profiler simulate missions/hour.yaml`, {s['runs']} runs: {s['simulated_s']:.0f} s simulated "
                   f"in {s['wall_s_median']} s of wall time (median; {s['wall_s_fastest']}-{s['wall_s_slowest']} s), "
                   f"{s['times_real_time_median']}x real time (median; {lo}-{hi}x), log {s['log_bytes'] / 1e6:.1f} MB, "
-                  f"{'the expected bytes' if s['log_unchanged'] else 'LOG CHANGED'}"]
+                  f"{_log_words(s)}"]
     return document("Speed", results, "\n".join(lines))
 
 if __name__ == "__main__":
