@@ -58,9 +58,7 @@ class LearningParams(Params):
     prior_uncertainty: float = Field(0.5, gt=0, le=10, description=(
         "before any data the configuration's gains and time constants are believed within this share (one standard "
         "deviation): the fits' prior"))
-    neutral_prior_mm: float = Field(5.0, gt=0, le=100, description=(
-        "... and the neutral position within this, mm: an uncalibrated float's ballast is often this far off "
-        "(docs/controller.md: with 1 mm, a float 3-5 mm heavy had its offset read as body gain)"))
+    neutral_prior_mm: float = Field(1.0, gt=0, le=100, description="... and the neutral position within this, mm")
     plan_drag_sigmas: float = Field(0.0, ge=0, le=10, description=(
         "moves are planned on the body with the drag at the low end of what is known: tau_b this many standard "
         "deviations longer (profiler.brain.learning.planning_body)"))
