@@ -24,9 +24,8 @@ __all__ = ["DEFAULT_CONTROLLER", "Brain", "Command", "Tick", "planned_moves"]
 # A mission that names no controller gets ours ("tracking"); "pi" and "pid" are the paper's.
 DEFAULT_CONTROLLER = "tracking"
 
-# States the tick tests every time (an enum member's attribute look-up is slow: once here)
-_HOLD, _DONE = State.HOLD, State.DONE
-_ABORTING = (State.ABORT, State.ABORTED)
+# States the tick tests every time, looked up once (an enum member's attribute look-up is slow)
+_HOLD, _DONE, _ABORTING = State.HOLD, State.DONE, (State.ABORT, State.ABORTED)
 _FULL_BUOYANCY = (*_ABORTING, State.DONE)   # the states in which nothing is controlled
 
 
@@ -238,7 +237,8 @@ class Brain:
         z_est, w_est, b_est, x_est, v_est = self._estimate(depth, piston)
         if self.learner is not None:
             self._learn(depth, piston, x_est)
-        if self._drift_fit is not None and z_est is not None and b_est is not None and x_est is not None:
+        if (self._drift_fit is not None and z_est is not None and b_est is not None and x_est is not None
+                and self._drift_fit.due()):
             self._learn_drift(z_est, w_est, b_est, x_est)
             b_est = self.depth_filter.x[2]
         neutral = (b_est + self._drift_mm_per_m * z_est
@@ -393,8 +393,6 @@ class Brain:
     def _learn_drift(self, z_m: float, w_m_s: float | None, b_mm: float, x_mm: float) -> None:
         """Feed the drift fit a hover sample; fly with the drift it finds once it differs."""
         assert self._drift_fit is not None
-        if not self._drift_fit.due():
-            return
         hovering = (not self._full_buoyancy and not self._experiment and z_m > 0.3 and w_m_s is not None
                     and abs(w_m_s) < 0.003 and abs(x_mm - b_mm - self._drift_mm_per_m * z_m) < 1.0)
         slope = self._drift_fit.update(z_m, b_mm, hovering)

@@ -318,6 +318,18 @@ class TrackingController:
             return self._hold
         return a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])
 
+    def _where(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
+               neutral_mm: float, x: float, v: float) -> tuple[int, list]:
+        """The plan's row index this tick and the rows: most ticks the float is on a plan that
+        holds, with nothing to plan again; else _follow decides."""
+        k = round((t_s - self._t0) / self._dt)
+        rows = self._rows
+        if (self._check_plan or self._predive or self._replan_now or self._short
+                or (k < len(rows) and abs(z - rows[k][3]) > self._replan_error_m
+                    and t_s - self._t0 >= self._replan_interval_s)):
+            return self._follow(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+        return k, rows
+
     def _follow(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
                 neutral_mm: float, x: float, v: float) -> tuple[int, list]:
         """The plan's row index this tick and the rows, planned again where the plan no longer
@@ -361,15 +373,8 @@ class TrackingController:
             self._target, self._speed = target_m, speed_m_s
             self._final = False
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-        k = round((t_s - self._t0) / self._dt)
-        rows = self._rows
+        k, rows = self._where(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
         last = len(rows) - 1
-        # most ticks the float is on a plan that holds, with nothing to plan again
-        if (self._check_plan or self._predive or self._replan_now or self._short
-                or (k <= last and abs(z - rows[k][3]) > self._replan_error_m
-                    and t_s - self._t0 >= self._replan_interval_s)):
-            k, rows = self._follow(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-            last = len(rows) - 1
         if k < last:
             _, x_p, w_p, z_p, u_p = rows[k]
         else:
