@@ -1,16 +1,19 @@
-"""What the test modules share.
-
-The helpers are plain functions that the modules import (`from conftest import write`): they
-take the test's own tmp_path or capsys, as the copies they replace did.
+"""What the test modules share: plain functions that any test file, in any folder of tests/,
+imports (`from tests.helpers import write`); they take the test's own tmp_path or capsys, as the
+copies they replace did. Shared fixtures are in tests/conftest.py.
 """
 from __future__ import annotations
 
 import subprocess
 import sys
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
+import numpy as np
 import pytest
+
+if TYPE_CHECKING:
+    from profiler.brain.config import FloatConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 # The log checker of the design notes, beside the repository when it is there.
@@ -112,3 +115,13 @@ def fly_simulated(mission_text: str, plant: dict | None = None, *, config=None, 
             truths.append(hal.truth())
         outcome = fly(hal, brain, NullSink(), on_tick=record)
     return Flight(outcome, brain, ticks, truths)
+
+
+def fly_mission(mission_text: str, plant: dict, seed: int = 0, config: FloatConfig | None = None):
+    """(outcome, brain, truth depths by segment) of one simulated mission."""
+    flight = fly_simulated(mission_text, plant, config=config, seed=seed)
+    depths: dict[int, list[float]] = {}
+    for tick, truth in zip(flight.ticks, flight.truths):
+        if tick.segment is not None:
+            depths.setdefault(tick.segment, []).append(truth.depth_m)
+    return flight.outcome, flight.brain, {k: np.array(v) for k, v in depths.items()}

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from conftest import fly_simulated
+from tests.helpers import fly_simulated
 from profiler.brain.config import FloatConfig
 from profiler.brain.control import PidState, pid_step
 from profiler.flight.metrics import MissionMetrics, step_metrics

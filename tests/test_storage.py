@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import tick_record
+from tests.helpers import tick_record
 from profiler.cli import main
 from profiler.brain.records import MissionEvent
 

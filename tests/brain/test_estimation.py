@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from common.model_params import ActuatorParams, BodyParams, SensorParams
-from conftest import fly_simulated
+from tests.helpers import fly_simulated
 from profiler.brain.config import FloatConfig
 from profiler.brain.estimation import LinearFilter, depth_design, piston_design
 

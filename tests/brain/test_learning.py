@@ -9,7 +9,7 @@ import pytest
 from common.model_params import ActuatorParams, BodyParams, SensorParams
 from profiler.brain.config import FloatConfig
 from profiler.brain.learning import DriftFit, LearningParams, ModelLearner
-from test_tracking import fly_mission
+from tests.helpers import fly_mission
 
 DOWN_UP_DOWN = """name: down-up-down
 segments:

@@ -136,7 +136,7 @@ def test_config_errors_have_places_too(tmp_path, capsys):
 
 def test_example_missions_are_valid():
     from pathlib import Path
-    missions = sorted((Path(__file__).parents[1] / "missions").glob("*.yaml"))
+    missions = sorted((Path(__file__).parents[2] / "missions").glob("*.yaml"))
     assert len(missions) >= 4
     for path in missions:
         assert load_mission(path, FloatConfig()).segments

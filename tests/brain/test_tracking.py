@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from conftest import fly_simulated
+from tests.helpers import fly_mission, fly_simulated
 from profiler.cli import compose
 from profiler.brain.config import FloatConfig
 from profiler.brain.mission import parse_mission
@@ -11,16 +11,6 @@ from profiler.flight.runner import fly
 from profiler.log.sink import NullSink
 from profiler.brain.tracking import TrackingController
 from common.yamlfile import parse
-
-
-def fly_mission(mission_text: str, plant: dict, seed: int = 0, config: FloatConfig | None = None):
-    """(outcome, brain, truth depths by segment) of one simulated mission."""
-    flight = fly_simulated(mission_text, plant, config=config, seed=seed)
-    depths: dict[int, list[float]] = {}
-    for tick, truth in zip(flight.ticks, flight.truths):
-        if tick.segment is not None:
-            depths.setdefault(tick.segment, []).append(truth.depth_m)
-    return flight.outcome, flight.brain, {k: np.array(v) for k, v in depths.items()}
 
 
 UP_AND_DOWN = """name: up-and-down

@@ -16,7 +16,7 @@ from profiler.flight.runner import fly
 from profiler.log.sink import NullSink
 from common.yamlfile import parse
 
-from conftest import ROOT, check_log, write
+from tests.helpers import ROOT, check_log, write
 
 
 SHORT = """\

@@ -13,7 +13,7 @@ from profiler.cli.sweep_worker import run_one
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 
-from conftest import ROOT, write
+from tests.helpers import ROOT, write
 
 
 MISSION = """\

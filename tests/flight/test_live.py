@@ -16,12 +16,12 @@ import pytest
 pytest.importorskip("foxglove", reason="the live extra: pip install 'profiler[live]'")
 websockets = pytest.importorskip("websockets")
 
-from conftest import tick_record  # noqa: E402
+from tests.helpers import tick_record  # noqa: E402
 from hal.types import Truth  # noqa: E402
 from profiler.flight import live  # noqa: E402
 from profiler.brain.records import MissionEvent  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SUBPROTOCOL = "foxglove.sdk.v1"
 WAIT_S = 20.0
 

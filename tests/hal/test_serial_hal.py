@@ -29,7 +29,7 @@ from profiler.flight.timing import TickTimer
 from sim.board import FirmwareModel
 from sim.virtual_arduino import VirtualArduino
 
-from conftest import ROOT, check_log
+from tests.helpers import ROOT, check_log
 
 
 FLOAT = """\

@@ -11,7 +11,7 @@ from hal.errors import FrameError
 from hal.wire import (Config, Decoder, Info, Motor, Release, Telemetry, cobs_decode, cobs_encode,
                       crc16_ccitt_false, decode_payload, encode, encode_payload)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "firmware" / "test" / "wire_vectors.txt"
 TYPES = {"telemetry": Telemetry, "info": Info, "motor": Motor, "config": Config, "release": Release}
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import tick_record
+from tests.helpers import tick_record
 from hal.types import LinkStatus, Truth
 from profiler.log import RunLog, open_log
 from profiler.flight.metrics import MetricsRecorder, MissionMetrics

@@ -18,8 +18,8 @@ from hal.types import Truth
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
 from profiler.brain.records import MissionEvent, Tick
 
-REPO = Path(__file__).resolve().parents[1]
-CHECK_LOG = Path(__file__).resolve().parents[2] / "shared" / "tools" / "check_log.py"
+REPO = Path(__file__).resolve().parents[2]
+CHECK_LOG = Path(__file__).resolve().parents[3] / "shared" / "tools" / "check_log.py"
 TICK_S = 0.02  # 50 Hz
 
 STATE_FIELDS = ["t_s", "depth_m", "depth_est_m", "velocity_est_m_s", "piston_mm",

@@ -24,7 +24,7 @@ from sim import hil
 
 pytestmark = pytest.mark.hil
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
 NEEDED = {"avr-gcc": shutil.which("avr-gcc"), "make": shutil.which("make"), "gcc": shutil.which("gcc"),
           "simavr headers": Path("/usr/include/simavr/sim_avr.h").exists() or None,

@@ -15,7 +15,7 @@ from sim.experiments import (EXPERIMENT_1_VOLTAGES_V, EXPERIMENT_2_STEPS_MM, exp
                              identify_first_order)
 from sim.physical import G_M_S2
 
-from conftest import plant_errors, run_plant
+from tests.helpers import plant_errors, run_plant
 
 DT = 0.02
 K_X, TAU_X = 0.444, 0.09      # eq. 9

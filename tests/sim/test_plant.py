@@ -12,7 +12,7 @@ from scipy.optimize import brentq
 
 from sim import IdentifiedPlant, PlantConfig, PlantState, make_plant
 
-from conftest import plant_errors, run_plant
+from tests.helpers import plant_errors, run_plant
 
 K_X, TAU_X = 0.444, 0.09      # eq. 9
 K_B, TAU_B = 0.0156, 10.1     # eq. 10

@@ -10,7 +10,7 @@ from profiler.brain.config import load_config
 from sim.plant import PlantConfig
 from sim.virtual_arduino import BoardParams, VirtualArduino
 
-from conftest import ROOT, cli
+from tests.helpers import ROOT, cli
 
 FLOAT = "# my float\nserial: {link_lost_s: 1.5, connect_timeout_s: 2.0}\n"
 

@@ -7,7 +7,7 @@ import pytest
 
 from profiler.log import read_log
 
-from conftest import ROOT, cli, write
+from tests.helpers import ROOT, cli, write
 
 # the two experiment missions fly to completion in tests/test_identify.py (default_logs)
 MISSIONS = sorted(p for p in (ROOT / "missions").glob("*.yaml") if not p.stem.startswith("experiment-"))

@@ -28,11 +28,11 @@ from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
 
-from conftest import tick_record
+from tests.helpers import tick_record
 from profiler.brain.records import Tick
 from profiler.log.sink import NullSink
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 # No controller named: whatever the project's default brain is today.
 MISSION = """\

@@ -19,7 +19,7 @@ from profiler.brain.mission import parse_mission
 from common.yamlfile import parse
 from sim.plant import IdentifiedPlant, PlantConfig
 
-from conftest import check_log, write
+from tests.helpers import check_log, write
 
 QUIET = SensorParams(depth_noise_m=0.0, depth_resolution_m=0.0, piston_noise_mm=0.0)
 

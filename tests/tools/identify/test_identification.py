@@ -22,7 +22,7 @@ from profiler.tools.report import embedded_config
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 
-from conftest import ROOT, check_log, tick_record, write
+from tests.helpers import ROOT, check_log, tick_record, write
 
 MISSIONS = ROOT / "missions"
 ACTUATOR_MISSION = MISSIONS / "experiment-actuator.yaml"
