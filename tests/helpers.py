@@ -125,3 +125,8 @@ def fly_mission(mission_text: str, plant: dict, seed: int = 0, config: FloatConf
         if tick.segment is not None:
             depths.setdefault(tick.segment, []).append(truth.depth_m)
     return flight.outcome, flight.brain, {k: np.array(v) for k, v in depths.items()}
+
+
+def quantised(z_m: np.ndarray, rng, noise_m: float, resolution_m: float = 0.002) -> np.ndarray:
+    """Readings of depths z_m with noise of noise_m, quantised to resolution_m (a sensor's counts)."""
+    return np.round((z_m + rng.normal(0.0, noise_m, z_m.shape)) / resolution_m) * resolution_m
