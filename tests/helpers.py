@@ -4,6 +4,7 @@ copies they replace did. Shared fixtures are in tests/conftest.py.
 """
 from __future__ import annotations
 
+import string
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,8 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
 
 if TYPE_CHECKING:
     from profiler.brain.config import FloatConfig
@@ -130,3 +133,24 @@ def fly_mission(mission_text: str, plant: dict, seed: int = 0, config: FloatConf
 def quantised(z_m: np.ndarray, rng, noise_m: float, resolution_m: float = 0.002) -> np.ndarray:
     """Readings of depths z_m with noise of noise_m, quantised to resolution_m (a sensor's counts)."""
     return np.round((z_m + rng.normal(0.0, noise_m, z_m.shape)) / resolution_m) * resolution_m
+
+
+# Hypothesis's YAML trees for the property tests of the file parsers (mission, float
+# configuration, plant file): any tree of the files' own keys and odd scalars.
+FAST = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
+                    st.floats(allow_nan=True, allow_infinity=True), st.text(string.printable, max_size=8))
+keys = st.sampled_from(["name", "controller", "limits", "segments", "dive", "hold", "profile", "surface",
+                        "repeat", "depth_m", "duration_s", "timeout_s", "to_depth_m", "speed_m_s",
+                        "max_depth_m", "actuator", "body", "sensors", "faults", "kind", "at_s",
+                        "gain_mm_per_s_per_v", "travel_mm", "water", "bottom_m", "x"])
+trees = st.recursive(scalars, lambda kids: st.one_of(st.lists(kids, max_size=4),
+                                                     st.dictionaries(keys, kids, max_size=5)),
+                     max_leaves=20)
+
+
+def yaml_text(tree) -> str:
+    """A hypothesis tree as YAML text."""
+    import yaml
+    return yaml.safe_dump(tree, default_flow_style=None, allow_unicode=True)

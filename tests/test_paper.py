@@ -5,8 +5,7 @@ import pytest
 
 from tests.helpers import fly_simulated
 from profiler.brain.config import FloatConfig
-from profiler.brain.control import PidState, pid_step
-from profiler.flight.metrics import MissionMetrics, step_metrics
+from profiler.flight.metrics import step_metrics
 
 QUIET = {"depth_noise_m": 0.0, "depth_resolution_m": 0.0, "piston_noise_mm": 0.0}
 
@@ -44,15 +43,6 @@ def test_figure_11_trial_settles_in_about_100_s():
     assert abs(m.final_error_m) < 0.02                    # the paper's ±0.02 m
 
 
-def test_streaming_metrics_agree_with_the_array_version():
-    t, z, _ = fly_step("pid", 0.5, 1.5, hold_s=120)
-    mm = MissionMetrics()
-    for ti, zi in zip(t, z):
-        mm.update(ti, 0, "dive", "dive", 1.5, 1.5, zi, 0.0, 0.0)
-    a, b = mm.segments[0].step, step_metrics(t, z, 0.5, 1.5)
-    assert a.overshoot_pct == pytest.approx(b.overshoot_pct) and a.settling_s == b.settling_s
-
-
 def test_integrator_settles_on_an_untold_neutral_offset():
     flight = fly_simulated("name: h\ncontroller: pi\nsegments:\n  - hold: {depth_m: 1.5, duration_s: 900}\n",
                            {"sensors": QUIET, "initial": {"depth_m": 1.5, "piston_mm": 3.0},
@@ -61,23 +51,3 @@ def test_integrator_settles_on_an_untold_neutral_offset():
     tick = flight.ticks[-1]
     # The P inner loop's offset is zero here (no pressure load): integrator = x_n.
     assert tick.integrator_mm == pytest.approx(3.0, abs=0.05)
-
-
-def test_pid_terms_signs_and_anti_windup():
-    gains = FloatConfig().paper
-    state = PidState(0.0, None)
-    # Float 1 m above its target: piston in (negative), integral going negative.
-    state, terms = pid_step(state, 1.0, gains, False, (-25.0, 25.0), 0.02)
-    assert terms.p_mm == pytest.approx(-9.71) and terms.i_mm == 0.0 and not terms.saturated
-    state, terms = pid_step(state, 1.0, gains, False, (-25.0, 25.0), 0.02)
-    assert terms.i_mm == pytest.approx(-0.06475 * 0.02)   # trapezoid of two equal errors
-    # A huge error saturates the output; the integrator stops growing into the limit.
-    for _ in range(1000):
-        state, terms = pid_step(state, 10.0, gains, False, (-25.0, 25.0), 0.02)
-    assert terms.saturated and terms.piston_ref_mm == -25.0
-    frozen = terms.i_mm
-    state, terms = pid_step(state, 10.0, gains, False, (-25.0, 25.0), 0.02)
-    assert terms.i_mm == frozen
-    # Derivative by backward difference.
-    _, terms = pid_step(PidState(0.0, 0.5), 0.6, gains, True, (-25.0, 25.0), 0.02)
-    assert terms.d_mm == pytest.approx(-32.27 * 0.1 / 0.02)

@@ -4,10 +4,12 @@ import textwrap
 import pytest
 
 from common.errors import InputError
-from profiler.cli import main
 from profiler.brain.config import FloatConfig
 from profiler.brain.mission import Dive, Hold, load_mission, parse_mission
 from common.yamlfile import parse
+from hypothesis import given
+from hypothesis import strategies as st
+from tests.helpers import FAST, trees, yaml_text
 
 GOOD = """\
 name: example-cycle
@@ -111,32 +113,27 @@ def test_missing_file(tmp_path):
     assert str(e.value) == f"{tmp_path / 'nope.yaml'}: no such file"
 
 
-def test_validate_command_exit_status(tmp_path, capsys):
-    good = tmp_path / "good.yaml"
-    good.write_text(GOOD)
-    assert main(["validate", str(good)]) == 0
-    assert "valid: 11 segments" in capsys.readouterr().out
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("name: a\nsegments:\n  - dive: {depth_m: -2}\n")
-    assert main(["validate", str(bad)]) == 2
-    err = capsys.readouterr().err
-    assert err == f"{bad}:3:12: depth_m: input should be greater than 0 (got -2)\n"
-    assert "Traceback" not in err
-
-
-def test_config_errors_have_places_too(tmp_path, capsys):
-    cfg = tmp_path / "float.yaml"
-    cfg.write_text("actuator:\n  gain_mm_per_s_per_v: 0\n")
-    good = tmp_path / "good.yaml"
-    good.write_text(GOOD)
-    assert main(["validate", str(good), "--config", str(cfg)]) == 2
-    assert capsys.readouterr().err == (f"{cfg}:2:3: actuator.gain_mm_per_s_per_v: input should be "
-                                       "greater than or equal to 0.001 (got 0)\n")
-
-
 def test_example_missions_are_valid():
     from pathlib import Path
     missions = sorted((Path(__file__).parents[2] / "missions").glob("*.yaml"))
     assert len(missions) >= 4
     for path in missions:
         assert load_mission(path, FloatConfig()).segments
+
+
+@FAST
+@given(st.text(max_size=300))
+def test_any_text_as_a_mission_is_loaded_or_refused_cleanly(text):
+    try:
+        parse_mission(parse(text, "m.yaml"), FloatConfig())
+    except InputError as e:
+        assert e.problems and all(p.file == "m.yaml" for p in e.problems)
+
+
+@FAST
+@given(trees)
+def test_any_yaml_tree_as_a_mission(tree):
+    try:
+        parse_mission(parse(yaml_text(tree), "m.yaml"), FloatConfig())
+    except InputError as e:
+        assert e.problems

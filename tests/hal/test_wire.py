@@ -10,6 +10,9 @@ import pytest
 from hal.errors import FrameError
 from hal.wire import (Config, Decoder, Info, Motor, Release, Telemetry, cobs_decode, cobs_encode,
                       crc16_ccitt_false, decode_payload, encode, encode_payload)
+from hypothesis import given
+from hypothesis import strategies as st
+from tests.helpers import FAST
 
 ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "firmware" / "test" / "wire_vectors.txt"
@@ -134,3 +137,29 @@ def test_the_firmware_c_framing_agrees_with_the_same_vectors(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
     assert ", 0 failures" in r.stdout
+
+
+@FAST
+@given(st.lists(st.binary(max_size=64), max_size=20))
+def test_any_bytes_on_the_wire_are_counted_never_raised(chunks):
+    d = Decoder(synced=True)
+    for chunk in chunks:
+        for frame in d.feed(chunk):
+            assert frame is not None
+    assert d.good + d.bad >= 0
+
+
+@FAST
+@given(st.binary(max_size=300))
+def test_cobs_round_trips(data):
+    assert cobs_decode(cobs_encode(data)) == data
+
+
+@FAST
+@given(st.binary(max_size=40), st.integers(0, 200))
+def test_a_good_frame_survives_garbage_around_it(garbage, where):
+    frame = encode(Motor(seq=7, duty_bp=-1234, ref_seq=3))
+    d = Decoder(synced=False)
+    stream = garbage + b"\x00" + frame + garbage[:where] + b"\x00"
+    frames = d.feed(stream)
+    assert any(isinstance(f, Motor) and f.duty_bp == -1234 for f in frames)

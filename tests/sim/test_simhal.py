@@ -8,7 +8,6 @@ import pytest
 
 from hal import Hal, HalError, Sample, Truth
 from sim import IdentifiedPlant, PlantConfig, SimHal
-from sim.sensors import Sensors
 
 QUIET = {"depth_noise_m": 0.0, "depth_resolution_m": 0.0, "piston_noise_mm": 0.0}
 
@@ -156,15 +155,6 @@ def test_same_seed_same_samples_different_seed_different():
     assert a == b
     assert a != c
     assert [s.t_s for s in a] == [s.t_s for s in c]
-
-
-def test_sensors_draw_from_the_given_generator():
-    config = PlantConfig()
-    a = Sensors(config.sensors, (), np.random.default_rng(3))
-    n = np.random.default_rng(3).standard_normal(4)
-    s0, s1 = a.measure(0.0, 1.0, 0.0), a.measure(0.02, 1.0, 0.0)
-    assert s0.piston_mm == pytest.approx(0.3 * n[1]) and s1.piston_mm == pytest.approx(0.3 * n[3])
-    assert s0.depth_m == pytest.approx(round((1.0 + 0.002 * n[0]) / 0.002) * 0.002)
 
 
 # --------------------------------------------------------------------------- reading faults

@@ -1,0 +1,28 @@
+"""Float configuration files (profiler.brain.config): errors with their places, and any YAML tree loaded
+or refused cleanly."""
+from common.errors import InputError
+from profiler.cli import main
+from common.yamlfile import parse
+from hypothesis import given
+from profiler.brain.config import parse_config
+from tests.brain.test_mission import GOOD
+from tests.helpers import FAST, trees, yaml_text
+
+
+def test_config_errors_have_places_too(tmp_path, capsys):
+    cfg = tmp_path / "float.yaml"
+    cfg.write_text("actuator:\n  gain_mm_per_s_per_v: 0\n")
+    good = tmp_path / "good.yaml"
+    good.write_text(GOOD)
+    assert main(["validate", str(good), "--config", str(cfg)]) == 2
+    assert capsys.readouterr().err == (f"{cfg}:2:3: actuator.gain_mm_per_s_per_v: input should be "
+                                       "greater than or equal to 0.001 (got 0)\n")
+
+
+@FAST
+@given(trees)
+def test_any_yaml_tree_as_a_float_configuration(tree):
+    try:
+        parse_config(parse(yaml_text(tree), "f.yaml"))
+    except InputError as e:
+        assert e.problems
