@@ -75,3 +75,93 @@ def test_no_function_is_over_complexity_20():
 def test_readme_is_the_front_door():
     chars = len((ROOT / "README.md").read_text(encoding="utf-8"))
     assert chars <= MAX_README_CHARS, f"README.md has {chars} characters, more than {MAX_README_CHARS}: move to docs/"
+
+
+# -- tests that line up with modules (tests/README.md) ------------------------------------------
+
+MIRRORED = ("profiler", "hal", "sim", "common")  # the packages whose modules tests/ mirrors
+# Modules with nothing to test on their own, and the test file that covers them.
+COVERED_ELSEWHERE: dict[str, str] = {
+    "common/errors.py": "tests/common/test_yamlfile.py: the exceptions and their places, raised by every loader",
+    "hal/errors.py": "tests/hal/test_wire.py: FrameError; tests/hal/test_serial_hal.py: LinkError",
+    "profiler/log/errors.py": "tests/log/test_writer.py and tests/test_storage.py: LogError and os_cause",
+    "profiler/brain/supervisor/fault.py": "tests/brain/supervisor/test_reports.py: the Fault record detectors return",
+    "sim/state.py": "tests/sim/test_plant.py: the PlantState record and its contact names",
+}
+# Modules still without a test file of their own that imports them (their behaviour is tested
+# through the command line or another module's file today), to be given one: the test fails
+# when one gets it (remove it from here then), and for any module not listed.
+NOT_YET: set[str] = {
+    "common/model_params.py", "common/params.py", "common/records.py", "common/yamlfile.py",
+    "hal/link_book.py", "hal/types.py", "profiler/brain/experiment.py", "profiler/brain/tick.py",
+    "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/checks.py", "profiler/cli/common.py",
+    "profiler/cli/compose.py", "profiler/cli/export.py", "profiler/cli/identify.py", "profiler/cli/parser.py",
+    "profiler/cli/plot.py", "profiler/cli/preflight.py", "profiler/cli/replay.py", "profiler/cli/report.py",
+    "profiler/cli/run.py", "profiler/cli/simulate.py", "profiler/cli/sweep.py",
+    "profiler/cli/sweep_worker.py", "profiler/cli/validate.py", "profiler/log/mcap_file.py",
+    "profiler/log/reader.py", "profiler/log/topics.py", "profiler/tools/calibration/routine.py",
+    "profiler/tools/export.py", "profiler/tools/identify/fit.py", "profiler/tools/identify/identification.py",
+    "profiler/tools/identify/models.py", "profiler/tools/identify/plot.py",
+    "profiler/tools/identify/report.py", "profiler/tools/identify/screening.py",
+    "profiler/tools/identify/trials.py", "profiler/tools/plot.py", "profiler/tools/preflight.py",
+    "profiler/tools/replay.py", "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py",
+    "profiler/tools/sweep/runs.py", "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py",
+    "sim/faults.py", "sim/physical_params.py",
+}
+
+
+def _code_modules() -> list[str]:
+    return sorted(str(p.relative_to(ROOT)) for top in MIRRORED for p in (ROOT / top).rglob("*.py")
+                  if "__pycache__" not in p.parts and p.name not in ("__init__.py", "__main__.py"))
+
+
+def _test_file(module: str) -> Path:
+    path = Path(module)
+    return ROOT / "tests" / path.parent.relative_to(path.parts[0]) / f"test_{path.name}" \
+        if path.parts[0] == "profiler" else ROOT / "tests" / path.parent / f"test_{path.name}"
+
+
+def _imports(test_file: Path, module: str) -> bool:
+    """Whether test_file imports `module` (a/b/c.py) itself: `import a.b.c`, `from a.b.c import
+    ...` or `from a.b import c`."""
+    import ast
+
+    dotted = module[:-3].replace("/", ".")
+    package, _, name = dotted.rpartition(".")
+    for node in ast.walk(ast.parse(test_file.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import) and any(a.name == dotted for a in node.names):
+            return True
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and (
+                node.module == dotted or (node.module == package and any(a.name == name for a in node.names))):
+            return True
+    return False
+
+
+def test_every_module_has_its_test_file():
+    missing, not_importing = [], []
+    for module in _code_modules():
+        if module in COVERED_ELSEWHERE or module in NOT_YET:
+            continue
+        test_file = _test_file(module)
+        if not test_file.is_file():
+            missing.append(f"{module}: {test_file.relative_to(ROOT)}")
+        elif not _imports(test_file, module):
+            not_importing.append(f"{test_file.relative_to(ROOT)} does not import {module}")
+    modules = set(_code_modules())
+    stale = sorted((set(COVERED_ELSEWHERE) | NOT_YET) - modules)
+    given = sorted(m for m in NOT_YET if _test_file(m).is_file() and _imports(_test_file(m), m))
+    problems = [*missing, *not_importing]
+    if stale:
+        problems.append(f"listed here but no longer modules: {stale}")
+    if given:
+        problems.append(f"in NOT_YET but given their test file (remove them from NOT_YET): {given}")
+    assert not problems, "every module has tests/<its package path>/test_<module>.py (tests/README.md):\n" + \
+        "\n".join(problems)
+
+
+def test_every_test_file_in_a_package_folder_is_named_after_a_module():
+    modules = {str(_test_file(m).relative_to(ROOT)) for m in _code_modules()}
+    orphans = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").rglob("test_*.py")
+                     if p.parent != ROOT / "tests" and str(p.relative_to(ROOT)) not in modules)
+    assert not orphans, ("test files under tests/<package>/ are named after a module that exists "
+                         f"(a module renamed or removed leaves them behind): {orphans}")

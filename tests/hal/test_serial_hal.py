@@ -16,17 +16,11 @@ import time
 import pytest
 
 from hal.errors import LinkError
-from hal.paced import PacedHal
 from hal.serial_hal import SerialHal
-from hal.serial_params import (SerialParams, counts_from_piston_mm, depth_from_pressure, duty_from_voltage,
-                               piston_mm_from_counts, voltage_from_duty)
-from hal.types import LinkStatus, Sample
-from hal.wire import Decoder, Motor, Status, Telemetry, encode
+from hal.serial_params import (SerialParams)
+from hal.wire import Status
 from profiler.cli import main
-from profiler.brain.link import LinkLimits, LinkMonitor
 from profiler.log import read_log
-from profiler.flight.timing import TickTimer
-from sim.board import FirmwareModel
 from sim.virtual_arduino import VirtualArduino
 
 from tests.helpers import ROOT, check_log
@@ -79,16 +73,6 @@ def at_device_time(dev, t_s, action, timeout_s=30.0):
 
 
 # -- conversions at the edge ---------------------------------------------------------------
-
-def test_conversions():
-    assert depth_from_pressure(101325 + 9780.0, 101325, 997.0) == pytest.approx(9780.0 / (997 * 9.80665))
-    assert depth_from_pressure(101325 + 10_000, 101325, 1025.0) < depth_from_pressure(101325 + 10_000, 101325, 997.0)
-    assert counts_from_piston_mm(-25, 512, 16.4) == 102 and counts_from_piston_mm(25, 512, 16.4) == 922
-    assert counts_from_piston_mm(100, 512, 16.4) == 1023
-    assert piston_mm_from_counts(922, 512, 16.4) == pytest.approx(25.0)
-    assert duty_from_voltage(10.0, 14.0) == 7143  # docs/design.md#signs-and-units: 10 V = 71.4 % PWM
-    assert duty_from_voltage(-20.0, 14.0) == -10000
-    assert voltage_from_duty(-5000, 14.0) == -7.0
 
 
 # -- SerialHal against the virtual board -----------------------------------------------------
@@ -348,93 +332,6 @@ sys.exit(main(["run", {str(m)!r}, "--hal", "sim", "--config", {str(f)!r}, "--log
 
 # -- the pieces --------------------------------------------------------------------------------
 
-def link(**kw) -> LinkStatus:
-    base = dict(connected=True, frames_ok=0, frames_bad=0, frames_lost=0, frames_late=0,
-                samples_missing=0, remote_bad=0, remote_ok=0, commands_sent=0, write_errors=0,
-                device_resets=0, reconnects=0, failsafe=False, watchdog_trips=0,
-                device_status=1, loop_latency_s=0.001, temperature_c=20.0)
-    return LinkStatus(**(base | kw))
-
-
-def test_link_monitor():
-    mon = LinkMonitor(LinkLimits(), 0.02)
-    # a watchdog that tripped before our first command is cleared by it: not an abort
-    assert mon.check(0.0, link(failsafe=True, watchdog_trips=1)) is None
-    assert mon.check(0.02, link(watchdog_trips=1)) is None
-    # a few bad frames are counted, not an abort; most of a second's are
-    assert mon.check(0.5, link(frames_bad=3, watchdog_trips=1)) is None
-    assert "of the last 50 telemetry frames" in mon.check(0.9, link(frames_bad=20, frames_lost=10, watchdog_trips=1))
-    mon = LinkMonitor(LinkLimits(), 0.02)
-    mon.check(0.0, link())
-    assert "watchdog took over" in mon.check(1.0, link(failsafe=True, watchdog_trips=1))
-    assert "firmware restarted" in mon.check(1.0, link(device_resets=1))
-    assert "went away" in mon.check(1.0, link(connected=False))
-    assert "rejected 40 of our last 45" in mon.check(1.0, link(commands_sent=45, remote_bad=40))
-    assert LinkMonitor(LinkLimits(abort_on_device_reset=False), 0.02).check(0, link(device_resets=1)) is None
-
-
-def test_tick_timer_latency_jitter_and_deadlines():
-    now = [0.0]
-    timer = TickTimer(0.02, clock=lambda: now[0])
-    for k, (arrive, late) in enumerate([(0.0, 0.001), (0.02, 0.001), (0.041, 0.025), (0.06, 0.002)]):
-        now[0] = arrive + 0.0002
-        timer.read_returned()
-        now[0] = arrive + late
-        t = timer.commanded(k * 0.02, received_s=arrive)
-        assert t.latency_s == pytest.approx(late) and t.missed == (late > 0.02)
-    s = timer.summary()
-    assert s.ticks == 4 and s.missed == 1 and s.latency_max_s == pytest.approx(0.025)
-    assert s.jitter_max_s == pytest.approx(0.001)
-    assert "1 missed deadlines" in s.describe()
-
-
-def test_paced_hal_hands_samples_out_at_their_time():
-    class Inner:
-        sample_period_s = 0.02
-
-        def __init__(self):
-            self.k = 0
-
-        def read(self):
-            self.k += 1
-            return Sample(5.0 + self.k * 0.02, 0.0, 0.0)
-
-    now = [100.0]
-    slept = []
-
-    def sleep(dt):
-        slept.append(dt)
-        now[0] += dt
-
-    hal = PacedHal(Inner(), clock=lambda: now[0], sleep=sleep)
-    hal.read()
-    assert slept == []
-    hal.read()
-    assert slept == [pytest.approx(0.02)] and hal.received_s == pytest.approx(100.02)
-    now[0] += 0.05  # the loop fell behind: no wait, the sample is already due
-    hal.read()
-    assert len(slept) == 1
-
-
-def test_firmware_model_watchdog_and_limits():
-    fw = FirmwareModel()
-    fw.tick(0.0, 512)
-    assert not fw.failsafe and fw.duty_bp == 0
-    fw.tick(0.51, 512)
-    assert fw.failsafe and fw.duty_bp == 10000 and fw.watchdog_trips == 1
-    fw.tick(0.6, 922)
-    assert fw.duty_bp == 0  # at the high limit: no further out
-    fw.receive(b"\x00" + encode(Motor(1, -3000, 0)), 0.62)
-    assert not fw.failsafe and fw.duty_bp == -3000
-    fw.tick(0.64, 100)
-    assert fw.duty_bp == 0  # at the low limit: no further in
-    fw.receive(b"\x01\x02\x03\x00", 0.65)
-    assert fw.decoder.bad == 1
-    out = fw.telemetry(0.66, 101325, 2000)
-    frames = Decoder(synced=True).feed(out)
-    t = next(f for f in frames if isinstance(f, Telemetry))
-    assert t.rx_bad == 1 and t.status & Status.LIMIT_LOW and t.ack_seq == 1
-
 
 def test_run_shows_a_live_status_line_on_a_terminal(tmp_path, monkeypatch, capsys):
     import io
@@ -452,17 +349,3 @@ def test_run_shows_a_live_status_line_on_a_terminal(tmp_path, monkeypatch, capsy
     assert "\rt " in shown and "hold 1/2" in shown and "late " in shown
     assert shown.endswith("\r")  # the line is cleared before the summary
     assert "mission short completed" in capsys.readouterr().out
-
-
-def test_the_stand_in_boards_name_the_place_of_a_bad_plant_file(tmp_path):
-    from common.errors import InputError
-    from sim.virtual_arduino import load_plant
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("actuator: {gain_mm_per_s_per_v: 0.4\n")
-    with pytest.raises(InputError) as e:
-        load_plant(str(bad))
-    assert e.value.problems[0].line == 2 and e.value.problems[0].file == str(bad)
-    bad.write_text("actuator: {gain_mm_per_s_per_v: -1}\n")
-    with pytest.raises(InputError, match=r"actuator\.gain_mm_per_s_per_v: input should be greater than or equal "
-                                         r"to 0\.001 \(got -1\)"):
-        load_plant(str(bad))

@@ -15,10 +15,13 @@ from mcap.records import Chunk
 
 import profiler.log as log_module
 from hal.types import Truth
-from profiler.log import BackgroundLog, LogError, open_log
+from profiler.log.background import BackgroundLog, open_log
+from profiler.log.errors import LogError
 from profiler.brain import Brain
 from profiler.brain.config import FloatConfig
-from profiler.log import FLOAT_STATE, RunLog, read_log
+from profiler.log.reader import read_log
+from profiler.log.topics import FLOAT_STATE
+from profiler.log.writer import RunLog
 from profiler.brain.mission import parse_mission
 from profiler.brain.records import MissionEvent, Tick
 from common.yamlfile import parse

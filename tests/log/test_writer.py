@@ -15,7 +15,9 @@ from mcap.reader import NonSeekingReader, make_reader
 import profiler.log as log_module
 from common.errors import InputError
 from hal.types import Truth
-from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
+from profiler.log.reader import read_log
+from profiler.log.topics import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH
+from profiler.log.writer import RunLog
 from profiler.brain.records import MissionEvent, Tick
 
 REPO = Path(__file__).resolve().parents[2]

@@ -9,7 +9,11 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from sim import IdentifiedPlant, PhysicalPlant, PlantConfig, PlantState, SimHal, make_plant
+from sim.physical import PhysicalPlant
+from sim.plant import IdentifiedPlant, make_plant
+from sim.plant_file import PlantConfig
+from sim.simhal import SimHal
+from sim.state import PlantState
 from sim.physical import G_M_S2
 
 from tests.helpers import run_plant

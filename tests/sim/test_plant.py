@@ -9,7 +9,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from sim import IdentifiedPlant, PlantConfig, PlantState, make_plant
+from sim.plant import IdentifiedPlant, make_plant
+from sim.plant_file import PlantConfig
+from sim.state import PlantState
 
 from tests.helpers import run_plant
 

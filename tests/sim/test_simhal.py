@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from hal import Hal, HalError, Sample, Truth
-from sim import IdentifiedPlant, PlantConfig, SimHal
+from sim.plant import IdentifiedPlant
+from sim.plant_file import PlantConfig
+from sim.simhal import SimHal
 
 QUIET = {"depth_noise_m": 0.0, "depth_resolution_m": 0.0, "piston_noise_mm": 0.0}
 

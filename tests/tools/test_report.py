@@ -23,7 +23,6 @@ from profiler.brain.mission import parse_mission
 from profiler.tools.replay import LogHal
 from profiler.tools.report import embedded_config, embedded_mission
 from profiler.flight.runner import fly
-from profiler.flight.status import status_line
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
@@ -353,44 +352,6 @@ def test_replay_needs_the_embedded_mission(tmp_path, capsys):
 
 
 # -- status line and progress bar ----------------------------------------------------------------
-
-def tick(**kw) -> Tick:
-    base = dict(t_s=12.0, depth_m=1.49, depth_est_m=1.5021, velocity_est_m_s=0.0, piston_mm=2.3,
-                piston_est_mm=2.314, piston_ref_mm=2.0, voltage_v=0.0, target_depth_m=1.5,
-                reference_depth_m=1.5, integrator_mm=2.0, state="hold", segment=2, p_mm=0.0,
-                d_mm=0.0, saturated=False, events=())
-    return Tick(**{**base, **kw})
-
-
-def test_status_line():
-    assert status_line(tick(), 9, 312.2) == "hold 3/9  depth 1.502 m -> 1.500 m  piston +2.31 mm  left 05:13"
-    assert status_line(tick(state="surface", target_depth_m=None, segment=8), 9) == \
-        "surface 9/9  depth 1.502 m  piston +2.31 mm"
-    assert status_line(tick(depth_est_m=None, piston_est_mm=None, segment=None, state="idle",
-                            target_depth_m=None),
-                       time_left_s=3725) == "idle  depth -  piston -  left 1:02:05"
-
-
-class Terminal(io.StringIO):
-    def isatty(self) -> bool:
-        return True
-
-
-def test_a_progress_bar_only_on_a_terminal(tmp_path, monkeypatch, capsys):
-    pytest.importorskip("tqdm")
-    (tmp_path / "m.yaml").write_text(MISSION)
-    args = ["simulate", str(tmp_path / "m.yaml"), "--log", str(tmp_path / "r.mcap")]
-    assert main(args) in (0, 3)
-    assert capsys.readouterr().err == ""  # not a terminal: nothing extra
-    term = Terminal()
-    monkeypatch.setattr(sys, "stderr", term)
-    assert main(args) in (0, 3)
-    assert "looks" in term.getvalue() and "segment" in term.getvalue() and "depth" in term.getvalue()
-    monkeypatch.setitem(sys.modules, "tqdm", None)  # not installed: no bar, no error
-    term2 = Terminal()
-    monkeypatch.setattr(sys, "stderr", term2)
-    assert main(args) in (0, 3)
-    assert term2.getvalue() == ""
 
 
 # -- Foxglove layout ----------------------------------------------------------------------------
