@@ -154,3 +154,22 @@ def yaml_text(tree) -> str:
     """A hypothesis tree as YAML text."""
     import yaml
     return yaml.safe_dump(tree, default_flow_style=None, allow_unicode=True)
+
+
+def command_args(module, *argv):
+    """The arguments of one `profiler` command, parsed by that command module's own add_parser
+    alone (its options and defaults, command_fn among them), for a test that calls its command."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="profiler")
+    module.add_parser(parser.add_subparsers(dest="command", required=True))
+    return parser.parse_args([module.__name__.rpartition(".")[2], *(str(a) for a in argv)])
+
+
+# A mission of a few simulated seconds, for the tests of the commands that read a log.
+SHORT_MISSION = """name: short
+segments:
+  - dive: {depth_m: 0.5, timeout_s: 120}
+  - hold: {duration_s: 5}
+  - surface: {timeout_s: 120}
+"""

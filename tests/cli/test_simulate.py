@@ -9,6 +9,9 @@ from profiler.cli import main
 from profiler.log import read_log
 
 from tests.helpers import ROOT, check_log, write
+from profiler.cli import simulate
+from profiler.cli.common import EXIT_OK
+from tests.helpers import SHORT_MISSION, command_args
 
 
 SHORT = """\
@@ -148,3 +151,13 @@ sys.exit(main(["simulate", {str(mission)!r}, "--log", {str(log)!r}]))
     assert "ABORTED (surfaced after abort: stopped by SIGINT)" in res.stdout
     events = read_log(log).topic("/mission/event")
     assert events[-2]["reason"] == "stopped by SIGINT" and events[-1]["to_state"] == "aborted"
+
+
+def test_the_command_flies_the_mission_and_logs_it(tmp_path, capsys):
+    args = command_args(simulate, write(tmp_path, "short.yaml", SHORT_MISSION), "--log", tmp_path / "s.mcap",
+                        "--seed", 2)
+    assert args.command_fn is simulate.command and args.seed == 2
+    assert simulate.command(args) == EXIT_OK
+    assert "mission short completed" in capsys.readouterr().out
+    contents = read_log(tmp_path / "s.mcap")
+    assert contents.metadata["run"]["seed"] == "2" and contents.topic("/float/state")
