@@ -5,6 +5,7 @@ copies they replace did. Shared fixtures are in tests/conftest.py.
 from __future__ import annotations
 
 import string
+import struct
 import subprocess
 import sys
 from pathlib import Path
@@ -173,3 +174,20 @@ segments:
   - hold: {duration_s: 5}
   - surface: {timeout_s: 120}
 """
+
+
+def table(text: str) -> list[str]:
+    """print_summary's lines: the header and one per segment."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("seg  segment"))
+    end = start + 1
+    while end < len(lines) and lines[end][:3].strip().isdigit():
+        end += 1
+    return lines[start:end]
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """A PNG file's width and height (it fails on a file that is not a PNG)."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    return struct.unpack(">II", data[16:24])

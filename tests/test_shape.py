@@ -98,13 +98,13 @@ NOT_YET: set[str] = {
     "profiler/cli/compose.py", "profiler/cli/identify.py", "profiler/cli/preflight.py", "profiler/cli/run.py",
     "profiler/cli/sweep.py", "profiler/cli/sweep_worker.py", "profiler/log/mcap_file.py",
     "profiler/log/reader.py", "profiler/log/topics.py", "profiler/tools/calibration/routine.py",
-    "profiler/tools/export.py", "profiler/tools/identify/fit.py", "profiler/tools/identify/identification.py",
+    "profiler/tools/identify/fit.py", "profiler/tools/identify/identification.py",
     "profiler/tools/identify/models.py", "profiler/tools/identify/plot.py",
     "profiler/tools/identify/report.py", "profiler/tools/identify/screening.py",
-    "profiler/tools/identify/trials.py", "profiler/tools/plot.py", "profiler/tools/preflight.py",
-    "profiler/tools/replay.py", "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py",
-    "profiler/tools/sweep/runs.py", "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py",
-    "sim/faults.py", "sim/physical_params.py",
+    "profiler/tools/identify/trials.py", "profiler/tools/preflight.py", "profiler/tools/report.py",
+    "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py", "profiler/tools/sweep/runs.py",
+    "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py", "sim/faults.py",
+    "sim/physical_params.py",
 }
 
 

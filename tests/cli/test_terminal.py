@@ -6,7 +6,7 @@ import sys
 import pytest
 from profiler.cli import main
 from profiler.cli.terminal import terminal_tqdm
-from tests.tools.test_report import MISSION
+from tests.tools.conftest import MISSION
 
 
 class Terminal(io.StringIO):
