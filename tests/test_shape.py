@@ -101,7 +101,7 @@ NOT_YET: set[str] = {
     "profiler/tools/identify/fit.py", "profiler/tools/identify/identification.py",
     "profiler/tools/identify/models.py", "profiler/tools/identify/plot.py",
     "profiler/tools/identify/report.py", "profiler/tools/identify/screening.py",
-    "profiler/tools/identify/trials.py", "profiler/tools/preflight.py", "profiler/tools/report.py",
+    "profiler/tools/identify/trials.py", "profiler/tools/preflight.py",
     "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py", "profiler/tools/sweep/runs.py",
     "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py", "sim/faults.py",
     "sim/physical_params.py",

@@ -10,6 +10,9 @@ import pytest
 from profiler.cli import main
 from profiler.log import FLOAT_STATE, SIM_TRUTH, RunLog, read_log
 
+from common.errors import InputError
+from profiler.brain.config import FloatConfig
+from profiler.tools.report import embedded_config, embedded_mission, report
 from tests.helpers import png_size, table
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -172,3 +175,26 @@ def test_the_foxglove_layout_names_logged_fields(run):
     assert {"/float/state.depth_m", "/float/state.depth_est_m", "/float/state.target_depth_m",
             "/sim/truth.depth_m", "/float/state.piston_mm", "/float/state.voltage_v",
             "/float/state.integrator_mm", "/mission/event"} <= set(paths)
+
+
+def test_the_report_is_the_logs_mission_replayed_through_the_metrics(run):
+    contents = read_log(run[0])
+    config, _ = embedded_config(contents)
+    mission = embedded_mission(contents, config)
+    rep = report(contents, config, mission)
+    states = contents.topic(FLOAT_STATE)
+    assert (rep.mission, rep.simulated, rep.seed) == ("looks", True, "4")
+    assert rep.ticks == len(states) and rep.duration_s == states[-1]["t_s"] and rep.truncated is None
+    assert [s.kind for s in rep.segments] == [s.kind for s in mission.segments]
+    assert [f["kind"] for f in rep.faults] == ["depth_dropout", "link_silence"]  # the embedded plant's
+    assert all(ev["kind"] not in ("start", "segment_done") for ev in rep.events)
+    assert json.loads(json.dumps(rep.as_dict()))["ticks"] == rep.ticks
+
+
+def test_a_log_without_states_is_not_a_run_log(tmp_path):
+    empty = tmp_path / "empty.mcap"
+    RunLog(empty, simulated=True).close()
+    contents = read_log(empty)
+    with pytest.raises(InputError, match="no /float/state messages: not a profiler run log"):
+        report(contents)
+    assert embedded_config(contents)[0] == FloatConfig() and embedded_mission(contents, FloatConfig()) is None
