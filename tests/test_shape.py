@@ -92,7 +92,6 @@ COVERED_ELSEWHERE: dict[str, str] = {
 # through the command line or another module's file today), to be given one: the test fails
 # when one gets it (remove it from here then), and for any module not listed.
 NOT_YET: set[str] = {
-    "common/model_params.py", "common/params.py", "common/records.py", "common/yamlfile.py",
     "hal/link_book.py", "hal/types.py", "profiler/brain/experiment.py", "profiler/brain/tick.py",
     "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/checks.py", "profiler/cli/common.py",
     "profiler/cli/compose.py", "profiler/cli/identify.py", "profiler/cli/preflight.py", "profiler/cli/run.py",
