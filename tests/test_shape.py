@@ -92,8 +92,8 @@ COVERED_ELSEWHERE: dict[str, str] = {
 # through the command line or another module's file today), to be given one: the test fails
 # when one gets it (remove it from here then), and for any module not listed.
 NOT_YET: set[str] = {
-    "hal/link_book.py", "hal/types.py", "profiler/brain/experiment.py", "profiler/brain/tick.py",
-    "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/checks.py", "profiler/cli/common.py",
+    "profiler/brain/experiment.py", "profiler/brain/tick.py", "profiler/cli/bench.py",
+    "profiler/cli/calibrate.py", "profiler/cli/checks.py", "profiler/cli/common.py",
     "profiler/cli/compose.py", "profiler/cli/identify.py", "profiler/cli/preflight.py", "profiler/cli/run.py",
     "profiler/cli/sweep.py", "profiler/cli/sweep_worker.py", "profiler/log/mcap_file.py",
     "profiler/log/reader.py", "profiler/log/topics.py", "profiler/tools/calibration/routine.py",
@@ -102,8 +102,7 @@ NOT_YET: set[str] = {
     "profiler/tools/identify/report.py", "profiler/tools/identify/screening.py",
     "profiler/tools/identify/trials.py", "profiler/tools/preflight.py",
     "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py", "profiler/tools/sweep/runs.py",
-    "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py", "sim/faults.py",
-    "sim/physical_params.py",
+    "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py",
 }
 
 

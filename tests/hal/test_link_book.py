@@ -6,6 +6,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from hal.link_book import LinkBook, Unwrap
 from hal.serial_hal import SerialHal
 from hal.serial_params import SerialParams
 from hal.types import LinkStatus
@@ -191,3 +192,55 @@ def test_reordered_and_duplicated_sequences_never_count_as_lost_or_restart(order
     ls = hal.link_status()
     assert ls.device_resets == 0 and ls.clock_jumps == 0
     assert ls.frames_lost == 0 and ls.frames_rejected == len(dups)
+
+
+# -- the bookkeeping alone (hal.link_book), frames and host times in, decisions out -------------
+
+def _book() -> LinkBook:
+    return LinkBook(period_s=0.02, clock_slack_s=0.05, max_clock_rate=1.1)
+
+
+def _frame(seq: int, t_ms: int, configured: bool = True) -> Telemetry:
+    return Telemetry(seq, t_ms, 101325, 2000, 512, 0, Status.CONFIGURED if configured else 0, 0, 0, 0, 0xFFFF, 0)
+
+
+def test_the_book_takes_new_samples_drops_duplicates_and_counts_gaps():
+    book = _book()
+    assert book.admit_telemetry(_frame(1, 1000), 0.0, None) == 1.0
+    assert book.admit_telemetry(_frame(1, 1000), 0.001, 1.0) is None and book.rejected == 1
+    assert book.admit_telemetry(_frame(4, 1060), 0.06, 1.0) == pytest.approx(1.06)
+    assert book.lost == 2  # 2 and 3 never came
+    assert book.admit_telemetry(_frame(3, 1040), 0.061, 1.06) is None  # late: fills its gap
+    assert (book.lost, book.late) == (1, 1)
+    assert book.admit_telemetry(_frame(3, 1040), 0.062, 1.06) is None and book.rejected == 2  # now stale
+
+
+def test_a_clock_jump_is_followed_once_the_next_frame_confirms_it():
+    book = _book()
+    book.admit_telemetry(_frame(1, 1000), 0.0, None)
+    assert book.admit_telemetry(_frame(2, 9000), 0.02, 1.0) is None and book.clock_jumps == 1
+    t_s = book.admit_telemetry(_frame(3, 9020), 0.04, 1.0)
+    assert t_s == pytest.approx(1.04)  # time goes on continuously across the jump
+
+
+def test_a_restarted_board_continues_one_period_after_the_last_sample():
+    book = _book()
+    book.admit_telemetry(_frame(10, 50_000), 0.0, None)
+    assert book.admit_telemetry(_frame(0, 10, configured=False), 0.02, 50.0) == pytest.approx(50.02)
+    assert book.resets == 1
+
+
+def test_info_frames_are_admitted_by_their_sequence_number():
+    book = _book()
+    assert book.admit_seq(200) and not book.admit_seq(200) and book.admit_seq(202)
+    assert book.lost == 1 and book.admit_seq(201) and book.lost == 0
+    assert not book.admit_seq(150) and book.rejected == 2
+
+
+def test_unwrap_totals_a_wrapping_counter_and_restarts_with_the_device():
+    u = Unwrap(8)
+    for value in (250, 255, 3, 10):
+        u.update(value)
+    assert u.total == 16
+    u.update(2)  # a big jump backwards: the device restarted, counting from 2
+    assert u.total == 18

@@ -5,7 +5,10 @@ import math
 import pytest
 from sim.plant import make_plant
 from sim.plant_file import PlantConfig
+from pydantic import ValidationError
+
 from sim.physical import G_M_S2
+from sim.physical_params import DensityPoint, PhysicalParams
 from tests.helpers import plant_errors
 from tests.helpers import DT
 from tests.sim.test_physical import K_B, K_X, TAU_X, config
@@ -68,3 +71,22 @@ def test_messages_say_which_model_the_keys_belong_to():
     (e,) = plant_errors({"model": "physical", "body": {"time_constant_s": 5.0}})
     assert "not used by model 'physical'" in e["msg"]
     assert config(actuator={"max_voltage_v": 12.0}).actuator.max_voltage_v == 12.0   # limits apply to both
+
+
+def test_the_derived_quantities_follow_eq_7_and_eq_4():
+    p = PhysicalParams(motor_force_gain_n_per_v=2.0, back_emf_v_s_per_m=3.0, friction_n_s_per_m=4.0,
+                       actuator_mass_kg=5.0, pressure_load_n_per_m=20.0, volume_gain_n_per_mm=8.0,
+                       drag_coefficient_kg_per_m=2.0, float_mass_kg=50.0)
+    assert p.damping_n_s_per_m == 10.0                    # c = k_F k_v + k_fr
+    assert (p.piston_gain_m_s_per_v, p.piston_time_constant_s, p.pressure_speed_m_s_per_m) == (0.2, 0.5, 2.0)
+    assert p.terminal_speed_m_s(-4.0) == 4.0               # sqrt(8 * 4 / 2)
+    assert p.linearised_body(0.5) == (4.0, 25.0)           # k_vol / 2 k_d w_0, m / 2 k_d w_0
+
+
+def test_a_piston_without_damping_and_unordered_density_layers_are_refused():
+    with pytest.raises(ValidationError, match="no damping"):
+        PhysicalParams(back_emf_v_s_per_m=0.0, friction_n_s_per_m=0.0)
+    layers = [DensityPoint(depth_m=2.0, density_kg_per_m3=1000.0), DensityPoint(depth_m=1.0, density_kg_per_m3=1010.0)]
+    with pytest.raises(ValidationError, match="must increase strictly"):
+        PhysicalParams(density_layers=tuple(layers))
+    assert PhysicalParams(density_layers=tuple(reversed(layers))).density_layers[0].depth_m == 1.0
