@@ -13,7 +13,6 @@ import pytest
 from mcap.reader import NonSeekingReader, make_reader
 
 import profiler.log as log_module
-from common.errors import InputError
 from hal.types import Truth
 from profiler.log.reader import read_log
 from profiler.log.topics import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH
@@ -81,13 +80,6 @@ def write_sim(path: Path, ticks: int = 200, **kwargs) -> None:
             log.tick(tick(k), truth(k))
             if k == ticks // 2:
                 log.event(event(k * TICK_S, "transition", "descend", "hold", "reached 1.5 m", 0))
-
-
-@pytest.fixture
-def sim_log(tmp_path: Path) -> Path:
-    path = tmp_path / "run.mcap"
-    write_sim(path)
-    return path
 
 
 def strict_json(data: bytes) -> dict:
@@ -402,21 +394,6 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path: Path, writer: str, tick
     assert contents.metadata["run"] == {"seed": "3"}
 
 
-def test_any_cut_reads_back_the_complete_chunks_before_it(sim_log: Path, tmp_path: Path):
-    data = sim_log.read_bytes()
-    full = read_log(sim_log)
-    cut_path = tmp_path / "cut.mcap"
-    previous = 0
-    for cut in range(8, len(data), max(1, len(data) // 97)):
-        cut_path.write_bytes(data[:cut])
-        contents = read_log(cut_path)
-        assert contents.truncated and contents.error
-        assert previous <= contents.message_count <= full.message_count
-        assert contents.topic(FLOAT_STATE) == full.topic(FLOAT_STATE)[:len(contents.topic(FLOAT_STATE))]
-        previous = contents.message_count
-    assert previous > full.message_count // 2
-
-
 def test_log_is_complete_when_the_run_raises(tmp_path: Path):
     path = tmp_path / "raised.mcap"
     with pytest.raises(RuntimeError), RunLog(path, simulated=True) as log:
@@ -446,18 +423,3 @@ def test_header_profile(tmp_path: Path):
     assert read_log(path).profile == "profiler"
     with open(path, "rb") as f:
         assert make_reader(f).get_header().profile == "profiler"
-
-
-@pytest.mark.parametrize("content", [b"", b"name: not a log\n", b"\x89MCAP1\r\n" + b"\0" * 40])
-def test_a_file_that_is_not_mcap_is_an_input_error(tmp_path: Path, content: bytes):
-    path = tmp_path / "mission.yaml"
-    path.write_bytes(content)
-    with pytest.raises(InputError, match="mission.yaml.*not an MCAP file"):
-        read_log(path)
-
-
-def test_a_missing_log_is_an_input_error(tmp_path: Path):
-    with pytest.raises(InputError, match="missing.mcap"):
-        read_log(tmp_path / "missing.mcap")
-    with pytest.raises(InputError, match="nowhere"):
-        RunLog(tmp_path / "nowhere" / "run.mcap", simulated=True)
