@@ -19,3 +19,24 @@ def short_log(tmp_path_factory) -> Path:
     assert main(["simulate", str(write(folder, "short.yaml", SHORT_MISSION)), "--seed", "1", "--log", str(log),
                  "--quiet"]) == 0
     return log
+
+
+@pytest.fixture(scope="session")
+def default_logs(tmp_path_factory) -> tuple[Path, Path]:
+    """The two ready missions on the paper's identified plant, default noise, seed 0 (the
+    logs of the identification's, the experiments' and `profiler identify`'s tests)."""
+    from tests.tools.identify.test_identification import ACTUATOR_MISSION, BODY_MISSION, simulate
+
+    tmp = tmp_path_factory.mktemp("experiments")
+    a, b = tmp / "actuator.mcap", tmp / "body.mcap"
+    assert simulate(ACTUATOR_MISSION, a) == 0
+    assert simulate(BODY_MISSION, b) == 0
+    return a, b
+
+
+@pytest.fixture(scope="session")
+def default_fit(default_logs):
+    """The identification of default_logs."""
+    from tests.tools.identify.test_identification import fit
+
+    return fit(*default_logs)

@@ -92,16 +92,11 @@ COVERED_ELSEWHERE: dict[str, str] = {
 # through the command line or another module's file today), to be given one: the test fails
 # when one gets it (remove it from here then), and for any module not listed.
 NOT_YET: set[str] = {
-    "profiler/brain/experiment.py", "profiler/brain/tick.py", "profiler/cli/bench.py",
-    "profiler/cli/calibrate.py", "profiler/cli/checks.py", "profiler/cli/common.py",
-    "profiler/cli/compose.py", "profiler/cli/identify.py", "profiler/cli/preflight.py", "profiler/cli/run.py",
+    "profiler/brain/tick.py", "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/checks.py",
+    "profiler/cli/common.py", "profiler/cli/compose.py", "profiler/cli/preflight.py", "profiler/cli/run.py",
     "profiler/cli/sweep.py", "profiler/cli/sweep_worker.py", "profiler/tools/calibration/routine.py",
-    "profiler/tools/identify/fit.py", "profiler/tools/identify/identification.py",
-    "profiler/tools/identify/models.py", "profiler/tools/identify/plot.py",
-    "profiler/tools/identify/report.py", "profiler/tools/identify/screening.py",
-    "profiler/tools/identify/trials.py", "profiler/tools/preflight.py",
-    "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py", "profiler/tools/sweep/runs.py",
-    "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py",
+    "profiler/tools/preflight.py", "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py",
+    "profiler/tools/sweep/runs.py", "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py",
 }
 
 
