@@ -94,9 +94,7 @@ COVERED_ELSEWHERE: dict[str, str] = {
 NOT_YET: set[str] = {
     "profiler/brain/tick.py", "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/checks.py",
     "profiler/cli/common.py", "profiler/cli/compose.py", "profiler/cli/preflight.py", "profiler/cli/run.py",
-    "profiler/cli/sweep.py", "profiler/cli/sweep_worker.py", "profiler/tools/calibration/routine.py",
-    "profiler/tools/preflight.py", "profiler/tools/sweep/distributions.py", "profiler/tools/sweep/files.py",
-    "profiler/tools/sweep/runs.py", "profiler/tools/sweep/spec.py", "profiler/tools/sweep/summary.py",
+    "profiler/cli/sweep.py", "profiler/tools/calibration/routine.py", "profiler/tools/preflight.py",
 }
 
 
