@@ -92,9 +92,8 @@ COVERED_ELSEWHERE: dict[str, str] = {
 # through the command line or another module's file today), to be given one: the test fails
 # when one gets it (remove it from here then), and for any module not listed.
 NOT_YET: set[str] = {
-    "profiler/brain/tick.py", "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/checks.py",
-    "profiler/cli/common.py", "profiler/cli/compose.py", "profiler/cli/preflight.py", "profiler/cli/run.py",
-    "profiler/cli/sweep.py", "profiler/tools/calibration/routine.py", "profiler/tools/preflight.py",
+    "profiler/brain/tick.py", "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/compose.py",
+    "profiler/cli/preflight.py", "profiler/tools/calibration/routine.py", "profiler/tools/preflight.py",
 }
 
 

@@ -7,6 +7,7 @@ from hypothesis import given
 from profiler.brain.config import parse_config
 from tests.brain.test_mission import GOOD
 from tests.helpers import FAST, trees, yaml_text
+from tests.helpers import ROOT
 
 
 def test_config_errors_have_places_too(tmp_path, capsys):
@@ -26,3 +27,13 @@ def test_any_yaml_tree_as_a_float_configuration(tree):
         parse_config(parse(yaml_text(tree), "f.yaml"))
     except InputError as e:
         assert e.problems
+
+
+def test_the_paper_float_file_is_the_default_with_every_key():
+    from profiler.brain.config import FloatConfig, load_config
+
+    config, text = load_config(ROOT / "floats/paper.yaml")
+    assert config.model_dump().items() <= FloatConfig().model_dump().items()
+    assert set(config.model_fields_set) == set(FloatConfig.model_fields), "floats/paper.yaml lacks a key"
+    sea, _ = load_config(ROOT / "floats/sea.yaml")
+    assert sea.water_density_kg_m3 > 1020 and sea.limits.max_depth_m > config.limits.max_depth_m / 2

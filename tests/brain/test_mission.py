@@ -10,6 +10,7 @@ from common.yamlfile import parse
 from hypothesis import given
 from hypothesis import strategies as st
 from tests.helpers import FAST, trees, yaml_text
+from tests.helpers import cli, write
 
 GOOD = """\
 name: example-cycle
@@ -137,3 +138,9 @@ def test_any_yaml_tree_as_a_mission(tree):
         parse_mission(parse(yaml_text(tree), "m.yaml"), FloatConfig())
     except InputError as e:
         assert e.problems
+
+
+def test_unknown_keys_get_a_did_you_mean(tmp_path, capsys):
+    m = write(tmp_path, "m.yaml", "name: x\nsegments:\n  - surface: {hold: 30}\n")
+    code, _, err = cli(capsys, "validate", m)
+    assert code == 2 and f"{m}:3:15: unknown key 'hold': did you mean 'hold_s'?" in err

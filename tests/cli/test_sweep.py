@@ -11,7 +11,8 @@ from profiler.cli import main
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 
-from tests.helpers import write
+from profiler.cli import sweep as sweep_command
+from tests.helpers import command_args, write
 
 
 MISSION = """\
@@ -161,3 +162,17 @@ def test_a_worst_runs_plant_file_and_command_re_run_it_alone(tmp_path, capsys):
         for key in ("settling_s", "overshoot_pct", "rms_error_m", "piston_travel_mm"):
             if seg.get(key) is not None:
                 assert seg[key] == pytest.approx(float(row[f"seg{i}_{key}"]), rel=1e-9, abs=1e-9), (i, key)
+
+
+@pytest.mark.parametrize("options, said", [
+    (["--runs", "0"], "--runs 0: must be >= 1"),
+    (["--workers", "0"], "--workers 0: must be >= 1"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers is for local runs"),
+])
+def test_the_command_refuses_options_out_of_range_before_any_run(tmp_path, options, said):
+    args = command_args(sweep_command, write(tmp_path, "m.yaml", MISSION), "--plants",
+                        write(tmp_path, "spec.yaml", SPEC), "--out", tmp_path / "out", *options)
+    assert args.command_fn is sweep_command.command and args.worst == 3
+    with pytest.raises(InputError, match=said):
+        sweep_command.command(args)
+    assert not (tmp_path / "out").exists()

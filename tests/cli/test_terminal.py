@@ -7,6 +7,8 @@ import pytest
 from profiler.cli import main
 from profiler.cli.terminal import terminal_tqdm
 from tests.tools.conftest import MISSION
+from tests.helpers import ROOT
+from tests.flight.test_status import _tick
 
 
 class Terminal(io.StringIO):
@@ -40,3 +42,18 @@ def test_no_bar_unless_wanted_on_a_terminal_with_tqdm(monkeypatch):
     assert terminal_tqdm(True) is tqdm.tqdm
     monkeypatch.setitem(sys.modules, "tqdm", None)  # not installed
     assert terminal_tqdm(True) is None
+
+
+def test_run_prints_a_line_for_each_event(capsys):
+    from profiler.cli import terminal
+    from profiler.brain.mission import load_mission
+    from profiler.brain.records import MissionEvent as Event
+    from profiler.brain.config import FloatConfig
+
+    mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())
+    with terminal.live_status(mission, True, lambda: "") as on_tick:
+        on_tick(_tick(events=(Event(42.0, "fault", "dive", "dive", "piston_stall: stuck", 1),
+                              Event(42.0, "abort", "dive", "abort", "piston_stall: stuck", 1))))
+    err = capsys.readouterr().err
+    assert "t    42.0 s  FAULT segment 2/10: piston_stall: stuck\n" in err
+    assert "t    42.0 s  ABORT segment 2/10: piston_stall: stuck\n" in err

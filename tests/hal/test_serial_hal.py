@@ -175,18 +175,6 @@ def test_connect_failures_are_bad_input_and_start_nothing(tmp_path, capsys):
     assert not log.exists()
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--hal", "serial", "--plant", "p.yaml"], "--plant is the simulated float"),
-    (["--hal", "sim", "--port", "/dev/ttyACM0"], "--port is the board's serial port"),
-])
-def test_run_option_errors(tmp_path, monkeypatch, capsys, args, message):
-    m, _ = files(tmp_path)
-    (tmp_path / "p.yaml").write_text("{}\n")
-    monkeypatch.chdir(tmp_path)
-    assert main(["run", str(m), *args]) == 2
-    assert message in capsys.readouterr().err
-
-
 # -- profiler run over the link ------------------------------------------------------------
 
 def test_a_mission_completes_over_the_link(tmp_path, board, capsys):
@@ -331,21 +319,3 @@ sys.exit(main(["run", {str(m)!r}, "--hal", "sim", "--config", {str(f)!r}, "--log
 
 
 # -- the pieces --------------------------------------------------------------------------------
-
-
-def test_run_shows_a_live_status_line_on_a_terminal(tmp_path, monkeypatch, capsys):
-    import io
-
-    class Terminal(io.StringIO):
-        def isatty(self):
-            return True
-
-    term = Terminal()
-    monkeypatch.setattr(sys, "stderr", term)
-    m, f = files(tmp_path, mission="name: short\nsegments:\n  - hold: {depth_m: 0.2, duration_s: 1}\n"
-                                   "  - surface: {}\n", config="surface_duration_s: 0.5\n")
-    assert main(["run", str(m), "--hal", "sim", "--config", str(f), "--log", str(tmp_path / "r.mcap")]) == 0
-    shown = term.getvalue()
-    assert "\rt " in shown and "hold 1/2" in shown and "late " in shown
-    assert shown.endswith("\r")  # the line is cleared before the summary
-    assert "mission short completed" in capsys.readouterr().out

@@ -101,16 +101,6 @@ def test_every_example_float_loads_and_flies(tmp_path, capsys, config):
     assert code == 0, out + err
 
 
-def test_the_paper_float_file_is_the_default_with_every_key():
-    from profiler.brain.config import FloatConfig, load_config
-
-    config, text = load_config(ROOT / "floats/paper.yaml")
-    assert config.model_dump().items() <= FloatConfig().model_dump().items()
-    assert set(config.model_fields_set) == set(FloatConfig.model_fields), "floats/paper.yaml lacks a key"
-    sea, _ = load_config(ROOT / "floats/sea.yaml")
-    assert sea.water_density_kg_m3 > 1020 and sea.limits.max_depth_m > config.limits.max_depth_m / 2
-
-
 @pytest.mark.parametrize("plant", PLANTS, ids=lambda p: p.stem)
 def test_every_example_plant_loads_and_flies(tmp_path, capsys, plant):
     code, out, err = cli(capsys, "simulate", write(tmp_path, "m.yaml", SHORT.replace("20}", "100}")),
@@ -141,13 +131,6 @@ def test_the_readme_calibrate_command_works_with_the_example_plant(tmp_path, cap
 
 # -- the command line keeps its word -------------------------------------------------------
 
-@pytest.mark.parametrize("command", [["simulate", "M"], ["run", "M", "--hal", "sim"],
-                                     ["calibrate", "--hal", "sim"]])
-def test_a_negative_seed_is_bad_input(tmp_path, capsys, command):
-    args = [ROOT / "missions/cycle.yaml" if a == "M" else a for a in command]
-    code, _, err = cli(capsys, *args, "--seed", "-1", "--log", tmp_path / "x.mcap")
-    assert code == 2 and "--seed -1: must be a whole number from 0" in err and "Traceback" not in err
-
 
 def test_the_controller_has_one_name_everywhere(tmp_path, capsys):
     m = write(tmp_path, "m.yaml", "controller: tracking\n" + SHORT)
@@ -162,18 +145,6 @@ def test_the_controller_has_one_name_everywhere(tmp_path, capsys):
 def test_validate_takes_a_calibration(tmp_path, capsys):
     cal = write(tmp_path, "cal.yaml", CAL.format(x="2.0"))
     assert cli(capsys, "validate", ROOT / "missions/cycle.yaml", "--calibration", cal)[0] == 0
-
-
-def test_run_on_the_float_without_a_terminal_needs_yes(tmp_path, capsys):
-    code, _, err = cli(capsys, "run", ROOT / "missions/cycle.yaml", "--port", tmp_path / "tty",
-                       "--log", tmp_path / "x.mcap")
-    assert code == 2 and "confirm with --yes" in err and not (tmp_path / "x.mcap").exists()
-
-
-def test_unknown_keys_get_a_did_you_mean(tmp_path, capsys):
-    m = write(tmp_path, "m.yaml", "name: x\nsegments:\n  - surface: {hold: 30}\n")
-    code, _, err = cli(capsys, "validate", m)
-    assert code == 2 and f"{m}:3:15: unknown key 'hold': did you mean 'hold_s'?" in err
 
 
 # -- the mission keys of the deck ----------------------------------------------------------
@@ -235,49 +206,3 @@ segments:
 
 
 # -- honest status: estimates marked, events printed, Ctrl-C acknowledged --------------------
-
-def _tick(**kw):
-    from profiler.brain.records import Tick
-
-    base = dict(t_s=42.0, depth_m=None, depth_est_m=0.0, velocity_est_m_s=0.0, piston_mm=None,
-                piston_est_mm=25.0, piston_ref_mm=25.0, voltage_v=0.0, target_depth_m=None,
-                reference_depth_m=None, integrator_mm=0.0, state="abort", segment=1, p_mm=0.0,
-                d_mm=0.0, saturated=False, events=())
-    base.update(kw)
-    return Tick(**base)
-
-
-def test_a_link_loss_shows_estimates_not_a_surfacing():
-    from profiler.flight.status import reading_ages, status_line
-
-    tick = _tick()
-    assert "depth ~0.000 m" in status_line(tick, 3) and "piston ~+25.00 mm" in status_line(tick, 3)
-    assert reading_ages(tick, 30.0, 31.5) == "ESTIMATES, no reading: depth 12.0 s, piston 10.5 s"
-    fresh = _tick(depth_m=1.0, piston_mm=2.0)
-    assert "~" not in status_line(fresh, 3) and reading_ages(fresh, 42.0, 42.0) == ""
-
-
-def test_run_prints_a_line_for_each_event(capsys):
-    from profiler.cli import terminal
-    from profiler.brain.mission import load_mission
-    from profiler.brain.records import MissionEvent as Event
-    from profiler.brain.config import FloatConfig
-
-    mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())
-    with terminal.live_status(mission, True, lambda: "") as on_tick:
-        on_tick(_tick(events=(Event(42.0, "fault", "dive", "dive", "piston_stall: stuck", 1),
-                              Event(42.0, "abort", "dive", "abort", "piston_stall: stuck", 1))))
-    err = capsys.readouterr().err
-    assert "t    42.0 s  FAULT segment 2/10: piston_stall: stuck\n" in err
-    assert "t    42.0 s  ABORT segment 2/10: piston_stall: stuck\n" in err
-
-
-def test_the_first_stop_request_is_acknowledged_once(capsys):
-    from profiler.cli import common
-
-    stops: list[str] = []
-    ask = common.acknowledging(stops, "surfacing")
-    assert ask() is None and capsys.readouterr().err == ""
-    stops.append("stopped by SIGINT")
-    assert ask() == ask() == "stopped by SIGINT"
-    assert capsys.readouterr().err.count("profiler: stopped by SIGINT: aborting the mission: surfacing") == 1
