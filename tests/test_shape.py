@@ -84,16 +84,9 @@ MIRRORED = ("profiler", "hal", "sim", "common")  # the packages whose modules te
 COVERED_ELSEWHERE: dict[str, str] = {
     "common/errors.py": "tests/common/test_yamlfile.py: the exceptions and their places, raised by every loader",
     "hal/errors.py": "tests/hal/test_wire.py: FrameError; tests/hal/test_serial_hal.py: LinkError",
-    "profiler/log/errors.py": "tests/log/test_writer.py and tests/test_storage.py: LogError and os_cause",
+    "profiler/log/errors.py": "tests/log/test_background.py, tests/test_storage.py: the LogError a failed log raises",
     "profiler/brain/supervisor/fault.py": "tests/brain/supervisor/test_reports.py: the Fault record detectors return",
     "sim/state.py": "tests/sim/test_plant.py: the PlantState record and its contact names",
-}
-# Modules still without a test file of their own that imports them (their behaviour is tested
-# through the command line or another module's file today), to be given one: the test fails
-# when one gets it (remove it from here then), and for any module not listed.
-NOT_YET: set[str] = {
-    "profiler/brain/tick.py", "profiler/cli/bench.py", "profiler/cli/calibrate.py", "profiler/cli/compose.py",
-    "profiler/cli/preflight.py", "profiler/tools/calibration/routine.py", "profiler/tools/preflight.py",
 }
 
 
@@ -127,7 +120,7 @@ def _imports(test_file: Path, module: str) -> bool:
 def test_every_module_has_its_test_file():
     missing, not_importing = [], []
     for module in _code_modules():
-        if module in COVERED_ELSEWHERE or module in NOT_YET:
+        if module in COVERED_ELSEWHERE:
             continue
         test_file = _test_file(module)
         if not test_file.is_file():
@@ -135,13 +128,10 @@ def test_every_module_has_its_test_file():
         elif not _imports(test_file, module):
             not_importing.append(f"{test_file.relative_to(ROOT)} does not import {module}")
     modules = set(_code_modules())
-    stale = sorted((set(COVERED_ELSEWHERE) | NOT_YET) - modules)
-    given = sorted(m for m in NOT_YET if _test_file(m).is_file() and _imports(_test_file(m), m))
+    stale = sorted(set(COVERED_ELSEWHERE) - modules)
     problems = [*missing, *not_importing]
     if stale:
         problems.append(f"listed here but no longer modules: {stale}")
-    if given:
-        problems.append(f"in NOT_YET but given their test file (remove them from NOT_YET): {given}")
     assert not problems, "every module has tests/<its package path>/test_<module>.py (tests/README.md):\n" + \
         "\n".join(problems)
 

@@ -155,3 +155,16 @@ def test_the_input_record_is_read_by_name():
         now.depth_m = 1.0
     with pytest.raises(TypeError, match="read by name"):
         now[0]
+
+
+def test_the_executive_ends_a_segment_on_request():
+    cfg = FloatConfig()
+    m = parse_mission(parse("name: h\nsegments:\n  - hold: {depth_m: 1, duration_s: 100}\n  - surface: {}\n"), cfg)
+    ex = Executive(m, cfg)
+    ex.step(ExecutiveInput(0.0, 1.0, 0.0, True))
+    assert ex.state == State.HOLD
+    ex.request_segment_done("calibrated")
+    d = ex.step(ExecutiveInput(0.02, 1.0, 0.0, True))
+    assert d.state == State.SURFACE
+    assert [(e.kind, e.reason, e.segment) for e in ex.events] == [("segment_done", "calibrated", 0)]
+    assert ex.step(ExecutiveInput(0.04, 1.0, 0.0, True)).state == State.SURFACE   # used once

@@ -6,11 +6,10 @@ import re
 
 import pytest
 
-from profiler.brain.config import load_config
 from sim.plant import PlantConfig
 from sim.virtual_arduino import BoardParams, VirtualArduino
 
-from tests.helpers import ROOT, cli
+from tests.helpers import cli
 
 FLOAT = "# my float\nserial: {link_lost_s: 1.5, connect_timeout_s: 2.0}\n"
 
@@ -44,27 +43,6 @@ def test_a_reversed_motor_is_caught_by_the_direction_check(tmp_path, capsys):
     assert "against the command" in err
 
 
-def test_bench_calibrates_the_transmitter_into_the_configuration(tmp_path, capsys):
-    cfg = tmp_path / "f.yaml"
-    cfg.write_text(FLOAT.replace("}", "}  # the link") + "limits: {max_depth_m: 4.5}\n")
-    cfg.chmod(0o644)
-    with board(tmp_path, speed=5.0, piston_zero_counts=540.0, piston_counts_per_mm=15.0) as dev:
-        code, out, err = cli(capsys, "bench", "--port", dev.port, "--config", cfg, "--calibrate-piston")
-    assert dev.error is None, dev.error
-    assert code == 0, out + err
-    config, text = load_config(cfg)
-    assert config.serial.piston_zero_counts == pytest.approx(540.0, abs=3.0)
-    assert config.serial.piston_counts_per_mm == pytest.approx(15.0, rel=0.02)
-    assert text.startswith("# my float\n") and "limits: {max_depth_m: 4.5}" in text
-    assert config.serial.link_lost_s == 1.5 and (cfg.stat().st_mode & 0o777) == 0o644
-    # a second time the keys are there: replaced on their lines
-    with board(tmp_path, speed=5.0, piston_zero_counts=540.0, piston_counts_per_mm=15.0) as dev:
-        assert cli(capsys, "bench", "--port", dev.port, "--config", cfg, "--calibrate-piston", "--no-jog")[0] == 0
-    again, text2 = load_config(cfg)
-    assert again.serial.piston_counts_per_mm == pytest.approx(15.0, rel=0.02)
-    assert text2.count("piston_counts_per_mm") == 1
-
-
 def test_with_serial_keys_keeps_the_file_and_refuses_flow_style(tmp_path):
     from common.errors import InputError
     from profiler.tools.bench import with_serial_keys
@@ -83,27 +61,3 @@ def test_with_serial_keys_keeps_the_file_and_refuses_flow_style(tmp_path):
         "serial: {piston_zero_counts: 5.00}\n"
     with pytest.raises(InputError, match="f.yaml:1:1: serial: must be a mapping"):
         with_serial_keys("serial: 3\n", "f.yaml", {"piston_zero_counts": 500.0})
-
-
-def test_preflight_on_the_float_checks_the_board_and_moves_the_piston(tmp_path, capsys):
-    cfg = tmp_path / "f.yaml"
-    cfg.write_text(FLOAT)
-    with board(tmp_path) as dev:
-        code, out, err = cli(capsys, "preflight", ROOT / "missions/pool-steps.yaml", "--port", dev.port,
-                             "--config", cfg, "--water-depth", "5")
-    assert code == 0, out + err
-    for want in (f"float configuration: {cfg}", "water depth: 5 m (--water-depth)", "board: firmware 1.0",
-                 "bench move:", f"ready to fly on the float on {dev.port}"):
-        assert want in out, out
-
-
-def test_a_float_not_at_the_surface_is_refused(tmp_path, capsys):
-    cfg = tmp_path / "f.yaml"
-    cfg.write_text(FLOAT)
-    plant = PlantConfig.model_validate({"initial": {"depth_m": 3.0}})
-    log = tmp_path / "x.mcap"
-    with board(tmp_path, plant) as dev:
-        code, out, err = cli(capsys, "run", ROOT / "missions/pool-steps.yaml", "--port", dev.port, "--config", cfg,
-                             "--yes", "--log", log)
-    assert code == 2 and "surface pressure: 130" in err and "not a plausible air pressure" in err
-    assert not log.exists()

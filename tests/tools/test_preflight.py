@@ -5,7 +5,12 @@ from __future__ import annotations
 
 import pytest
 
+from common.errors import InputError
+from common.yamlfile import parse
+from profiler.brain.config import FloatConfig
+from profiler.brain.mission import parse_mission
 from profiler.log import read_log
+from profiler.tools import preflight
 
 from tests.helpers import ROOT, cli, write
 
@@ -206,3 +211,29 @@ segments:
 
 
 # -- honest status: estimates marked, events printed, Ctrl-C acknowledged --------------------
+
+
+# -- the checks themselves (profiler.tools.preflight.check) -------------------------------------
+
+def _inputs(text: str, **kw) -> preflight.Inputs:
+    config = FloatConfig()
+    return preflight.Inputs(parse_mission(parse(text, "m.yaml"), config), config, **kw)
+
+
+def test_a_possible_mission_is_planned_segment_by_segment():
+    plan = preflight.check(_inputs(SHORT))
+    assert plan.controller == preflight.DEFAULT_CONTROLLER and plan.config_source == "defaults"
+    assert [s.index for s in plan.segments] == [0, 1, 2] and plan.segments[1].expected_s == 20.0
+    assert plan.expected_s == sum(s.expected_s for s in plan.segments) > 20.0
+    assert plan.segments[0].timeout_s == 300 and plan.water_depth_m is None
+    lines = preflight.describe(plan, FloatConfig())
+    assert any(line.startswith("expected duration:") for line in lines)
+
+
+def test_a_target_at_the_bottom_and_a_neutral_out_of_reach_are_problems_with_places():
+    with pytest.raises(InputError) as e:
+        preflight.check(_inputs(SHORT, water_depth_m=1.5, water_source="--water-depth"))
+    assert [p.line for p in e.value.problems] == [4]  # the dive to 1.5 m, on the bottom
+    far = FloatConfig(neutral_offset_mm=24.0)
+    with pytest.raises(InputError, match=r"neutral_offset_mm: 24 mm is out of the piston's reach.*\[-20, 20\] mm"):
+        preflight.check(preflight.Inputs(parse_mission(parse(SHORT, "m.yaml"), far), far))

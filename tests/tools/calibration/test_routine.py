@@ -6,15 +6,14 @@ import pytest
 
 from profiler.tools.calibration.file import apply_calibration, load_calibration
 from profiler.cli import main
-from profiler.brain.config import FloatConfig
-from profiler.brain.executive import Executive, ExecutiveInput, State
+from profiler.brain.config import CalibrateParams, FloatConfig
 from profiler.log import read_log
 from profiler.brain.mission import parse_mission
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 
 from tests.helpers import check_log, write
-
+from profiler.tools.calibration.routine import Calibrator, calibration_mission_text
 
 
 # -- the estimator ---------------------------------------------------------------------------
@@ -100,21 +99,6 @@ def test_an_abort_exits_3_and_writes_nothing(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "ABORTED" in err and "no depth reading" in err
     assert not (tmp_path / "cal.yaml").exists()
-
-
-@pytest.mark.parametrize("args, message", [
-    (["--depth", "0.25"], "must be deeper than"),
-    (["--depth", "150"], "beyond the float configuration's max_depth_m"),
-    (["--depth", "1", "1.05"], "closer than 0.1 m"),
-    (["--hal", "serial", "--plant", "p.yaml"], "--plant is the simulated float"),
-    (["--hal", "sim", "--port", "/dev/ttyX"], "--port is the board's serial port"),
-    (["--port", "/nonexistent/tty"], "cannot open the port"),
-])
-def test_calibrate_bad_input_exits_2_with_nothing_started(tmp_path, capsys, args, message):
-    log = tmp_path / "x.mcap"
-    assert main(["calibrate", *args, "--out", str(tmp_path / "c.yaml"), "--log", str(log)]) == 2
-    assert message in capsys.readouterr().err
-    assert not log.exists() and not (tmp_path / "c.yaml").exists()
 
 
 def test_calibrate_over_the_serial_link(tmp_path, capsys):
@@ -209,19 +193,6 @@ def test_bad_calibration_inputs_exit_2_with_places(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
 
 
-def test_the_executive_ends_a_segment_on_request():
-    cfg = FloatConfig()
-    m = parse_mission(parse("name: h\nsegments:\n  - hold: {depth_m: 1, duration_s: 100}\n  - surface: {}\n"), cfg)
-    ex = Executive(m, cfg)
-    ex.step(ExecutiveInput(0.0, 1.0, 0.0, True))
-    assert ex.state == State.HOLD
-    ex.request_segment_done("calibrated")
-    d = ex.step(ExecutiveInput(0.02, 1.0, 0.0, True))
-    assert d.state == State.SURFACE
-    assert [(e.kind, e.reason, e.segment) for e in ex.events] == [("segment_done", "calibrated", 0)]
-    assert ex.step(ExecutiveInput(0.04, 1.0, 0.0, True)).state == State.SURFACE   # used once
-
-
 def test_calibrate_writes_what_the_brain_learnt_and_the_next_mission_starts_from_it(tmp_path):
     # a float whose body gains twice what the configuration says
     assert calibrate(tmp_path, "body: {gain_m_per_s_per_mm: 0.0312}\n", "--quiet") == 0
@@ -233,3 +204,21 @@ def test_calibrate_writes_what_the_brain_learnt_and_the_next_mission_starts_from
     config = apply_calibration(FloatConfig(), cal)
     assert config.body.gain_m_per_s_per_mm == cal.learnt.body_gain_m_per_s_per_mm
     assert config.actuator.gain_mm_per_s_per_v == cal.learnt.actuator_gain_mm_per_s_per_v
+
+
+def test_the_calibration_mission_dives_and_holds_at_each_depth_then_surfaces():
+    params = CalibrateParams()
+    text = calibration_mission_text([1.0, 3.0], params, controller="pi")
+    mission = parse_mission(parse(text), FloatConfig())
+    assert mission.name == "calibrate" and mission.controller == "pi"
+    assert [s.kind for s in mission.segments] == ["dive", "hold", "dive", "hold", "surface"]
+    assert f"hold: {{depth_m: 3, duration_s: {params.hold_timeout_s + 5.0:g}}}" in text
+    assert "controller" not in calibration_mission_text([2.0], params)
+
+
+def test_a_calibrator_needs_one_hold_segment_per_depth():
+    config = FloatConfig()
+    calibrator = Calibrator(config, [1.0, 3.0], brain=None)
+    assert not calibrator.converged and calibrator.failure is None and calibrator.results == []
+    with pytest.raises(ValueError, match="one hold segment per depth"):
+        Calibrator(config, [1.0, 3.0], brain=None, hold_segments=[1])
