@@ -26,6 +26,7 @@ from profiler.brain.mission import parse_mission
 from profiler.brain.records import MissionEvent, Tick
 from common.yamlfile import parse
 from profiler.flight.runner import fly
+from profiler.log.sink import NullSink
 from sim import PlantConfig, SimHal
 
 REPO = Path(__file__).resolve().parents[2]
@@ -152,12 +153,12 @@ def test_records_built_every_tick_have_all_their_fields():
         setattr(brain, name, spy(getattr(brain, name)))
     with SimHal(PlantConfig(), seed=1) as hal:
         hal._plant.step = spy(hal._plant.step)
-        while not brain.finished:
-            sample = hal.read()
-            tick = brain.tick(sample)
-            hal.command(tick.voltage_v)
-            for record in (sample, tick, hal.truth()):
+        hal.read = spy(hal.read)  # the samples the runner hands the brain (SimHal's clock starts at 0)
+
+        def record(tick):
+            for record in (tick, hal.truth()):
                 seen[type(record)] = len(record)
+        fly(hal, brain, NullSink(), on_tick=record)
     for cls in (Sample, Tick, Truth, ExecutiveInput, Decision, TrackingTerms, Command, PlantState):
         assert seen[cls] == len(cls._fields), cls
 
