@@ -52,7 +52,7 @@ _EPS_V = 1e-12              # net piston drive, V
 _BISECTION_TOLERANCE_S = 1e-9
 _MAX_EVENTS_PER_STEP = 1000
 #: Longest internal step, s: one substep per 50 Hz sample. Halving it changes a 60 s
-#: trajectory by far less than 1e-6 m (tests/test_sim_physical.py).
+#: trajectory by far less than 1e-6 m (tests/sim/test_physical.py).
 MAX_SUBSTEP_S = 0.02
 
 

@@ -2,7 +2,7 @@
 and hypothesis strategies for every file kind (mission, float configuration, plant with its
 faults, calibration, sweep spec). Every input is either accepted or an InputError (exit 2)
 naming the place; none is a crash, a hang or a memory blow-up. Logs and the link's byte
-stream have theirs in test_hostile_logs.py and test_link_defence.py."""
+stream have theirs in test_hostile_logs.py and tests/hal/test_link_book.py."""
 import resource
 import time
 from pathlib import Path

@@ -1,6 +1,6 @@
 """SerialHal and `profiler run` over the wire protocol, against the virtual Arduino on a
 pseudo-terminal (sim.virtual_arduino): fast, no emulator. The same scenarios run against the
-real firmware in simavr in tests/test_hil.py.
+real firmware in simavr in tests/sim/test_hil.py.
 
 The board runs in lock step with the host (a step ends as soon as the host's answer came),
 so a mission flies as fast as the host loop goes; without answers (a killed host, an

@@ -1,5 +1,5 @@
 """The log written by a child process (profiler.log.background): the same bytes as a RunLog,
-errors carried back (a killed loop: tests/test_log.py, beside RunLog's)."""
+errors carried back (a killed loop: tests/log/test_writer.py, beside RunLog's)."""
 from __future__ import annotations
 
 import math

@@ -78,7 +78,7 @@ def test_bad_plant_files_are_rejected_with_the_place(data, loc):
 
 
 def test_unknown_model_names_the_known_ones():
-    assert PlantConfig.model_validate({"model": "physical"}).model == "physical"  # tests/test_sim_physical.py
+    assert PlantConfig.model_validate({"model": "physical"}).model == "physical"  # tests/sim/test_physical.py
     (e,) = plant_errors({"model": "magic"})
     assert "'identified'" in e["msg"] and "'physical'" in e["msg"] and e["loc"] == ("model",)
 

@@ -14,7 +14,7 @@ from profiler.tools import preflight
 
 from tests.helpers import ROOT, cli, write
 
-# the two experiment missions fly to completion in tests/test_identify.py (default_logs)
+# the two experiment missions fly to completion in tests/tools/identify/ (default_logs)
 MISSIONS = sorted(p for p in (ROOT / "missions").glob("*.yaml") if not p.stem.startswith("experiment-"))
 FLOATS = sorted((ROOT / "floats").glob("*.yaml"))
 PLANTS = sorted((ROOT / "plants").glob("*.yaml"))

@@ -3,7 +3,7 @@
 It watches what the float actually has (the readings, the estimates, the commands) once per
 tick and reports faults. Each fault either rides through (a single wild reading: the filter
 rejected it) or aborts to the surface. Each detector is a class of its own, tested alone
-(tests/test_supervisor.py) for what it must catch and for what it must not:
+(tests/brain/supervisor/) for what it must catch and for what it must not:
 
 - `OutOfRange`, `Outliers` (reports.py): readings the brain did not use; ride through;
 - `DepthFrozen`, `PistonFrozen` (frozen.py, on `FrozenReading`): a reading that stops changing;
