@@ -58,10 +58,10 @@ def test_the_model_file_is_a_plant_and_a_float_configuration(default_logs, tmp_p
 
 def test_the_command_prints_the_numbers_as_json_and_writes_the_model(default_logs, tmp_path, capsys):
     out = tmp_path / "model.yaml"
-    args = command_args(identify, *default_logs, "--out", out, "--json")
+    args = command_args(identify, default_logs[0], "--out", out, "--json")  # the actuator's trials alone
     assert args.command_fn is identify.command and args.output == "position"
     assert identify.command(args) == EXIT_OK
     numbers = json.loads(capsys.readouterr().out)  # --json: nothing else on stdout
-    assert numbers["actuator"]["gain"]["value"] == pytest.approx(K_X, rel=0.03)
-    assert PlantConfig.model_validate(parse(out.read_text(), str(out)).data).body.time_constant_s == \
-        pytest.approx(TAU_B, rel=0.03)
+    assert numbers["actuator"]["gain"]["value"] == pytest.approx(K_X, rel=0.03) and numbers["body"] is None
+    assert PlantConfig.model_validate(parse(out.read_text(), str(out)).data).actuator.gain_mm_per_s_per_v == \
+        pytest.approx(K_X, rel=0.03)

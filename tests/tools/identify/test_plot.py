@@ -5,7 +5,6 @@ import pytest
 import sys
 from tests.cli.test_identify import identify_cli
 from profiler.tools.identify import plot
-from tests.helpers import png_size
 
 
 def test_plot_without_matplotlib_says_how_to_install_it(default_logs, capsys, monkeypatch, tmp_path):
@@ -19,7 +18,10 @@ def test_plot_without_matplotlib_says_how_to_install_it(default_logs, capsys, mo
     assert status == 2 and "pip install 'profiler[plot]'" in err and out == ""
 
 
-def test_the_figures_of_an_identification_are_written(default_fit, tmp_path):
+def test_a_figure_has_two_panels_per_trial_under_the_fits_numbers(default_fit):
     pytest.importorskip("matplotlib")
-    paths = plot.save(default_fit, tmp_path / "ident.png")
-    assert paths and all(png_size(p)[0] > 100 for p in paths)
+    for fit, title in ((default_fit.actuator, "Experiment 1 (eq. 9): K_x = "),
+                       (default_fit.body, "Experiment 2 (eq. 10): K_b = ")):
+        fig = plot.figure(fit)  # not drawn: the files are written in test_identification.py
+        assert fig._suptitle.get_text().startswith(title) and f"fit {fit.fit_pct:.1f} %" in fig._suptitle.get_text()
+        assert len(fig.axes) == 2 * len(fit.trials)
