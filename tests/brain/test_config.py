@@ -6,8 +6,7 @@ from common.yamlfile import parse
 from hypothesis import given
 from profiler.brain.config import parse_config
 from tests.brain.test_mission import GOOD
-from tests.helpers import FAST, trees, yaml_text
-from tests.helpers import ROOT
+from tests.helpers import FAST, ROOT, trees, yaml_text
 
 
 def test_config_errors_have_places_too(tmp_path, capsys):

@@ -5,8 +5,8 @@ from profiler.brain.config import FloatConfig
 from profiler.brain.executive import NEXT, TRANSITIONS, Executive, ExecutiveInput, State
 from profiler.brain.mission import parse_mission
 from common.yamlfile import parse
+from tests.helpers import DT
 
-DT = 0.02
 
 
 def mission(text: str, config: FloatConfig = FloatConfig()):

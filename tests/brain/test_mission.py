@@ -9,8 +9,7 @@ from profiler.brain.mission import Dive, Hold, load_mission, parse_mission
 from common.yamlfile import parse
 from hypothesis import given
 from hypothesis import strategies as st
-from tests.helpers import FAST, trees, yaml_text
-from tests.helpers import cli, write
+from tests.helpers import FAST, cli, trees, write, yaml_text
 
 GOOD = """\
 name: example-cycle

@@ -3,10 +3,9 @@ the float configuration, keeping the file, and reads only with --no-jog."""
 from __future__ import annotations
 import pytest
 from profiler.brain.config import load_config
-from tests.helpers import cli
+from tests.helpers import cli, command_args
 from profiler.cli import bench
 from profiler.cli.common import EXIT_OK
-from tests.helpers import command_args
 from tests.tools.test_bench import FLOAT, board
 
 

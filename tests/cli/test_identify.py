@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import json
 import pytest
-from profiler.cli import main
+from profiler.cli import identify, main
 from profiler.brain.config import load_config
 from profiler.log import RunLog
 from common.yamlfile import parse
 from sim.plant import PlantConfig
-from tests.helpers import tick_record, write
-from profiler.cli import identify
+from tests.helpers import command_args, tick_record, write
 from profiler.cli.common import EXIT_OK
-from tests.helpers import command_args
 from tests.tools.identify.test_identification import K_X, TAU_B, simulate
 
 

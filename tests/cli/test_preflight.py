@@ -2,10 +2,9 @@
 piston, a float not at the surface is refused; on the simulator it checks the files only."""
 from __future__ import annotations
 from sim.plant import PlantConfig
-from tests.helpers import ROOT, cli
+from tests.helpers import ROOT, cli, command_args
 from profiler.cli import preflight
 from profiler.cli.common import EXIT_OK
-from tests.helpers import command_args
 from tests.tools.test_bench import FLOAT, board
 
 

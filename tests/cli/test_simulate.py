@@ -5,13 +5,11 @@ import sys
 import pytest
 from mcap.reader import make_reader
 
-from profiler.cli import main
+from profiler.cli import main, simulate
 from profiler.log import read_log
 
-from tests.helpers import ROOT, check_log, write
-from profiler.cli import simulate
+from tests.helpers import ROOT, SHORT_MISSION, check_log, command_args, write
 from profiler.cli.common import EXIT_OK
-from tests.helpers import SHORT_MISSION, command_args
 
 
 SHORT = """\

@@ -8,10 +8,10 @@ import pytest
 from common.errors import InputError
 from profiler.tools import sweep
 from profiler.cli import main
+from profiler.cli import sweep as sweep_command
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 
-from profiler.cli import sweep as sweep_command
 from tests.helpers import command_args, write
 
 

@@ -9,7 +9,6 @@ import re
 import struct
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -20,8 +19,8 @@ from tests.helpers import tick_record  # noqa: E402
 from hal.types import Truth  # noqa: E402
 from profiler.flight import live  # noqa: E402
 from profiler.brain.records import MissionEvent  # noqa: E402
+from tests.helpers import ROOT  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
 SUBPROTOCOL = "foxglove.sdk.v1"
 WAIT_S = 20.0
 

@@ -3,7 +3,6 @@
 import random
 import shutil
 import subprocess
-from pathlib import Path
 
 import pytest
 
@@ -12,9 +11,8 @@ from hal.wire import (Config, Decoder, Info, Motor, Release, Telemetry, cobs_dec
                       crc16_ccitt_false, decode_payload, encode, encode_payload)
 from hypothesis import given
 from hypothesis import strategies as st
-from tests.helpers import FAST
+from tests.helpers import FAST, ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "firmware" / "test" / "wire_vectors.txt"
 TYPES = {"telemetry": Telemetry, "info": Info, "motor": Motor, "config": Config, "release": Release}
 

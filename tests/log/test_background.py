@@ -29,7 +29,6 @@ from profiler.flight.runner import fly
 from profiler.log.sink import NullSink
 from sim import PlantConfig, SimHal
 
-REPO = Path(__file__).resolve().parents[2]
 HAS_FORK = "fork" in __import__("multiprocessing").get_all_start_methods()
 needs_fork = pytest.mark.skipif(not HAS_FORK, reason="needs fork")
 

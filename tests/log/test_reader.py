@@ -6,9 +6,8 @@ from pathlib import Path
 import pytest
 from common.errors import InputError
 from profiler.log.reader import read_log
-from profiler.log.topics import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH
+from profiler.log.topics import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, STATE, schema
 from profiler.log.mcap_file import McapFile
-from profiler.log.topics import STATE, schema
 from profiler.log.writer import RunLog
 
 

@@ -18,9 +18,9 @@ from profiler.log.reader import read_log
 from profiler.log.topics import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH
 from profiler.log.writer import RunLog
 from profiler.brain.records import MissionEvent, Tick
+from tests.helpers import CHECK_LOG
+from tests.helpers import ROOT as REPO
 
-REPO = Path(__file__).resolve().parents[2]
-CHECK_LOG = Path(__file__).resolve().parents[3] / "shared" / "tools" / "check_log.py"
 TICK_S = 0.02  # 50 Hz
 
 STATE_FIELDS = ["t_s", "depth_m", "depth_est_m", "velocity_est_m_s", "piston_mm",

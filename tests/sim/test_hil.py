@@ -21,11 +21,10 @@ from hal.wire import Decoder, Status, Telemetry
 from profiler.cli import main
 from profiler.log import read_log
 from sim import hil
+from tests.helpers import CHECK_LOG, ROOT
 
 pytestmark = pytest.mark.hil
 
-ROOT = Path(__file__).resolve().parents[2]
-CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
 NEEDED = {"avr-gcc": shutil.which("avr-gcc"), "make": shutil.which("make"), "gcc": shutil.which("gcc"),
           "simavr headers": Path("/usr/include/simavr/sim_avr.h").exists() or None,
           "Arduino core": Path("/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h").exists() or None}

@@ -9,16 +9,14 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from sim.physical import PhysicalPlant
+from sim.physical import G_M_S2, PhysicalPlant
 from sim.plant import IdentifiedPlant, make_plant
 from sim.plant_file import PlantConfig
 from sim.simhal import SimHal
 from sim.state import PlantState
-from sim.physical import G_M_S2
 
-from tests.helpers import run_plant
+from tests.helpers import DT, run_plant
 
-DT = 0.02
 K_X, TAU_X = 0.444, 0.09      # eq. 9
 K_B, TAU_B = 0.0156, 10.1     # eq. 10
 

@@ -9,8 +9,7 @@ from pydantic import ValidationError
 
 from sim.physical import G_M_S2
 from sim.physical_params import DensityPoint, PhysicalParams
-from tests.helpers import plant_errors
-from tests.helpers import DT
+from tests.helpers import DT, plant_errors
 from tests.sim.test_physical import K_B, K_X, TAU_X, config
 
 

@@ -13,11 +13,10 @@ from sim.plant import IdentifiedPlant, make_plant
 from sim.plant_file import PlantConfig
 from sim.state import PlantState
 
-from tests.helpers import run_plant
+from tests.helpers import DT, run_plant
 
 K_X, TAU_X = 0.444, 0.09      # eq. 9
 K_B, TAU_B = 0.0156, 10.1     # eq. 10
-DT = 0.02
 
 
 def plant(**keys) -> IdentifiedPlant:

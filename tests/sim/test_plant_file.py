@@ -3,12 +3,11 @@ and any YAML tree validates or is an InputError with the problems."""
 from hypothesis import given
 from common.errors import InputError
 from common.yamlfile import parse, validate
-from tests.helpers import FAST, trees, yaml_text
+from tests.helpers import FAST, plant_errors, trees, yaml_text
 import math
 import pytest
 from pydantic import ValidationError
 from sim.plant_file import PlantConfig
-from tests.helpers import plant_errors
 
 
 @FAST

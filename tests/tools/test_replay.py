@@ -4,9 +4,8 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 import pytest
-from profiler.cli import compose
+from profiler.cli import build_brain, compose, main
 from profiler.brain import Brain
-from profiler.cli import build_brain, main
 from profiler.brain.config import FloatConfig
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
 from profiler.brain.mission import parse_mission
@@ -16,10 +15,9 @@ from profiler.flight.runner import fly
 from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
-from tests.helpers import tick_record
+from tests.helpers import table, tick_record
 from profiler.brain.records import Tick
 from profiler.log.sink import NullSink
-from tests.helpers import table
 from tests.tools.conftest import MISSION, PLANT
 
 

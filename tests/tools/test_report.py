@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,9 +12,8 @@ from profiler.log import FLOAT_STATE, SIM_TRUTH, RunLog, read_log
 from common.errors import InputError
 from profiler.brain.config import FloatConfig
 from profiler.tools.report import embedded_config, embedded_mission, report
-from tests.helpers import png_size, table
+from tests.helpers import ROOT, png_size, table
 
-ROOT = Path(__file__).resolve().parents[2]
 
 # No controller named: whatever the project's default brain is today.
 # Short gaps: null depth readings and whole missing samples, too short to abort.

@@ -5,7 +5,7 @@ through the CLI; the default-plant logs are shared by the tests of this module."
 from __future__ import annotations
 from profiler.brain.config import FloatConfig
 from profiler.log.writer import RunLog
-from tests.helpers import tick_record
+from tests.helpers import ROOT, tick_record, write
 
 from pathlib import Path
 
@@ -16,7 +16,6 @@ from profiler.cli import main
 from profiler.log import read_log
 from profiler.tools.report import embedded_config
 
-from tests.helpers import ROOT, write
 from profiler.tools.identify.identification import identify, piston_noise_mm
 
 MISSIONS = ROOT / "missions"
