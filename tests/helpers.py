@@ -104,9 +104,9 @@ def fly_simulated(mission_text: str, plant: dict | None = None, *, config=None, 
     default float), built by the composition as `profiler simulate` builds them and flown by
     profiler.flight.runner.fly, with no log."""
     from common.yamlfile import parse
-    from profiler.cli import compose
     from profiler.brain.config import FloatConfig
     from profiler.brain.mission import parse_mission
+    from profiler.cli import compose
     from profiler.flight.runner import fly
     from profiler.log.sink import NullSink
 

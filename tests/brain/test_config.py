@@ -1,10 +1,11 @@
-"""Float configuration files (profiler.brain.config): errors with their places, and any YAML tree loaded
-or refused cleanly."""
-from common.errors import InputError
-from profiler.cli import main
-from common.yamlfile import parse
+"""Float configuration files (profiler.brain.config): errors with their places, the paper's float file
+the default with every key, and any YAML tree loaded or refused cleanly."""
 from hypothesis import given
+
+from common.errors import InputError
+from common.yamlfile import parse
 from profiler.brain.config import parse_config
+from profiler.cli import main
 from tests.brain.test_mission import GOOD
 from tests.helpers import FAST, ROOT, trees, yaml_text
 

@@ -1,5 +1,6 @@
 """The cascade's PID step (profiler.brain.control): the terms' signs and the anti-windup."""
 import pytest
+
 from profiler.brain.config import FloatConfig
 from profiler.brain.control import PidState, pid_step
 

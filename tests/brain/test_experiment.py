@@ -2,18 +2,21 @@
 trials, the experiment states are in the transition table, bad experiment segments are placed, an
 abort ends a trial with a mark, the trial events carry their parameters, the logs mark every trial."""
 from __future__ import annotations
+
 import math
+
 import pytest
+
 from common.errors import InputError
-from profiler.tools import identify as ident
-from profiler.cli import main
+from common.yamlfile import parse
 from profiler.brain.config import FloatConfig
 from profiler.brain.executive import TRANSITIONS, Executive, ExecutiveInput, State
-from profiler.log import RunLog, read_log
-from profiler.brain.mission import load_mission, parse_mission
-from common.yamlfile import parse
-from tests.helpers import check_log, tick_record
 from profiler.brain.experiment import TRIAL_START, ActuatorTrial, BodyTrial, TrialCommand, aborted_marks, aborted_reason
+from profiler.brain.mission import load_mission, parse_mission
+from profiler.cli import main
+from profiler.log import RunLog, read_log
+from profiler.tools import identify as ident
+from tests.helpers import check_log, tick_record
 from tests.tools.identify.test_identification import ACTUATOR_MISSION, BODY_MISSION
 
 

@@ -1,11 +1,13 @@
 """`profiler bench` (profiler.cli.bench) on the virtual board: it calibrates the transmitter into
 the float configuration, keeping the file, and reads only with --no-jog."""
 from __future__ import annotations
+
 import pytest
+
 from profiler.brain.config import load_config
-from tests.helpers import cli, command_args
 from profiler.cli import bench
 from profiler.cli.common import EXIT_OK
+from tests.helpers import cli, command_args
 from tests.tools.test_bench import FLOAT, board
 
 

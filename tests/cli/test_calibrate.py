@@ -1,8 +1,9 @@
 """`profiler calibrate` (profiler.cli.calibrate): bad input exits 2 with nothing started, an existing
 calibration file is kept unless --force."""
 import pytest
-from profiler.cli import calibrate, main
+
 from common.errors import InputError
+from profiler.cli import calibrate, main
 from tests.helpers import command_args
 
 

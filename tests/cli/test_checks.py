@@ -3,14 +3,14 @@ terminal, and an answer other than yes is a refusal."""
 from __future__ import annotations
 
 import argparse
+import io
 import sys
 
 import pytest
-from tests.helpers import ROOT, cli
-import io
 
 from common.errors import InputError
 from profiler.cli import checks
+from tests.helpers import ROOT, cli
 
 
 def test_run_on_the_float_without_a_terminal_needs_yes(tmp_path, capsys):

@@ -3,12 +3,13 @@ range, the exit status of a flight, the problems reported with their places."""
 from __future__ import annotations
 
 import argparse
-import pytest
-from tests.helpers import ROOT, cli
 import io
+
+import pytest
 
 from common.errors import InputError, Problem
 from profiler.cli.common import check_seed, hal_kind, report_problems
+from tests.helpers import ROOT, cli
 
 
 def test_the_first_stop_request_is_acknowledged_once(capsys):

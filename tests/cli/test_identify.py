@@ -3,14 +3,16 @@ configuration, and a log without experiments or topics is bad input."""
 from __future__ import annotations
 
 import json
+
 import pytest
-from profiler.cli import identify, main
-from profiler.brain.config import load_config
-from profiler.log import RunLog
+
 from common.yamlfile import parse
+from profiler.brain.config import load_config
+from profiler.cli import identify, main
+from profiler.cli.common import EXIT_OK
+from profiler.log import RunLog
 from sim.plant import PlantConfig
 from tests.helpers import command_args, tick_record, write
-from profiler.cli.common import EXIT_OK
 from tests.tools.identify.test_identification import K_X, TAU_B, simulate
 
 

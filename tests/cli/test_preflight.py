@@ -1,10 +1,11 @@
 """`profiler preflight` (profiler.cli.preflight): on the float it checks the board and moves the
 piston, a float not at the surface is refused; on the simulator it checks the files only."""
 from __future__ import annotations
-from sim.plant import PlantConfig
-from tests.helpers import ROOT, cli, command_args
+
 from profiler.cli import preflight
 from profiler.cli.common import EXIT_OK
+from sim.plant import PlantConfig
+from tests.helpers import ROOT, cli, command_args
 from tests.tools.test_bench import FLOAT, board
 
 

@@ -1,6 +1,8 @@
 """`profiler run` (profiler.cli.run): its option errors, and the live status line on a terminal."""
 import sys
+
 import pytest
+
 from profiler.cli import main, run
 from profiler.cli.common import EXIT_OK
 from profiler.log.reader import read_log

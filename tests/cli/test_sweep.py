@@ -6,14 +6,12 @@ from pathlib import Path
 import pytest
 
 from common.errors import InputError
-from profiler.tools import sweep
+from common.yamlfile import parse
 from profiler.cli import main
 from profiler.cli import sweep as sweep_command
-from common.yamlfile import parse
+from profiler.tools import sweep
 from sim.plant import PlantConfig
-
 from tests.helpers import command_args, write
-
 
 MISSION = """\
 name: sweep-test

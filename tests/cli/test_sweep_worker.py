@@ -2,8 +2,9 @@
 traceback, and the sweep goes on, summarised and written with it."""
 import csv
 import json
-from profiler.tools import sweep
+
 from profiler.cli.sweep_worker import run_one
+from profiler.tools import sweep
 from tests.cli.test_sweep import MISSION, SPEC, spec_of
 
 

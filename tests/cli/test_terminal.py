@@ -1,14 +1,17 @@
-"""The terminal's progress bar (profiler.cli.terminal): only when wanted, on a terminal, with tqdm
-installed."""
+"""The terminal (profiler.cli.terminal): a progress bar only when wanted, on a terminal, with tqdm
+installed, and a line for each event of a run."""
 from __future__ import annotations
+
 import io
 import sys
+
 import pytest
+
 from profiler.cli import main
 from profiler.cli.terminal import terminal_tqdm
-from tests.tools.conftest import MISSION
-from tests.helpers import ROOT
 from tests.flight.test_status import _tick
+from tests.helpers import ROOT
+from tests.tools.conftest import MISSION
 
 
 class Terminal(io.StringIO):
@@ -45,10 +48,10 @@ def test_no_bar_unless_wanted_on_a_terminal_with_tqdm(monkeypatch):
 
 
 def test_run_prints_a_line_for_each_event(capsys):
-    from profiler.cli import terminal
+    from profiler.brain.config import FloatConfig
     from profiler.brain.mission import load_mission
     from profiler.brain.records import MissionEvent as Event
-    from profiler.brain.config import FloatConfig
+    from profiler.cli import terminal
 
     mission = load_mission(ROOT / "missions/cycle.yaml", FloatConfig())
     with terminal.live_status(mission, True, lambda: "") as on_tick:

@@ -1,10 +1,10 @@
 """`profiler validate` (profiler.cli.validate): its exit statuses."""
-from profiler.cli import main, validate
-from tests.brain.test_mission import GOOD
 import pytest
 
 from common.errors import InputError
+from profiler.cli import main, validate
 from profiler.cli.common import EXIT_OK
+from tests.brain.test_mission import GOOD
 from tests.helpers import command_args, write
 
 

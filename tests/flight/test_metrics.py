@@ -1,6 +1,7 @@
 """The mission's figures (profiler.flight.metrics): the streaming recorder agrees with the
 array version."""
 import pytest
+
 from profiler.flight.metrics import MissionMetrics, step_metrics
 from tests.test_paper import fly_step
 

@@ -2,13 +2,14 @@
 failsafe on an exception in the loop, a stop request that aborts to the surface."""
 import numpy as np
 import pytest
+
+from common.yamlfile import parse
 from hal.types import Sample
 from profiler.brain import Brain
 from profiler.brain.config import FloatConfig
 from profiler.brain.mission import parse_mission
 from profiler.flight.runner import fly
 from profiler.log.sink import NullSink
-from common.yamlfile import parse
 
 
 class FakeHal:

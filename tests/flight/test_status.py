@@ -1,7 +1,9 @@
-"""The status line (profiler.flight.status): what a tick shows of the float."""
+"""The status line (profiler.flight.status): what a tick shows of the float, estimates marked as such
+when the readings are lost."""
 from __future__ import annotations
-from profiler.flight.status import status_line
+
 from profiler.brain.records import Tick
+from profiler.flight.status import status_line
 
 
 def tick(**kw) -> Tick:

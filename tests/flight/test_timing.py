@@ -1,5 +1,6 @@
 """The tick timer (profiler.flight.timing): latency, jitter and missed deadlines."""
 import pytest
+
 from profiler.flight.timing import TickTimer
 
 

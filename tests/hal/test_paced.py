@@ -1,5 +1,6 @@
 """The paced HAL (hal.paced): samples handed out at their time, with no wait when the loop is behind."""
 import pytest
+
 from hal.paced import PacedHal
 from hal.types import Sample
 

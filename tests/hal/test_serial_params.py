@@ -1,7 +1,13 @@
 """The serial link's conversions (hal.serial_params): counts, pressure, duty and voltage."""
 import pytest
-from hal.serial_params import (counts_from_piston_mm, depth_from_pressure, duty_from_voltage,
-                               piston_mm_from_counts, voltage_from_duty)
+
+from hal.serial_params import (
+    counts_from_piston_mm,
+    depth_from_pressure,
+    duty_from_voltage,
+    piston_mm_from_counts,
+    voltage_from_duty,
+)
 
 
 def test_conversions():

@@ -1,13 +1,16 @@
 """Reading a log (profiler.log.reader): any cut reads back the complete chunks before it, a file that
 is not MCAP or is missing is an InputError, and records are checked against their topic's fields."""
 from __future__ import annotations
+
 import json
 from pathlib import Path
+
 import pytest
+
 from common.errors import InputError
+from profiler.log.mcap_file import McapFile
 from profiler.log.reader import read_log
 from profiler.log.topics import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, STATE, schema
-from profiler.log.mcap_file import McapFile
 from profiler.log.writer import RunLog
 
 

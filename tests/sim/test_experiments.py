@@ -1,12 +1,22 @@
 """The paper's experiments (sim.experiments): the identification of the physical plant returns eq. 9
 and 10, the identified model fits it, and fit_pct is MATLAB's."""
 from __future__ import annotations
+
 import math
+
 import numpy as np
 import pytest
-from sim.experiments import (EXPERIMENT_1_VOLTAGES_V, EXPERIMENT_2_STEPS_MM, experiment_1,
-                             experiment_2, fit_pct, identified_body, identified_piston,
-                             identify_first_order)
+
+from sim.experiments import (
+    EXPERIMENT_1_VOLTAGES_V,
+    EXPERIMENT_2_STEPS_MM,
+    experiment_1,
+    experiment_2,
+    fit_pct,
+    identified_body,
+    identified_piston,
+    identify_first_order,
+)
 from tests.sim.test_physical import K_B, K_X, TAU_B, TAU_X, config
 
 

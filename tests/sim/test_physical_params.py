@@ -1,14 +1,16 @@
 """The physical plant's parameters (sim.physical_params): the defaults are the identified float
 linearised, and the plant file's physical keys validate, or are refused with their place and model."""
 from __future__ import annotations
+
 import math
+
 import pytest
-from sim.plant import make_plant
-from sim.plant_file import PlantConfig
 from pydantic import ValidationError
 
 from sim.physical import G_M_S2
 from sim.physical_params import DensityPoint, PhysicalParams
+from sim.plant import make_plant
+from sim.plant_file import PlantConfig
 from tests.helpers import DT, plant_errors
 from tests.sim.test_physical import K_B, K_X, TAU_X, config
 

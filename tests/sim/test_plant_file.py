@@ -1,13 +1,15 @@
 """The plant file (sim.plant_file): the full file validates, bad ones are refused with the place,
 and any YAML tree validates or is an InputError with the problems."""
+import math
+
+import pytest
 from hypothesis import given
+from pydantic import ValidationError
+
 from common.errors import InputError
 from common.yamlfile import parse, validate
-from tests.helpers import FAST, plant_errors, trees, yaml_text
-import math
-import pytest
-from pydantic import ValidationError
 from sim.plant_file import PlantConfig
+from tests.helpers import FAST, plant_errors, trees, yaml_text
 
 
 @FAST

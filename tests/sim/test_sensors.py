@@ -1,7 +1,9 @@
 """The simulated sensors (sim.sensors): what they draw from the generator they are given."""
 from __future__ import annotations
+
 import numpy as np
 import pytest
+
 from sim.plant_file import PlantConfig
 from sim.sensors import Sensors
 

@@ -1,12 +1,14 @@
 """The fixtures of the tools' tests: one simulated run through the command line, its log read by
 the report's, the plot's, the export's and the replay's tests."""
 from __future__ import annotations
+
 import io
 import sys
 from pathlib import Path
-import pytest
-from profiler.cli import main
 
+import pytest
+
+from profiler.cli import main
 
 MISSION = """\
 name: looks

@@ -1,9 +1,11 @@
 """A log's topics as CSV files (profiler.tools.export): they round trip."""
 from __future__ import annotations
+
 import csv
+
 from profiler.cli import main
-from profiler.tools.export import csv_name
 from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, read_log
+from profiler.tools.export import csv_name
 
 
 def test_csv_round_trips(run, tmp_path, capsys):

@@ -1,7 +1,9 @@
 """The figures of a log (profiler.tools.plot): the panels and their lines, the PNG files, and without
 matplotlib a message saying how to install it."""
 from __future__ import annotations
+
 import sys
+
 import profiler.tools
 from profiler.cli import main
 from profiler.log import read_log

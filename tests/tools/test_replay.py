@@ -1,23 +1,26 @@
 """Replay (profiler.tools.replay): today's brain over a log's samples reproduces every tick, the command
 writes the same outputs, shows what a change does, and needs the embedded mission."""
 from __future__ import annotations
+
 import dataclasses
 from pathlib import Path
+
 import pytest
-from profiler.cli import build_brain, compose, main
+
+from common.yamlfile import parse
 from profiler.brain import Brain
 from profiler.brain.config import FloatConfig
-from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
 from profiler.brain.mission import parse_mission
+from profiler.brain.records import Tick
+from profiler.cli import build_brain, compose, main
+from profiler.flight.runner import fly
+from profiler.log import FLOAT_STATE, MISSION_EVENT, SIM_TRUTH, RunLog, read_log
+from profiler.log.sink import NullSink
 from profiler.tools.replay import LogHal
 from profiler.tools.report import embedded_config, embedded_mission
-from profiler.flight.runner import fly
-from common.yamlfile import parse
 from sim.plant import PlantConfig
 from sim.simhal import SimHal
 from tests.helpers import table, tick_record
-from profiler.brain.records import Tick
-from profiler.log.sink import NullSink
 from tests.tools.conftest import MISSION, PLANT
 
 

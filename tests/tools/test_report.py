@@ -6,14 +6,12 @@ import json
 import numpy as np
 import pytest
 
-from profiler.cli import main
-from profiler.log import FLOAT_STATE, SIM_TRUTH, RunLog, read_log
-
 from common.errors import InputError
 from profiler.brain.config import FloatConfig
+from profiler.cli import main
+from profiler.log import FLOAT_STATE, SIM_TRUTH, RunLog, read_log
 from profiler.tools.report import embedded_config, embedded_mission, report
 from tests.helpers import ROOT, png_size, table
-
 
 # No controller named: whatever the project's default brain is today.
 # Short gaps: null depth readings and whole missing samples, too short to abort.

@@ -3,6 +3,7 @@ whose surfacing is never confirmed, lets the drop weight go; a rising float keep
 from __future__ import annotations
 
 import numpy as np
+
 from profiler.brain.config import FloatConfig
 from profiler.brain.supervisor.ascent import Ascent
 from tests.helpers import DT

@@ -3,6 +3,7 @@ found in time, and a quiet sensor holding still, or missing readings, are not a 
 from __future__ import annotations
 
 import numpy as np
+
 from profiler.brain.config import FloatConfig
 from profiler.brain.supervisor.frozen import DepthFrozen, FrozenReading, PistonFrozen, change_probability
 from tests.helpers import DT, quantised

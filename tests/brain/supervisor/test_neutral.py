@@ -3,6 +3,7 @@ segment, or moving while holding, is a fault; near the stop, at the surface or s
 from __future__ import annotations
 
 import numpy as np
+
 from profiler.brain.config import FloatConfig
 from profiler.brain.executive import State
 from profiler.brain.supervisor.neutral import NeutralDrift, NeutralReach

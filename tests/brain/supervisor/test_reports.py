@@ -3,7 +3,7 @@ at most every REPORT_EVERY_S, and ride through; nothing new says nothing."""
 from __future__ import annotations
 
 from profiler.brain.supervisor.fault import Fault
-from profiler.brain.supervisor.reports import OutOfRange, Outliers, REPORT_EVERY_S
+from profiler.brain.supervisor.reports import REPORT_EVERY_S, Outliers, OutOfRange
 from tests.helpers import DT
 
 

@@ -3,6 +3,7 @@ command is found within its window; one held by its end stop, or slow as learnt 
 from __future__ import annotations
 
 import numpy as np
+
 from profiler.brain.config import FloatConfig
 from profiler.brain.supervisor.stall import PistonStall
 from tests.helpers import DT

@@ -3,10 +3,11 @@ float moves, the drift found at the mean depth, the uncertainty the noise propag
 through several depths."""
 import numpy as np
 import pytest
+
 from common.model_params import BodyParams, SensorParams
+from profiler.brain.config import CalibrateParams
 from profiler.tools.calibration.estimator import fit_line, neutral_from_hold
 from profiler.tools.calibration.file import CalibrationPoint
-from profiler.brain.config import CalibrateParams
 from sim.plant import IdentifiedPlant, PlantConfig
 
 QUIET = SensorParams(depth_noise_m=0.0, depth_resolution_m=0.0, piston_noise_mm=0.0)

@@ -1,12 +1,20 @@
 """The calibration file (profiler.tools.calibration.file): round trips, refers the neutral to the
 surface, a failed write leaves the old file, errors are placed."""
 import os
+
 import pytest
+
 from common.errors import InputError
-from profiler.tools.calibration.file import (CalibrationFile, apply_calibration, calibration_text, load_calibration,
-                                             parse_calibration, write_atomically)
-from profiler.brain.config import FloatConfig
 from common.yamlfile import parse
+from profiler.brain.config import FloatConfig
+from profiler.tools.calibration.file import (
+    CalibrationFile,
+    apply_calibration,
+    calibration_text,
+    load_calibration,
+    parse_calibration,
+    write_atomically,
+)
 from tests.helpers import write
 
 

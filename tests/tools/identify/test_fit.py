@@ -1,8 +1,10 @@
 """The output-error fit (profiler.tools.identify.fit): exact on noise-free data, honest on noisy, and
 the velocity output fits the same model less precisely."""
 from __future__ import annotations
+
 import numpy as np
 import pytest
+
 from profiler.tools import identify as ident
 from profiler.tools.identify.fit import PRESSURE_MIN_DEPTH_SPAN_M, depth_span_m, fit_model
 from tests.tools.identify.test_identification import K_B, fit

@@ -3,20 +3,19 @@ missions, and `profiler identify` on simulated logs: accuracy on the identified 
 plants the brain is not told, the model file, bad input. The missions run in the simulator
 through the CLI; the default-plant logs are shared by the tests of this module."""
 from __future__ import annotations
-from profiler.brain.config import FloatConfig
-from profiler.log.writer import RunLog
-from tests.helpers import ROOT, tick_record, write
 
 from pathlib import Path
 
 import pytest
 
-from profiler.tools import identify as ident
+from profiler.brain.config import FloatConfig
 from profiler.cli import main
 from profiler.log import read_log
-from profiler.tools.report import embedded_config
-
+from profiler.log.writer import RunLog
+from profiler.tools import identify as ident
 from profiler.tools.identify.identification import identify, piston_noise_mm
+from profiler.tools.report import embedded_config
+from tests.helpers import ROOT, tick_record, write
 
 MISSIONS = ROOT / "missions"
 ACTUATOR_MISSION = MISSIONS / "experiment-actuator.yaml"

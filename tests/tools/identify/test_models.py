@@ -1,8 +1,11 @@
 """The first-order models (profiler.tools.identify.models): the responses are the exact solutions."""
 from __future__ import annotations
+
 import math
+
 import numpy as np
 import pytest
+
 from profiler.tools import identify as ident
 from profiler.tools.identify import models
 from profiler.tools.identify.models import centred_velocity, fill, free_response

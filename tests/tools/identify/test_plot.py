@@ -1,10 +1,13 @@
 """The identification's figures (profiler.tools.identify.plot): without matplotlib, a message saying
 how to install it."""
 from __future__ import annotations
-import pytest
+
 import sys
-from tests.cli.test_identify import identify_cli
+
+import pytest
+
 from profiler.tools.identify import plot
+from tests.cli.test_identify import identify_cli
 
 
 def test_plot_without_matplotlib_says_how_to_install_it(default_logs, capsys, monkeypatch, tmp_path):

@@ -1,13 +1,15 @@
 """Screening the trials (profiler.tools.identify.screening): too short, saturated, clipped and aborted
 trials are left out, by name."""
 from __future__ import annotations
+
 import numpy as np
+
 from profiler.tools import identify as ident
-from tests.helpers import write
-from tests.tools.identify.test_identification import simulate
-from tests.cli.test_identify import identify_cli
 from profiler.tools.identify.screening import screen
 from profiler.tools.identify.trials import ACTUATOR, IdentifyLimits, Trial
+from tests.cli.test_identify import identify_cli
+from tests.helpers import write
+from tests.tools.identify.test_identification import simulate
 
 
 def test_too_short_saturated_and_clipped_trials_are_left_out_by_name(tmp_path, capsys):

@@ -1,10 +1,12 @@
 """The trials in a log (profiler.tools.identify.trials): a log written before the trial field still
 identifies."""
 from __future__ import annotations
+
 import numpy as np
 import pytest
-from profiler.tools import identify as ident
+
 from profiler.log import LogContents
+from profiler.tools import identify as ident
 from profiler.tools.identify.trials import ACTUATOR, Trial, parse_reason
 
 

@@ -2,7 +2,6 @@
 the generator it is given, its typical value is its centre, and bad parameters are refused."""
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from pydantic import ValidationError

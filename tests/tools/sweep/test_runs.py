@@ -1,9 +1,9 @@
 """Running a sweep's runs (profiler.tools.sweep.runs): a worker process that dies loses no run, and
 stopping keeps the runs in progress and cancels the rest."""
-from profiler.tools import sweep
 from profiler.cli.sweep_worker import run_one
-from tests.cli.test_sweep import MISSION, SPEC, spec_of
+from profiler.tools import sweep
 from profiler.tools.sweep.runs import failed_result
+from tests.cli.test_sweep import MISSION, SPEC, spec_of
 
 
 def _crash_on_run_0(job: sweep.RunJob) -> sweep.RunResult:

@@ -2,14 +2,16 @@
 file reads back exactly; errors name the file, line and column, and impossible draws the runs and
 the key; the example specs are valid."""
 import re
+
 import pytest
-from profiler.tools import sweep
-from common.yamlfile import parse
-from sim.plant import PlantConfig
-from tests.helpers import ROOT
-from tests.cli.test_sweep import SPEC, problems, spec_of
+
 from common.errors import InputError
+from common.yamlfile import parse
+from profiler.tools import sweep
 from profiler.tools.sweep.spec import plan_runs, sensor_seed
+from sim.plant import PlantConfig
+from tests.cli.test_sweep import SPEC, problems, spec_of
+from tests.helpers import ROOT
 
 
 def test_a_spec_draws_each_key_in_its_range_reproducibly():
