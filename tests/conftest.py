@@ -1,114 +1,42 @@
-"""What the test modules share.
-
-The helpers are plain functions that the modules import (`from conftest import write`): they
-take the test's own tmp_path or capsys, as the copies they replace did.
-"""
+"""The fixtures the test files share (plain helper functions are in tests/helpers.py)."""
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
-from typing import Any, NamedTuple
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-# The log checker of the design notes, beside the repository when it is there.
-CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
-DT = 0.02  # the plant's sample period at 50 Hz, s
+from tests.helpers import SHORT_MISSION, write
 
 
-def write(folder: Path, name: str, text: str) -> Path:
-    """folder/name with text (its folder created), for a test's input files."""
-    p = folder / name
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(text)
-    return p
-
-
-def cli(capsys, *args) -> tuple[int, str, str]:
-    """`profiler ARGS...` in this process: the exit status, stdout and stderr."""
+@pytest.fixture(scope="session")
+def short_log(tmp_path_factory) -> Path:
+    """The log of SHORT_MISSION flown by `profiler simulate` at seed 1, for the tests of the
+    commands and tools that read a log (read it, never write beside it)."""
     from profiler.cli import main
 
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
+    folder = tmp_path_factory.mktemp("short")
+    log = folder / "short.mcap"
+    assert main(["simulate", str(write(folder, "short.yaml", SHORT_MISSION)), "--seed", "1", "--log", str(log),
+                 "--quiet"]) == 0
+    return log
 
 
-def check_log(path: Path, *flags: str, null_readings_ok: bool = False) -> None:
-    """The log checker passes the log (skipped when the checker is not beside the repository).
-    null_readings_ok: a real-time run may miss a sample on a busy machine; its readings are
-    null, as docs/log.md prescribes and the checker does not accept yet."""
-    if not CHECK_LOG.exists():
-        pytest.skip(f"{CHECK_LOG} not found (shared/ is beside the repository)")
-    r = subprocess.run([sys.executable, str(CHECK_LOG), str(path), *flags], capture_output=True, text=True)
-    if not null_readings_ok:
-        assert r.returncode == 0, r.stdout + r.stderr
-        return
-    problems = [line for line in r.stdout.splitlines()[:-1]
-                if not (" depth_m=None has the wrong type" in line or " piston_mm=None has the wrong type" in line)]
-    assert not problems, r.stdout + r.stderr
+@pytest.fixture(scope="session")
+def default_logs(tmp_path_factory) -> tuple[Path, Path]:
+    """The two ready missions on the paper's identified plant, default noise, seed 0 (the
+    logs of the identification's, the experiments' and `profiler identify`'s tests)."""
+    from tests.tools.identify.test_identification import ACTUATOR_MISSION, BODY_MISSION, simulate
+
+    tmp = tmp_path_factory.mktemp("experiments")
+    a, b = tmp / "actuator.mcap", tmp / "body.mcap"
+    assert simulate(ACTUATOR_MISSION, a) == 0
+    assert simulate(BODY_MISSION, b) == 0
+    return a, b
 
 
-def tick_record(**fields):
-    """A profiler.brain.records.Tick of plain values (t_s 0, at 1 m, holding in segment 0), with
-    `fields` instead, for a test that writes a log by hand."""
-    from profiler.brain.records import Tick
+@pytest.fixture(scope="session")
+def default_fit(default_logs):
+    """The identification of default_logs."""
+    from tests.tools.identify.test_identification import fit
 
-    values = dict(t_s=0.0, depth_m=1.0, piston_mm=0.0, depth_est_m=1.0, velocity_est_m_s=0.0,
-                  piston_est_mm=0.0, piston_ref_mm=0.0, voltage_v=0.0, target_depth_m=1.0,
-                  reference_depth_m=1.0, integrator_mm=0.0, p_mm=0.0, d_mm=0.0, state="hold",
-                  segment=0, saturated=False)
-    return Tick(**{**values, **fields})
-
-
-def run_plant(p, s, voltage_v: float, n: int, dt_s: float = DT) -> list:
-    """n steps of a plant model from state s at a held voltage: the states after each."""
-    out = []
-    for _ in range(n):
-        s = p.step(s, voltage_v, dt_s)
-        out.append(s)
-    return out
-
-
-def plant_errors(data) -> list[dict]:
-    """pydantic's errors for plant-file data that must not validate."""
-    from pydantic import ValidationError
-
-    from sim import PlantConfig
-
-    with pytest.raises(ValidationError) as e:
-        PlantConfig.model_validate(data)
-    return e.value.errors()
-
-
-class Flight(NamedTuple):
-    """A simulated mission flown through the runner: its outcome, the brain, and every tick
-    with the simulator's truth at the same instant."""
-
-    outcome: Any
-    brain: Any
-    ticks: list
-    truths: list
-
-
-def fly_simulated(mission_text: str, plant: dict | None = None, *, config=None, seed: int = 0) -> Flight:
-    """Fly a mission (YAML text) on the simulator with the brain of `config` (default: the
-    default float), built by the composition as `profiler simulate` builds them and flown by
-    profiler.flight.runner.fly, with no log."""
-    from common.yamlfile import parse
-    from profiler.cli import compose
-    from profiler.brain.config import FloatConfig
-    from profiler.brain.mission import parse_mission
-    from profiler.flight.runner import fly
-    from profiler.log.sink import NullSink
-
-    config = config or FloatConfig()
-    brain = compose.build_brain(parse_mission(parse(mission_text), config), config)
-    ticks, truths = [], []
-    with compose.sim_hal(compose.plant_from_data(plant or {}), seed) as hal:
-        def record(tick) -> None:
-            ticks.append(tick)
-            truths.append(hal.truth())
-        outcome = fly(hal, brain, NullSink(), on_tick=record)
-    return Flight(outcome, brain, ticks, truths)
+    return fit(*default_logs)
