@@ -53,6 +53,23 @@ def test_a_float_whose_surfacing_is_never_confirmed_exits_5_and_says_where_it_wa
     assert "drop weight: RELEASED" in out
 
 
+def test_a_depth_reading_frozen_near_the_surface_does_not_confirm_a_surfacing(tmp_path, capsys):
+    # the reading freezes at a few cm just after the dive starts: the abort that follows must
+    # not take the frozen reading, above the surface threshold, for a surfacing (the float is
+    # a metre down by then): the surfacing is not confirmed, exit 5
+    from profiler.cli import main
+
+    mission = tmp_path / "m.yaml"
+    mission.write_text("name: frozen\nsegments:\n  - dive: {depth_m: 2}\n  - hold: {duration_s: 60}\n")
+    plant = tmp_path / "p.yaml"
+    plant.write_text("faults: [{kind: depth_frozen, at_s: 4}]\n")
+    code = main(["simulate", str(mission), "--plant", str(plant), "--log", str(tmp_path / "m.mcap")])
+    out = capsys.readouterr().out
+    assert "surfaced after abort" not in out
+    assert code == 5, out
+
+
+
 # -- readings the brain did not use: ride through, said at most every REPORT_EVERY_S
 
 
