@@ -177,7 +177,18 @@ def test_connect_failures_are_bad_input_and_start_nothing(tmp_path, capsys):
 
 # -- profiler run over the link ------------------------------------------------------------
 
-def test_a_mission_completes_over_the_link(tmp_path, board, capsys):
+@pytest.fixture
+def patient_board(tmp_path):
+    """The board at real time when the host is silent: its 500 ms watchdog then takes a
+    host stall of 500 ms to trip, not 100 ms (a loaded machine's hiccup); in lock step the
+    mission flies as fast as with `board`."""
+    with VirtualArduino(seed=2, speed=1, link=tmp_path / "ttyFLOAT") as dev:
+        yield dev
+    assert dev.error is None, dev.error
+
+
+def test_a_mission_completes_over_the_link(tmp_path, patient_board, capsys):
+    board = patient_board
     code, log = run(tmp_path, board.port)
     out = capsys.readouterr().out
     assert code == 0, out
@@ -200,7 +211,8 @@ def test_a_mission_completes_over_the_link(tmp_path, board, capsys):
     assert board.state.depth_m < 0.2
 
 
-def test_corrupted_and_dropped_bytes_are_counted_and_survived(tmp_path, board, capsys):
+def test_corrupted_and_dropped_bytes_are_counted_and_survived(tmp_path, patient_board, capsys):
+    board = patient_board
     def noise():
         for i in range(20):
             board.corrupt("tx", 1)
