@@ -191,3 +191,24 @@ def png_size(path: Path) -> tuple[int, int]:
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
     return struct.unpack(">II", data[16:24])
+
+
+def signalling_run(signal_name: str, at_tick: int, argv: list[str]) -> str:
+    """A script for `python -c` that runs `profiler` with `argv` and sends itself
+    `signal_name` (e.g. "SIGINT") at tick `at_tick` of the flight: a real signal at a fixed
+    tick, no sleeps."""
+    return f"""
+import os, signal, sys
+import profiler.flight.runner as r
+from profiler.cli import main
+fly = r.fly
+def fly_and_signal(hal, brain, log, **kw):
+    ticks = [0]
+    def on_tick(tick):
+        ticks[0] += 1
+        if ticks[0] == {at_tick}:
+            os.kill(os.getpid(), signal.{signal_name})
+    return fly(hal, brain, log, on_tick=on_tick, **{{k: v for k, v in kw.items() if k != "on_tick"}})
+r.fly = fly_and_signal
+sys.exit(main({argv!r}))
+"""

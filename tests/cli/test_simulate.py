@@ -8,7 +8,7 @@ from mcap.reader import make_reader
 from profiler.cli import main, simulate
 from profiler.log import read_log
 
-from tests.helpers import ROOT, SHORT_MISSION, check_log, command_args, write
+from tests.helpers import ROOT, SHORT_MISSION, check_log, command_args, signalling_run, write
 from profiler.cli.common import EXIT_OK
 
 
@@ -129,21 +129,7 @@ def test_sigint_on_a_running_simulation_surfaces_and_exits_3(tmp_path):
     mission = write(tmp_path, "m.yaml", "name: long\nsegments:\n  - dive: {depth_m: 2.0}\n"
                                         "  - hold: {duration_s: 3000}\n  - surface: {}\n")
     log = tmp_path / "run.mcap"
-    code = f"""
-import os, signal, sys
-import profiler.flight.runner as r
-from profiler.cli import main
-fly = r.fly
-def fly_and_signal(hal, brain, log, **kw):
-    ticks = [0]
-    def on_tick(tick):
-        ticks[0] += 1
-        if ticks[0] == 5000:
-            os.kill(os.getpid(), signal.SIGINT)
-    return fly(hal, brain, log, on_tick=on_tick, **kw)
-r.fly = fly_and_signal
-sys.exit(main(["simulate", {str(mission)!r}, "--log", {str(log)!r}]))
-"""
+    code = signalling_run("SIGINT", 5000, ["simulate", str(mission), "--log", str(log)])
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 3, res.stdout + res.stderr
     assert "ABORTED (surfaced after abort: stopped by SIGINT)" in res.stdout

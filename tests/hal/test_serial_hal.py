@@ -23,7 +23,7 @@ from profiler.cli import main
 from profiler.log import read_log
 from sim.virtual_arduino import VirtualArduino
 
-from tests.helpers import ROOT, check_log
+from tests.helpers import ROOT, check_log, signalling_run
 
 
 FLOAT = """\
@@ -211,8 +211,7 @@ def test_a_mission_completes_over_the_link(tmp_path, patient_board, capsys):
     assert board.state.depth_m < 0.2
 
 
-def test_corrupted_and_dropped_bytes_are_counted_and_survived(tmp_path, patient_board, capsys):
-    board = patient_board
+def test_corrupted_and_dropped_bytes_are_counted_and_survived(tmp_path, board, capsys):
     def noise():
         for i in range(20):
             board.corrupt("tx", 1)
@@ -303,21 +302,7 @@ def test_sigterm_on_a_real_time_simulation_surfaces_and_closes_the_log(tmp_path)
     m, f = files(tmp_path, mission="name: long\nsegments:\n  - hold: {depth_m: 2.0, duration_s: 3000}\n"
                                   "  - surface: {}\n", config="surface_duration_s: 1.0\n")
     log = tmp_path / "run.mcap"
-    code = f"""
-import os, signal, sys
-import profiler.flight.runner as r
-from profiler.cli import main
-fly = r.fly
-def fly_and_signal(hal, brain, log, **kw):
-    ticks = [0]
-    def on_tick(tick):
-        ticks[0] += 1
-        if ticks[0] == 50:
-            os.kill(os.getpid(), signal.SIGTERM)
-    return fly(hal, brain, log, on_tick=on_tick, **{{k: v for k, v in kw.items() if k != "on_tick"}})
-r.fly = fly_and_signal
-sys.exit(main(["run", {str(m)!r}, "--hal", "sim", "--config", {str(f)!r}, "--log", {str(log)!r}]))
-"""
+    code = signalling_run("SIGTERM", 50, ["run", str(m), "--hal", "sim", "--config", str(f), "--log", str(log)])
     t0 = time.monotonic()
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert res.returncode == 3, res.stdout + res.stderr
