@@ -31,7 +31,11 @@ NEEDED = {"avr-gcc": shutil.which("avr-gcc"), "make": shutil.which("make"), "gcc
 
 # room for a machine that slows the emulator down: missing only after 5 periods, and a
 # firmware watchdog of 1 s of AVR time (a quarter of that in wall time at 4x)
+# link_timeout_s 1 s, not the float's 0.2 s: the emulator runs the firmware in real time, and on
+# a busy shared machine it misses runs of samples (a full suite once saw 18 missing and a 0.22 s
+# gap abort the dive); what these tests check is the firmware, not this machine's scheduler
 FLOAT = """\
+link_timeout_s: 1.0
 surface_duration_s: 1.0
 settle: {duration_s: 2.0}
 serial: {missing_after_periods: 5, watchdog_s: 1.0, link_lost_s: 3.0, connect_timeout_s: 5.0}
