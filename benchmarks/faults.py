@@ -42,6 +42,7 @@ from profiler.brain.config import FloatConfig  # noqa: E402
 from profiler.cli import main as profiler  # noqa: E402
 from profiler.log import read_log  # noqa: E402
 from sim.plant import PlantConfig  # noqa: E402
+from safety import rising_margin_mm as safety_rising_margin_mm  # noqa: E402
 from stamp import document, read_results, stamp, write_table  # noqa: E402
 
 CHECK_LOG = ROOT.parent / "shared" / "tools" / "check_log.py"
@@ -162,8 +163,8 @@ def spare_buoyancy_mm(truth: list[dict], stall: tuple[float, float] | None, t_s:
 
 
 def rising_margin_mm() -> float:
-    """safety.rising_speed_m_s at the body's steady speed per mm (eq. 10), mm: benchmarks/safety.py's."""
-    return FloatConfig().safety.rising_speed_m_s / PlantConfig().body.gain_m_per_s_per_mm
+    """benchmarks/safety.py's margin, on the plant and float these runs fly (the defaults), mm."""
+    return safety_rising_margin_mm(PlantConfig(), FloatConfig())
 
 
 def _detected_as(first: dict | None) -> str | None:

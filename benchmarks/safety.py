@@ -145,6 +145,14 @@ class _Trace(NullSink):
             self.events.append({"t_s": round(event.t_s, 3), "kind": event.kind, "reason": event.reason})
 
 
+def rising_margin_mm(plant: Any, config: Any) -> float:
+    """How far above the true neutral position full buoyancy must be to lift the float, mm:
+    rising as the supervisor means it (safety.rising_speed_m_s) at the body's steady speed per
+    mm (eq. 10; the physical plant: the identified model's, which the brain flies)."""
+    body_gain = plant.body.gain_m_per_s_per_mm if plant.model == "identified" else config.body.gain_m_per_s_per_mm
+    return config.safety.rising_speed_m_s / body_gain
+
+
 def invariant(surfaced: bool, first_sign_t_s: float | None, drop_t_s: float | None) -> bool:
     """Ends at the surface, or the weight goes within RESCUE_DEADLINE_S of the first sign."""
     if first_sign_t_s is None:
@@ -169,10 +177,7 @@ def fly_case(case: dict) -> dict:
     plant = PlantConfig.model_validate_json(json.dumps(case["plant"]))  # JSON mode: lists as tuples
     stalls = [(f.at_s, f.end_s if f.end_s is not None else float("inf"))
               for f in plant.faults if f.kind == "piston_stall"]
-    # rising as the supervisor means it, at the body's steady speed per mm (the physical
-    # plant: the identified model's, which the brain flies)
-    body_gain = plant.body.gain_m_per_s_per_mm if plant.model == "identified" else config.body.gain_m_per_s_per_mm
-    trace = _Trace(stalls, plant.actuator.travel_mm[1], config.safety.rising_speed_m_s / body_gain)
+    trace = _Trace(stalls, plant.actuator.travel_mm[1], rising_margin_mm(plant, config))
     with SimHal(plant, seed=case["seed"]) as hal:
         outcome = fly(hal, brain, trace)
         truth = hal.truth()

@@ -65,6 +65,7 @@ FINAL = (State.DONE, State.ABORTED)
 # (an enum member's attribute look-up is slow and the tick reads these every time: once here)
 _IDLE, _PROFILE, _ABORT = State.IDLE, State.PROFILE, State.ABORT
 _NO_ABORT_CAUSE = (*FINAL, State.ABORT)   # the states in which nothing more aborts
+ABORTING = (State.ABORT, State.ABORTED)   # after an abort
 _NO_TRIAL_COMMAND = TrialCommand()
 
 
@@ -125,7 +126,7 @@ class Executive:
         self._trial_timeout_s: float | None = None
         self._limit_s: float | None = None      # the segment's timeout (a trial's: its own)
         self._now: ExecutiveInput | None = None   # this tick's input
-        self._done = self._dive_done   # the segment's "is it done?", set at its start
+        self._done = self._settled   # the segment's "is it done?", set at its start
         self.trials = 0                                         # trials begun so far
         self._abort_limits = (mission.limits.max_depth_m, mission.limits.max_duration_s,
                               config.link_timeout_s)
@@ -169,7 +170,7 @@ class Executive:
         spec = seg.spec
         if isinstance(spec, Dive):
             self._target = spec.depth_m
-            self._done = self._dive_done
+            self._done = self._settled
         elif isinstance(spec, Hold):
             self._target = spec.depth_m if spec.depth_m is not None else previous
             self._done = self._hold_done
@@ -325,10 +326,11 @@ class Executive:
             return f"at the surface after {t_s - self._seg_t0:.1f} s" if up else None
         if self._reference(t_s) != self._target:
             return None  # the reference is still moving
-        return self._settled(t_s, depth_m, velocity_m_s)
+        return self._settled(seg, t_s, depth_m, velocity_m_s)
 
-    def _settled(self, t_s: float, depth_m: float | None, velocity_m_s: float | None) -> str | None:
-        """A dive's (and a profile's, at its end): settled at the target."""
+    def _settled(self, seg: Segment, t_s: float, depth_m: float | None,
+                 velocity_m_s: float | None) -> str | None:
+        """A dive's done-check (and a profile's, at its end): settled at the target."""
         target = self._target
         assert target is not None
         s = self.config.settle
@@ -338,10 +340,6 @@ class Executive:
         if self._held(settled, t_s, s.duration_s):
             return f"settled at {target:g} m after {t_s - self._seg_t0:.1f} s"
         return None
-
-    def _dive_done(self, seg: Segment, t_s: float, depth_m: float | None,
-                   velocity_m_s: float | None) -> str | None:
-        return self._settled(t_s, depth_m, velocity_m_s)
 
     def _experiment_done(self, seg: Segment, t_s: float, depth_m: float | None,
                          velocity_m_s: float | None) -> str | None:

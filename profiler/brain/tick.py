@@ -12,7 +12,7 @@ from hal.types import Sample, make_record
 from profiler.brain.config import FloatConfig
 from profiler.brain.control import PidState, clamp, inner_voltage, pid_step
 from profiler.brain.estimation import LinearFilter, depth_design, piston_design
-from profiler.brain.executive import Decision, Executive, ExecutiveInput, State
+from profiler.brain.executive import ABORTING, Decision, Executive, ExecutiveInput, State
 from profiler.brain.learning import DriftFit, ModelLearner, differs, planning_body
 from profiler.brain.mission import Mission, planned_moves
 from profiler.brain.records import MissionEvent, Tick
@@ -25,8 +25,8 @@ __all__ = ["DEFAULT_CONTROLLER", "Brain", "Command", "Tick", "planned_moves"]
 DEFAULT_CONTROLLER = "tracking"
 
 # States the tick tests every time, looked up once (an enum member's attribute look-up is slow)
-_HOLD, _DONE, _ABORTING = State.HOLD, State.DONE, (State.ABORT, State.ABORTED)
-_FULL_BUOYANCY = (*_ABORTING, State.DONE)   # the states in which nothing is controlled
+_HOLD, _DONE = State.HOLD, State.DONE
+_FULL_BUOYANCY = (*ABORTING, State.DONE)   # the states in which nothing is controlled
 
 
 class Command(NamedTuple):
@@ -373,7 +373,7 @@ class Brain:
                                         f"{f.kind}: {f.reason}" + ("" if f.abort else " (ride through)"),
                                         segment) for f in faults) + tuple(self.executive.events)
         supervisor = self.supervisor
-        drop = supervisor.drop_weight and not self._dropped and decided in _ABORTING
+        drop = supervisor.drop_weight and not self._dropped and decided in ABORTING
         if drop:
             self._dropped = True
             events += (MissionEvent(t_s, "drop_weight", state, state, supervisor.drop_reason, segment),)
@@ -482,7 +482,7 @@ class Brain:
     def _open_loop(self, t_s: float, state: State, voltage: float, piston_ref: float) -> tuple[float, float]:
         """With the piston sensor at fault, full buoyancy open loop: the full voltage toward
         the high stop for the full-travel time (and a half), then nothing (docs/design.md#safety)."""
-        if not self.supervisor.open_loop or state not in _ABORTING:
+        if not self.supervisor.open_loop or state not in ABORTING:
             return voltage, piston_ref
         if self._abort_t is None:
             self._abort_t = t_s

@@ -291,10 +291,10 @@ class TrackingController:
             self._arrival_s = after_s
 
     def _smooth(self, x_cmd: float, after_s: float) -> float:
-        """After the move what is left in the command is mostly the estimates' noise: it is
-        low-passed, less while arriving (a stiffer loop tolerates less lag) than holding."""
-        smoothing = self._smoothing if after_s >= self._arrival_s + self.BLEND_S else \
-            self._arrival_smoothing if after_s >= self.BLEND_S else None
+        """Before the hold (step low-passes the hold's command itself): none while moving;
+        while arriving, what is left in the command is mostly the estimates' noise, low-passed
+        less than holding (a stiffer loop tolerates less lag)."""
+        smoothing = self._arrival_smoothing if after_s >= self.BLEND_S else None
         if smoothing is not None and self._smoothed is not None:
             self._smoothed += (x_cmd - self._smoothed) * smoothing
         else:
@@ -302,9 +302,10 @@ class TrackingController:
         return self._smoothed
 
     def _gains(self, after_s: float) -> tuple[float, float]:
-        """(k_z, k_w) this long after the plan's end: the moving loop's, the arrival's
-        (stiff: what the move left is taken up fast), then the hold's (soft: cheap in
-        piston travel), each blended into the next over BLEND_S."""
+        """(k_z, k_w) this long after the plan's end, before the hold (step takes the hold's,
+        `_hold`, from the arrival's end + BLEND_S): the moving loop's, the arrival's (stiff:
+        what the move left is taken up fast), blended over BLEND_S, then blended into the
+        hold's (soft: cheap in piston travel)."""
         if after_s <= 0:
             return self._track
         arrive = self._arrival_s
@@ -312,32 +313,22 @@ class TrackingController:
             a, b, f = self._track, self._arrive, after_s / self.BLEND_S
         elif after_s < arrive:
             return self._arrive
-        elif after_s < arrive + self.BLEND_S:
-            a, b, f = self._arrive, self._hold, (after_s - arrive) / self.BLEND_S
         else:
-            return self._hold
+            a, b, f = self._arrive, self._hold, (after_s - arrive) / self.BLEND_S
         return a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])
-
-    def _where(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
-               neutral_mm: float, x: float, v: float) -> tuple[int, list]:
-        """The plan's row index this tick and the rows: most ticks the float is on a plan that
-        holds, with nothing to plan again; else _follow decides."""
-        k = round((t_s - self._t0) / self._dt)
-        rows = self._rows
-        if (self._check_plan or self._predive or self._replan_now or self._short
-                or (k < len(rows) and abs(z - rows[k][3]) > self._replan_error_m
-                    and t_s - self._t0 >= self._replan_interval_s)):
-            return self._follow(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-        return k, rows
 
     def _follow(self, t_s: float, target_m: float, speed_m_s: float | None, z: float, w: float,
                 neutral_mm: float, x: float, v: float) -> tuple[int, list]:
         """The plan's row index this tick and the rows, planned again where the plan no longer
         holds: a predive done, the float off its plan (or the model just learnt better), a
         plan that aimed short ended."""
-        tr = self.config.tracking
         k = round((t_s - self._t0) / self._dt)
         rows = self._rows
+        off_plan = (k < len(rows) and abs(z - rows[k][3]) > self._replan_error_m
+                    and t_s - self._t0 >= self._replan_interval_s)
+        if not (self._check_plan or self._predive or self._replan_now or self._short or off_plan):
+            return k, rows  # most ticks: on a plan that holds, nothing to plan again
+        tr = self.config.tracking
         if self._check_plan:
             self._check_plan = False
             if not self._replan_now and k < len(rows) - 1:
@@ -348,8 +339,7 @@ class TrackingController:
             if x < rows[0][1] + 0.5 and abs(v) < 0.5:
                 self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
                 k, rows = 0, self._rows
-        elif k < len(rows) and (self._replan_now or (abs(z - rows[k][3]) > tr.replan_error_m
-                                                      and t_s - self._t0 >= tr.replan_interval_s)):
+        elif k < len(rows) and (self._replan_now or off_plan):
             # The float is not where the plan expected: the model is off (or has just been
             # learnt better). Plan again from here.
             self._replan_now = False
@@ -373,7 +363,7 @@ class TrackingController:
             self._target, self._speed = target_m, speed_m_s
             self._final = False
             self._plan(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
-        k, rows = self._where(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
+        k, rows = self._follow(t_s, target_m, speed_m_s, z, w, neutral_mm, x, v)
         last = len(rows) - 1
         if k < last:
             _, x_p, w_p, z_p, u_p = rows[k]
@@ -382,8 +372,8 @@ class TrackingController:
             u_p = 0.0
         after = t_s - self._plan_end_s
         blend = self.BLEND_S
-        # the rest of a hold (most ticks): the hold's gains and low-pass, as _gains and _smooth give them
-        holding = after >= self._arrival_s + blend and after >= blend
+        # the rest of a hold (most ticks): the hold's gains and low-pass (arrival_s >= 0)
+        holding = after >= self._arrival_s + blend
         if holding:
             k_z, k_w = self._hold
         else:

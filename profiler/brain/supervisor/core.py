@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 from common.model_params import ActuatorParams
 from profiler.brain.config import FloatConfig
-from profiler.brain.executive import State
+from profiler.brain.executive import ABORTING, State
 from profiler.brain.supervisor.ascent import Ascent
 from profiler.brain.supervisor.decisions import DropWeight, OpenLoop
 from profiler.brain.supervisor.fault import Fault
@@ -15,10 +15,6 @@ from profiler.brain.supervisor.neutral import NeutralDrift, NeutralReach
 from profiler.brain.supervisor.piston_invalid import PistonInvalid
 from profiler.brain.supervisor.reports import OutOfRange, Outliers
 from profiler.brain.supervisor.stall import PistonStall
-
-
-#: The states after an abort (an enum member's attribute look-up is slow: looked up once here)
-ABORTING = (State.ABORT, State.ABORTED)
 
 
 class SupervisorInput(NamedTuple):

@@ -108,7 +108,8 @@ class FrozenReading:
                 return None
             # outside long runs: what this sensor does when it works (a running mean until
             # the memory is full, so that the configuration's prior gives way quickly)
-            self._rate += self._weight() * (changed - self._rate)
+            w = self._forget if self._memory_full else self._weight()
+            self._rate += w * (changed - self._rate)
             return None
         if not self.frozen and run >= self.limit_ticks():
             self.frozen = True
@@ -116,9 +117,7 @@ class FrozenReading:
         return None
 
     def _weight(self) -> float:
-        """The next reading's weight in the change rate."""
-        if self._memory_full:
-            return self._forget
+        """The next reading's weight in the change rate, until the memory is full."""
         self._seen += 1
         w = 1.0 / (self._prior_weight + self._seen)
         if w > self._forget:
