@@ -72,6 +72,21 @@ def plan_holds(model: LinearModel, rows: list, w_m_s: float, z_m: float, shift_m
     return True
 
 
+def retreat_m(rows: list, target_m: float) -> float:
+    """How far the plan's depth (rows' fourth column, m) ever goes back from the target
+    after having come closer to it, m: 0 for a plan that only approaches."""
+    toward = 1.0 if target_m >= rows[0][3] else -1.0
+    best = toward * rows[0][3]
+    most = 0.0
+    for r in rows:
+        z = toward * r[3]
+        if z > best:
+            best = z
+        elif best - z > most:
+            most = best - z
+    return most
+
+
 class TrackingController:
     """Plans on target changes, then follows the plan; holds after it."""
 
@@ -260,10 +275,19 @@ class TrackingController:
             tries += [PlanLimits(u_max, (lo, hi), speed, no_overshoot=True, overshoot_m=f * past_m)
                       for f in (0.0, 1.0, 2.5, 5.0, 10.0, 25.0)]
             tries.append(PlanLimits(u_max, (lo, hi), speed, no_overshoot=False))
-        for limits in tries:
+        for i, limits in enumerate(tries):
             plan = self._fastest(model, start, target_m, speed, limits)
-            if plan is not None:
-                return [tuple(r) for r in plan.sample(self._dt).tolist()], plan.duration_s, neutral_mm
+            if plan is None:
+                continue
+            rows = [tuple(r) for r in plan.sample(self._dt).tolist()]
+            if i == 0 and strict and retreat_m(rows, target_m) > self.ARRIVED_M:
+                # The plan's share of the authority stops a moving float at the target only by
+                # bringing it back (it brakes to rest short of it with the piston far from
+                # neutral, and returns while the piston does): the whole authority, if quicker.
+                full = self._fastest(model, start, target_m, speed, tries[1])
+                if full is not None and full.duration_s < plan.duration_s:
+                    plan, rows = full, [tuple(r) for r in full.sample(self._dt).tolist()]
+            return rows, plan.duration_s, neutral_mm
         return None
 
     def _fastest(self, model: LinearModel, start: np.ndarray, target_m: float, speed: float | None,

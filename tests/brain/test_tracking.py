@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tests.helpers import fly_mission, fly_simulated
 from profiler.cli import compose
@@ -9,7 +10,7 @@ from profiler.brain.config import FloatConfig
 from profiler.brain.mission import parse_mission
 from profiler.flight.runner import fly
 from profiler.log.sink import NullSink
-from profiler.brain.tracking import TrackingController
+from profiler.brain.tracking import TrackingController, retreat_m
 from common.yamlfile import parse
 
 
@@ -53,6 +54,29 @@ def test_a_replan_uses_the_whole_authority_before_giving_up_the_plan():
     assert max(row[3] for row in rows) <= 1.5 + allowance + 1e-9
     assert max(abs(row[4]) for row in rows) > 0.5 * config.actuator.max_voltage_v
     assert duration_s < 60
+
+
+def test_a_replan_of_a_fast_float_does_not_stop_short_and_come_back():
+    # A float diving at 0.17 m/s, 0.55 m above its target, replanned for a model learnt under
+    # way (K_b x1.3, tau_b x0.7, the campaign's cycle mission), its piston coming up at
+    # 4.6 mm/s: within the plan's share of the voltage it can only brake to rest 17 cm short,
+    # the piston far past neutral, and come back, an 18 s plan; the whole voltage makes the
+    # move in under 7 s, without overshoot.
+    config = FloatConfig()
+    tc = TrackingController(config)
+    tc.set_model(config.actuator.model_copy(update={"gain_mm_per_s_per_v": 0.4442}),
+                 config.body.model_copy(update={"gain_m_per_s_per_mm": 0.02005, "time_constant_s": 7.165}))
+    rows, duration_s, _ = tc._solve(1.5, None, 0.95, 0.1745, 0.42, -3.84, 4.56)
+    assert retreat_m(rows, 1.5) <= TrackingController.ARRIVED_M
+    assert max(row[3] for row in rows) <= 1.5 + 1e-9
+    assert duration_s < 8.0
+
+
+def test_a_plan_retreats_only_after_coming_closer():
+    rows = [(0, 0, 0, z, 0) for z in (1.0, 1.2, 1.4, 1.3, 1.5)]
+    assert retreat_m(rows, 1.5) == pytest.approx(0.1)
+    assert retreat_m(rows[::-1], 1.0) == pytest.approx(0.1)  # moving up: coming back down
+    assert retreat_m([(0, 0, 0, z, 0) for z in (2.0, 1.5, 1.0)], 1.0) == 0.0
 
 
 SURFACE_THEN_DIVE = """name: surface-then-dive
