@@ -314,6 +314,12 @@ class ModelLearner:
         gain_b = self._bounded(a * tau_known, self._body0.gain_m_per_s_per_mm)
         if tau_b is None or gain_b is None:
             return
+        if tau_sd is None and gain_b != a * tau_known:
+            # K_b = a tau_b past its bound with tau_b not yet learnt: a is what the data say,
+            # the believed tau_b is not, so tau_b gives way (a float with half the gain and
+            # twice the drag believed, a x0.25: K_b at its bound with the believed tau_b would
+            # plan on a third more acceleration than it has)
+            tau_b = self._bounded(gain_b / a, self._body0.time_constant_s)
         learnt = dict(body_gain_m_per_s_per_mm=gain_b, body_gain_uncertainty=sd_a * tau_known,
                       body_time_constant_s=tau_b, body_time_constant_uncertainty=tau_sd)
         if sd_a <= self.params.plan_rel_uncertainty * a and self.model.body_gain_m_per_s_per_mm is None:

@@ -153,3 +153,25 @@ def test_the_drift_fit_re_referred_to_a_slope_finds_what_is_left():
         if fit.due():
             slope = fit.update(2.5, 10.0, True)
     assert slope is not None and abs(slope) < 1e-6
+
+
+ONE_METRE = """name: one-metre
+segments:
+  - dive: {depth_m: 1.0}
+  - hold: {duration_s: 30}
+"""
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_body_gain_at_its_bound_keeps_the_acceleration_the_float_showed(seed):
+    # K_b x0.5 with tau_b x2: a quarter of the acceleration per mm, a = K_b / tau_b. With the
+    # believed tau_b, K_b = a tau_b is under a third of the configuration's (max_factor), and
+    # bounded there it planned the first dive on a third more acceleration than the float
+    # has: 6.1-6.3 % overshoot. tau_b, not yet learnt, gives way instead (2.1-3.2 %).
+    plant = {"body": {"gain_m_per_s_per_mm": 0.0078, "time_constant_s": 20.2}}
+    outcome, brain, _ = fly_mission(ONE_METRE, plant, seed=seed)
+    assert outcome.completed
+    assert outcome.segments[0].step.overshoot_pct < 4.0
+    body = brain.body
+    assert body.gain_m_per_s_per_mm / body.time_constant_s == pytest.approx(0.0078 / 20.2, rel=0.1)
+
