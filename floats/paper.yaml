@@ -49,7 +49,8 @@ tracking:  # the project's controller (profiler.brain.tracking): a planned move 
   arrival_smoothing_s: 1.0  # while arriving, the piston command is low-passed with this time constant, s
   hold_damping: 0.7  # depth loop damping ratio while holding
   inner_kp_v_per_mm: 15.44  # piston loop gain, V/mm (Table 1's C_x)
-  hold_smoothing_s: 3.0  # while holding, the piston command is low-passed with this time constant, s: piston travel is energy
+  hold_smoothing_s: 1.1  # while holding, the piston command is low-passed with this time constant, s (each stage): piston travel is energy
+  hold_smoothing_poles: 2  # ... in this many first-order stages (less lag at the loop's 0.3 rad/s than one)
 learning:  # what the brain learns of its float in flight (profiler.brain.learning)
   enabled: true  # learn the actuator's and the body's gains in flight and plan with them
   learn_drift: true  # ... and the neutral position's change with depth, from hovers at depths at least 0.8 m apart (profiler.brain.learning.DriftFit)

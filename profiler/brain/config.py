@@ -8,7 +8,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+import numpy as np
+from pydantic import Field, model_validator
 
 from common import yamlfile
 from common.errors import InputError
@@ -131,10 +132,46 @@ class Tracking(Params):
         "depth loop damping ratio while holding: the velocity term carries most of the estimates' noise to the "
         "piston (0.9: more travel; 0.5: the physical plant, with less drag damping near a hover, hunts)"))
     inner_kp_v_per_mm: float = Field(15.44, gt=0, description="piston loop gain, V/mm (Table 1's C_x)")
-    hold_smoothing_s: float = Field(3.0, ge=0, description=(
-        "while holding, the piston command is low-passed with this time constant, s: what is left in it is mostly "
-        "the estimates' noise, and piston travel is energy (0.25 rad/s, damping 0.7 and 3 s: 0.6 mm RMS with 2.9 "
-        "mm/min of travel; 0.5 rad/s, 0.9 and 1 s: 0.5 mm with 25 mm/min)"))
+    hold_smoothing_s: float = Field(1.1, ge=0, description=(
+        "while holding, the piston command is low-passed with this time constant, s (each stage, "
+        "hold_smoothing_poles): what is left in it is mostly the estimates' noise, and piston travel is energy "
+        "(docs/controller.md#holding: 0.25 rad/s, damping 0.7 and two stages of 1.1 s)"))
+    hold_smoothing_poles: int = Field(2, ge=1, le=2, description=(
+        "... in this many first-order stages: two cut the noise above the loop's 0.3 rad/s as much as one stage "
+        "of 3 s for far less lag at it. One stage of 3 s left the loop on a float with no drag near a hover (the "
+        "physical plant) a damping of 0.18: it hunted at 0.3 rad/s, 9 mm either side"))
+
+    @model_validator(mode="after")
+    def _hold_loop_damped(self) -> "Tracking":
+        damping = hold_loop_damping(self)
+        if damping < MIN_HOLD_LOOP_DAMPING:
+            raise ValueError(
+                f"the hold's loop (hold_bandwidth_rad_s {self.hold_bandwidth_rad_s}, hold_damping {self.hold_damping}, "
+                f"hold_smoothing_s {self.hold_smoothing_s} in {self.hold_smoothing_poles} stage(s)) would have a "
+                f"damping of {damping:.2f} on a float with no drag near a hover (at least {MIN_HOLD_LOOP_DAMPING}): it would"
+                " hunt; less smoothing or a lower hold_bandwidth_rad_s")
+        return self
+
+
+#: the least damping the hold's loop may have on a float without drag (Tracking's check)
+MIN_HOLD_LOOP_DAMPING = 0.1
+
+
+def hold_loop_damping(tracking: Tracking) -> float:
+    """The damping ratio of the hold's least damped closed-loop poles on a body with no drag
+    damping (z'' = -a dx, a hovering float), with the command's low-pass in the loop:
+    (T s + 1)^n s² + 2 zeta omega s + omega² = 0 (k_z and k_w scale with 1 / a, so a drops
+    out). 1.0 when no pole pair is complex; negative for an unstable loop."""
+    omega, zeta = tracking.hold_bandwidth_rad_s, tracking.hold_damping
+    lag = np.array([1.0])
+    if tracking.hold_smoothing_s > 0:
+        for _ in range(tracking.hold_smoothing_poles):
+            lag = np.polymul(lag, [tracking.hold_smoothing_s, 1.0])
+    poles = np.roots(np.polyadd(np.polymul(lag, [1.0, 0.0, 0.0]), [2.0 * zeta * omega, omega ** 2]))
+    pairs = [p for p in poles if abs(p.imag) > 1e-12]
+    if not pairs:
+        return 1.0 if all(p.real < 0 for p in poles) else -1.0
+    return float(min(-p.real / abs(p) for p in pairs))
 
 
 class CalibrateParams(Params):

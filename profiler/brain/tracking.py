@@ -110,6 +110,7 @@ class TrackingController:
         self._plan_end_s = 0.0
         self._plan_neutral = (0.0, 0.0)  # (neutral_mm, drift) the plan was made with
         self._smoothed: float | None = None
+        self._stage = 0.0  # the hold's low-pass: its first stage
         self._predive = False
         self._replan_now = False
         self._check_plan = False  # the model changed: does the plan still hold?
@@ -132,6 +133,7 @@ class TrackingController:
         self._replan_error_m, self._replan_interval_s = tr.replan_error_m, tr.replan_interval_s
         # the hold's low-pass on the command: its gain per tick, or None for none
         self._smoothing = min(1.0, self._dt / tr.hold_smoothing_s) if tr.hold_smoothing_s > 0 else None
+        self._two_poles = tr.hold_smoothing_poles == 2
         self._arrival_smoothing = min(1.0, self._dt / tr.arrival_smoothing_s) if tr.arrival_smoothing_s > 0 else None
 
     def set_drift(self, drift_mm_per_m: float) -> None:
@@ -419,11 +421,17 @@ class TrackingController:
         raw = neutral_here + (x_p - plan_n - drift * z_p) + p + d
         x_cmd = lo if raw < lo else hi if raw > hi else raw  # clamp, inline: every tick
         if not holding:
-            x_cmd = self._smooth(x_cmd, after)
+            x_cmd = self._stage = self._smooth(x_cmd, after)
         elif self._smoothing is not None and self._smoothed is not None:
-            x_cmd = self._smoothed = self._smoothed + (x_cmd - self._smoothed) * self._smoothing
+            # two first-order stages (one if tracking.hold_smoothing_poles says so)
+            g = self._smoothing
+            if self._two_poles:
+                self._stage += (x_cmd - self._stage) * g
+                x_cmd = self._smoothed = self._smoothed + (self._stage - self._smoothed) * g
+            else:
+                x_cmd = self._smoothed = self._smoothed + (x_cmd - self._smoothed) * g
         else:
-            self._smoothed = x_cmd
+            self._smoothed = self._stage = x_cmd
         error = x_cmd - x
         u_max = self._max_voltage_v
         u_raw = u_p + self._inner_kp_v_per_mm * error - load_v

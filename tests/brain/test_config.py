@@ -1,5 +1,6 @@
 """Float configuration files (profiler.brain.config): errors with their places, the paper's float file
 the default with every key, and any YAML tree loaded or refused cleanly."""
+import pytest
 from hypothesis import given
 
 from common.errors import InputError
@@ -37,3 +38,17 @@ def test_the_paper_float_file_is_the_default_with_every_key():
     assert set(config.model_fields_set) == set(FloatConfig.model_fields), "floats/paper.yaml lacks a key"
     sea, _ = load_config(ROOT / "floats/sea.yaml")
     assert sea.water_density_kg_m3 > 1020 and sea.limits.max_depth_m > config.limits.max_depth_m / 2
+
+
+def test_a_hold_loop_that_would_hunt_on_a_float_without_drag_is_refused():
+    from profiler.brain.config import MIN_HOLD_LOOP_DAMPING, FloatConfig, Tracking, hold_loop_damping
+
+    # one stage of 3 s (the default before) left the loop 0.18 of damping there: it hunted on
+    # the physical plant; two stages of 1.1 s leave 0.26
+    assert hold_loop_damping(Tracking(hold_smoothing_s=3.0, hold_smoothing_poles=1)) == pytest.approx(0.18, abs=0.01)
+    assert hold_loop_damping(Tracking()) > 0.25
+    assert hold_loop_damping(Tracking(hold_smoothing_s=0.0)) == pytest.approx(0.7)  # the gains' own
+    with pytest.raises(ValueError, match="would have a damping of -0.16"):
+        FloatConfig.model_validate({"tracking": {"hold_smoothing_s": 3.0}})  # two stages of 3 s
+    assert MIN_HOLD_LOOP_DAMPING <= hold_loop_damping(Tracking(hold_smoothing_s=2.0, hold_smoothing_poles=1))
+

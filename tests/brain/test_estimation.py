@@ -113,7 +113,7 @@ def test_the_piston_filter_learns_the_load_the_water_pressure_puts_on_the_piston
     # where the load shows; the default stiff loop keeps it moving both ways, and the load
     # that helps one way and resists the other reads smaller (and matters less: 0.61 mm RMS
     # with the load state, 0.63 mm without).
-    soft = {"tracking": {"hold_bandwidth_rad_s": 0.1, "hold_smoothing_s": 2.0}}
+    soft = {"tracking": {"hold_bandwidth_rad_s": 0.1, "hold_smoothing_s": 2.0, "hold_smoothing_poles": 1}}
     physical, load_physical = _hold({"model": "physical"}, FloatConfig.model_validate(soft))
     _, load_identified = _hold({}, FloatConfig.model_validate(soft))
     assert -0.2 < load_physical < -0.09
