@@ -148,8 +148,8 @@ class Tracking(Params):
             raise ValueError(
                 f"the hold's loop (hold_bandwidth_rad_s {self.hold_bandwidth_rad_s}, hold_damping {self.hold_damping}, "
                 f"hold_smoothing_s {self.hold_smoothing_s} in {self.hold_smoothing_poles} stage(s)) would have a "
-                f"damping of {damping:.2f} on a float with no drag near a hover (at least {MIN_HOLD_LOOP_DAMPING}): it would"
-                " hunt; less smoothing or a lower hold_bandwidth_rad_s")
+                f"damping of {damping:.2f} on a float with no drag near a hover (at least {MIN_HOLD_LOOP_DAMPING}): "
+                "it would hunt; less smoothing or a lower hold_bandwidth_rad_s")
         return self
 
 
