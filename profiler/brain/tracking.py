@@ -167,9 +167,6 @@ class TrackingController:
         its target once it is."""
         if confirmed and not self.confirmed and self._short:
             self._replan_now = True
-        elif confirmed and not self.confirmed:
-            # the neutral estimate has just been set from the body fit: does the plan hold?
-            self._check_plan = self._plan_end_s > 0 and not self._predive and self._speed is None
         self.confirmed = confirmed
 
     def interrupt(self) -> None:

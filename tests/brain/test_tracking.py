@@ -202,14 +202,3 @@ def test_a_plan_holds_on_the_model_it_was_made_for_and_not_on_another():
     assert not plan_holds(weak_motor, rows, *start, 0.0, dt, tol, u_max)
     # nor with the piston 4 mm off the neutral the plan was made for
     assert not plan_holds(same, rows, *start, 4.0, dt, tol, u_max)
-
-
-def test_a_move_under_way_is_checked_against_its_plan_when_the_body_is_confirmed():
-    # Confirming the body sets the neutral estimate from the body fit (profiler.brain.tick):
-    # the move under way is checked against its plan then, as for a model learnt under way.
-    tc = TrackingController(FloatConfig())
-    tc.confirm(False)
-    tc.step(0.0, 1.0, None, 0.0, 0.0, 0.0, 0.0, 0.0)  # a dive from the surface, aiming short
-    tc._short = tc._final = False  # ... its rest planned, the body not yet confirmed
-    tc.confirm(True)
-    assert tc._check_plan and not tc._replan_now
