@@ -59,10 +59,6 @@ class LearningParams(Params):
         "before any data the configuration's gains and time constants are believed within this share (one standard "
         "deviation): the fits' prior"))
     neutral_prior_mm: float = Field(1.0, gt=0, le=100, description="... and the neutral position within this, mm")
-    confirm_neutral_sd_mm: float = Field(0.7, gt=0, le=100, description=(
-        "the body flown is confirmed by the float's own moves only once the body fit also knows the neutral position "
-        "within this, mm (one standard deviation): until the piston has been on both sides of neutral, a dive with "
-        "the piston held down fits a float a few mm heavy and one with a third more gain alike (profiler.brain.tick)"))
     plan_drag_sigmas: float = Field(0.0, ge=0, le=10, description=(
         "moves are planned on the body with the drag at the low end of what is known: tau_b this many standard "
         "deviations longer (profiler.brain.learning.planning_body)"))
@@ -257,20 +253,6 @@ class ModelLearner:
         # two changes is `prev`
         self._body.update(np.array([last, prev[1], 1.0]), delta)
         self._offer_body()
-
-    def neutral_sd_mm(self) -> float:
-        """The body fit's standard uncertainty of the neutral position, x_n = -gamma / beta, mm
-        (to first order, the delta method)."""
-        beta, gamma = float(self._body.theta[1]), float(self._body.theta[2])
-        if beta >= 0.0:
-            return math.inf
-        g = np.array([0.0, gamma / beta ** 2, -1.0 / beta])
-        return math.sqrt(max(float(g @ self._body.p @ g), 0.0))
-
-    def neutral_mm(self) -> float:
-        """The body fit's neutral position, x_n = -gamma / beta, mm (where the data were: the
-        depth filter refers it to the surface)."""
-        return -float(self._body.theta[2]) / float(self._body.theta[1])
 
     def _bounded(self, value: float, configured: float) -> float | None:
         f = self.params.max_factor

@@ -211,12 +211,6 @@ class Brain:
                 learner.model.body_time_constant_uncertainty is not None
                 or not differs(self.body.gain_m_per_s_per_mm, self.config.body.gain_m_per_s_per_mm,
                                self.config.learning.drag_trust_share))
-            if self._body_known and not self._confirmed and self.depth_filter.x is not None:
-                # First confirmed: the body fit's neutral position is known (to
-                # confirm_neutral_sd_mm) from the same moves, while the depth filter's, learnt
-                # only slowly and not at speed so far, may still be where it started.
-                z, w, _ = self.depth_filter.x
-                self.depth_filter.x = [z, w, learner.neutral_mm() - self._drift_mm_per_m * z]
             # once confirmed, for planning, for good: a later move aiming short is only slower
             self._confirmed = self._confirmed or self._body_known
             if self._tracking is not None:
@@ -234,8 +228,7 @@ class Brain:
             return False
         a_known = known.body_gain_m_per_s_per_mm / known.body_time_constant_s
         a_flown = self.body.gain_m_per_s_per_mm / self.body.time_constant_s
-        return (abs(a_known / a_flown - 1.0) < self.config.learning.min_change
-                and learner.neutral_sd_mm() < self.config.learning.confirm_neutral_sd_mm)
+        return abs(a_known / a_flown - 1.0) < self.config.learning.min_change
 
     def tick(self, sample: Sample) -> Tick:
         """One tick: check the readings, estimate, learn, supervise, decide, control."""

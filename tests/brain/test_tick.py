@@ -3,8 +3,6 @@ sample at a time, fed by the simulator directly (no runner): a dive sinks the fl
 request aborts at the next tick to full buoyancy, a missing sample keeps the estimates."""
 from __future__ import annotations
 
-import pytest
-
 from common.yamlfile import parse
 from hal.types import Sample
 from profiler.brain.config import FloatConfig
@@ -12,7 +10,6 @@ from profiler.brain.mission import parse_mission
 from profiler.brain.tick import DEFAULT_CONTROLLER, Brain
 from sim.plant_file import PlantConfig
 from sim.simhal import SimHal
-from tests.helpers import fly_mission
 
 DIVE = "name: t\nsegments:\n  - dive: {depth_m: 1.0, timeout_s: 300}\n  - surface: {}\n"
 
@@ -59,27 +56,3 @@ def test_a_missing_sample_keeps_the_estimates_and_logs_no_reading():
 def test_the_neutral_believed_at_the_start_can_be_given():
     assert _brain(neutral_mm=3.0).tick(Sample(0.0, 0.0, 3.0)).integrator_mm == 3.0
     assert _brain().tick(Sample(0.0, 0.0, 3.0)).integrator_mm == 0.0
-
-
-FIRST_DIVE = "name: first\nsegments:\n  - dive: {depth_m: %s}\n  - hold: {duration_s: 30}\n"
-
-
-@pytest.mark.parametrize("plant, depth_m, overshoot_pct, settling_s", [
-    # the physical plant (drag with the square of the speed): 5.4-5.7 % and 26-36 s before
-    ({"model": "physical"}, 3.0, 1.0, 25.0),
-    # a float 5 mm heavy: 5.8-7.9 % and 18-26 s before
-    ({"neutral_offset_mm": 5.0}, 1.0, 5.0, 15.0),
-])
-@pytest.mark.parametrize("seed", [0, 1])
-def test_the_first_dive_is_planned_to_the_target_once_the_neutral_position_is_known(
-        plant, depth_m, overshoot_pct, settling_s, seed):
-    # With the piston held down, a dive from the surface fits a float a few mm heavy and one
-    # with a third more gain alike: confirming the body then planned the rest of the first dive
-    # on the wrong one, with the depth filter's neutral still where it started. The body is
-    # confirmed once the fit knows the neutral (learning.confirm_neutral_sd_mm, after the
-    # piston has been on both sides of it), and the filter starts from that neutral.
-    outcome, brain, _ = fly_mission(FIRST_DIVE % depth_m, plant, seed=seed)
-    step = outcome.segments[0].step
-    assert outcome.completed and brain._confirmed
-    assert step.overshoot_pct < overshoot_pct
-    assert step.settling_s < settling_s
