@@ -19,6 +19,7 @@ holding float does not chase noise.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from itertools import chain, repeat
 from typing import NamedTuple
 
@@ -282,11 +283,12 @@ class TrackingController:
             if plan is None:
                 continue
             rows = [tuple(r) for r in plan.sample(self._dt).tolist()]
-            if i == 0 and strict and retreat_m(rows, target_m) > self.ARRIVED_M:
+            if i == 0 and retreat_m(rows, target_m) > self.ARRIVED_M:
                 # The plan's share of the authority stops a moving float at the target only by
                 # bringing it back (it brakes to rest short of it with the piston far from
                 # neutral, and returns while the piston does): the whole authority, if quicker.
-                full = self._fastest(model, start, target_m, speed, tries[1])
+                full = self._fastest(model, start, target_m, speed,
+                                     replace(limits, voltage_v=u_max, travel_mm=(lo, hi)))
                 if full is not None and full.duration_s < plan.duration_s:
                     plan, rows = full, [tuple(r) for r in full.sample(self._dt).tolist()]
             return rows, plan.duration_s, neutral_mm

@@ -72,6 +72,16 @@ def test_a_replan_of_a_fast_float_does_not_stop_short_and_come_back():
     assert duration_s < 8.0
 
 
+def test_a_small_correction_past_the_target_does_not_swing_far_back_either():
+    # 2.5 cm past the target (the control benchmark's 1 m step on a float 3 mm heavy), still
+    # sinking, the piston at +20.8 mm: within the plan's share it swung 17 cm back up (a 16 s
+    # plan, the step settled in 1.59 times the minimum); the whole voltage: 9.6 s, 4 cm.
+    tc = TrackingController(FloatConfig())
+    rows, duration_s, _ = tc._solve(1.5, None, 1.525, 0.0194, 2.09, 20.77, 0.0)
+    assert duration_s < 12.0
+    assert min(row[3] for row in rows) > 1.45
+
+
 def test_a_plan_retreats_only_after_coming_closer():
     rows = [(0, 0, 0, z, 0) for z in (1.0, 1.2, 1.4, 1.3, 1.5)]
     assert retreat_m(rows, 1.5) == pytest.approx(0.1)
