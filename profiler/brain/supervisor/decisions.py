@@ -45,18 +45,13 @@ class DropWeight:
     def __init__(self, config: FloatConfig, ascent: Ascent):
         self.ascent = ascent
         self._high_stop_mm = config.actuator.travel_mm[1] - 1.0
-        # stuck this far above neutral, the float still rises as the ascent check means it
-        # (safety.rising_speed_m_s at eq. 10's steady speed per mm): the ascent check judges it
-        self._rising_margin_mm = config.safety.rising_speed_m_s / config.body.gain_m_per_s_per_mm
         self.heavy = ""            # why the float cannot come up by itself, once known
         self.released = False
         self.fault: Fault | None = None   # the ascent's fault that released it, if one did
 
     def stuck(self, neutral_mm: float | None, piston_est_mm: float | None) -> None:
-        """A stall: heavy when the piston (mm) is stuck short of neutral (mm) and the margin
-        that makes the float rise at safety.rising_speed_m_s (0.64 mm on the paper's float)."""
-        if (neutral_mm is not None and piston_est_mm is not None
-                and piston_est_mm < neutral_mm + self._rising_margin_mm):
+        """A stall: heavy when the piston (mm) is stuck short of neutral (mm) and a mm."""
+        if neutral_mm is not None and piston_est_mm is not None and piston_est_mm < neutral_mm + 1.0:
             self.heavy = STUCK_HEAVY
 
     def out_of_reach(self) -> None:

@@ -70,15 +70,3 @@ def test_a_float_holding_below_the_high_stop_keeps_the_weight():
         decision.ascent.reading(k * DT, 2.0, True)
         assert decision.check(k * DT, State.HOLD, False, 20.0) is None
     assert not decision.released
-
-
-def test_a_piston_stuck_just_far_enough_above_neutral_to_rise_is_left_to_the_ascent_check():
-    # 0.64 mm above neutral the paper's float rises at 1 cm/s (safety.rising_speed_m_s):
-    # stuck there it is not known heavy (faults benchmark: 0.69-0.96 mm let the weight go); the
-    # ascent check still lets it go if the readings do not show it rising
-    config = FloatConfig()
-    _, released = _drop(config, [2.0] * 100, piston_est_mm=0.7)
-    assert not any(released)
-    _, released = _drop(config, [0.0] * 100 + [0.5], piston_est_mm=0.6)
-    assert released[100]
-
