@@ -311,10 +311,11 @@ class ModelLearner:
         a = -beta / scale
         sd_a = math.sqrt(max(cov[1, 1], 0.0)) / scale
         tau_b = self._bounded(tau_known, self._body0.time_constant_s)
-        gain_b = self._bounded(a * tau_known, self._body0.gain_m_per_s_per_mm)
+        gain = a * tau_known
+        gain_b = self._bounded(gain, self._body0.gain_m_per_s_per_mm)
         if tau_b is None or gain_b is None:
             return
-        if tau_sd is None and gain_b != a * tau_known:
+        if tau_sd is None and gain_b != gain:
             # K_b = a tau_b past its bound with tau_b not yet learnt: a is what the data say,
             # the believed tau_b is not, so tau_b gives way (a float with half the gain and
             # twice the drag believed, a x0.25: K_b at its bound with the believed tau_b would

@@ -282,7 +282,7 @@ class TrackingController:
             plan = self._fastest(model, start, target_m, speed, limits)
             if plan is None:
                 continue
-            rows = [tuple(r) for r in plan.sample(self._dt).tolist()]
+            rows = self._rows_of(plan)
             if i == 0 and retreat_m(rows, target_m) > self.ARRIVED_M:
                 # The plan's share of the authority stops a moving float at the target only by
                 # bringing it back (it brakes to rest short of it with the piston far from
@@ -290,9 +290,13 @@ class TrackingController:
                 full = self._fastest(model, start, target_m, speed,
                                      replace(limits, voltage_v=u_max, travel_mm=(lo, hi)))
                 if full is not None and full.duration_s < plan.duration_s:
-                    plan, rows = full, [tuple(r) for r in full.sample(self._dt).tolist()]
+                    plan, rows = full, self._rows_of(full)
             return rows, plan.duration_s, neutral_mm
         return None
+
+    def _rows_of(self, plan) -> list[tuple[float, float, float, float, float]]:
+        """A plan's rows (v, x, w, z, u) every tick."""
+        return [tuple(r) for r in plan.sample(self._dt).tolist()]
 
     def _fastest(self, model: LinearModel, start: np.ndarray, target_m: float, speed: float | None,
                  limits: PlanLimits):

@@ -51,4 +51,3 @@ def test_a_hold_loop_that_would_hunt_on_a_float_without_drag_is_refused():
     with pytest.raises(ValueError, match="would have a damping of -0.16"):
         FloatConfig.model_validate({"tracking": {"hold_smoothing_s": 3.0}})  # two stages of 3 s
     assert MIN_HOLD_LOOP_DAMPING <= hold_loop_damping(Tracking(hold_smoothing_s=2.0, hold_smoothing_poles=1))
-

@@ -97,6 +97,9 @@ def test_the_neutral_positions_drift_with_depth_is_learnt_from_hovers_at_several
     assert np.max(np.abs(depths[7] - 4.0)) > 1.3 * learnt_max
 
 
+#: K_b x0.5 with tau_b x2: a quarter of the acceleration per mm believed
+QUARTER_ACCELERATION = {"body": {"gain_m_per_s_per_mm": 0.0078, "time_constant_s": 20.2}}
+
 DIVE_AND_HOLD = """name: dive-and-hold
 segments:
   - dive: {depth_m: 3.0}
@@ -111,8 +114,7 @@ def test_a_fast_move_on_a_body_far_from_the_configuration_is_not_read_as_a_neutr
     # the fast dive: read as the neutral position, it ran the estimate 4.7 mm off, and the hold
     # after the dive was 6.0-6.8 mm RMS while it came back. Until tau_b is learnt, a body gain
     # that far from the configuration's does not learn the neutral position at speed.
-    plant = {"body": {"gain_m_per_s_per_mm": 0.0078, "time_constant_s": 20.2}}
-    outcome, brain, depths = fly_mission(DIVE_AND_HOLD, plant, seed=seed)
+    outcome, brain, depths = fly_mission(DIVE_AND_HOLD, QUARTER_ACCELERATION, seed=seed)
     assert outcome.completed
     hold = depths[1] - 3.0
     assert np.sqrt(np.mean(hold ** 2)) < 0.003
@@ -168,10 +170,8 @@ def test_a_body_gain_at_its_bound_keeps_the_acceleration_the_float_showed(seed):
     # believed tau_b, K_b = a tau_b is under a third of the configuration's (max_factor), and
     # bounded there it planned the first dive on a third more acceleration than the float
     # has: 6.1-6.3 % overshoot. tau_b, not yet learnt, gives way instead (2.1-3.2 %).
-    plant = {"body": {"gain_m_per_s_per_mm": 0.0078, "time_constant_s": 20.2}}
-    outcome, brain, _ = fly_mission(ONE_METRE, plant, seed=seed)
+    outcome, brain, _ = fly_mission(ONE_METRE, QUARTER_ACCELERATION, seed=seed)
     assert outcome.completed
     assert outcome.segments[0].step.overshoot_pct < 4.0
     body = brain.body
     assert body.gain_m_per_s_per_mm / body.time_constant_s == pytest.approx(0.0078 / 20.2, rel=0.1)
-
