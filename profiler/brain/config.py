@@ -80,6 +80,12 @@ class Estimation(Params):
             "... and only while the estimated vertical speed is under this, m/s, until the float's own moves confirm "
             "the body model (profiler.brain.learning): a move's acceleration that the model misses may be the body's "
             "gain, not x_n"))
+    first_move_one_way: bool = Field(
+        True, description=(
+            "... except in the float's first move, where the neutral position is learnt at speed too, but only as "
+            "the weight that brakes the move sooner (heavier in a dive, lighter in an ascent): until the piston has "
+            "crossed neutral to brake, a neutral offset and a body gain look alike, and read this way either only "
+            "brakes the move earlier (docs/controller.md#learning-its-float-in-flight-profilerbrainlearningpy)"))
     gate_sigma: float = Field(6.0, gt=2, le=100, description="a reading this many innovation sigmas off is an outlier")
     reacquire_after: int = Field(25, ge=1, le=10000, description="... unless this many in a row: then it is followed")
 

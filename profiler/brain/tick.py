@@ -114,6 +114,11 @@ class Brain:
         self._experiment = False
         self._stop_margin_mm = est.neutral_stop_margin_mm
         self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
+        # the first move's one-way neutral learning: the move's direction (None: not begun, 0:
+        # over), the estimate when it began and what the filter would have learnt since
+        self._first_move_one_way = est.first_move_one_way
+        self._first_sign: float | None = None
+        self._first_base = self._first_sum = 0.0
         self._full_buoyancy = False  # the last tick asked for full buoyancy (surface, abort)
 
     @property
@@ -166,21 +171,46 @@ class Brain:
         if z < 0.0:
             # The float cannot rise above the surface: there it is held, not rising.
             z, w = 0.0, max(w, 0.0)
-        if z < self._neutral_min_depth_m or not self._neutral_informative(x_body, w):
+        if z < self._neutral_min_depth_m or not self._neutral_informative(x_body):
             # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n. Nor at
             # full buoyancy (surfacing, aborting): the climb is far outside the linear model's
             # range (quadratic drag), and what eq. 10 would read from it is not x_n.
             b = b_before
+            if self._full_buoyancy and self._first_sign is not None:
+                self._first_sign = 0.0
+        elif abs(w) > self._neutral_max_speed_m_s and not self._drag_known:
+            b = self._first_move_neutral(b_before, b, w)
+        elif self._first_sign is not None:
+            self._first_sign = 0.0  # the first move has slowed down: it is over
         df.x = [z, w, b]
         return z, w, b, x, v
 
-    def _neutral_informative(self, x_body: float | None, w_m_s: float) -> bool:
+    def _first_move_neutral(self, b_before: float, b: float, w_m_s: float) -> float:
+        """The neutral estimate (mm at the surface) on a tick too fast to learn it from, the
+        filter's update `b` from `b_before`: kept, except in the first move
+        (`estimation.first_move_one_way`). There what the filter learns is summed over the
+        move and taken only as far as it makes the float heavier in a dive (lighter in an
+        ascent), the move's direction the sign of its speed when this started: extra
+        acceleration toward the target may be weight or body gain, and either way braking
+        sooner is right; read as weight, less acceleration than believed (a weaker body)
+        would brake the move later. The sum, not each tick, is clipped: the filter's noise is
+        not rectified."""
+        sign = self._first_sign
+        if sign == 0.0 or not self._first_move_one_way:
+            return b_before
+        if sign is None:
+            sign = self._first_sign = 1.0 if w_m_s > 0 else -1.0
+            self._first_base, self._first_sum = b_before, 0.0
+        self._first_sum += b - b_before
+        return self._first_base + sign * max(0.0, sign * self._first_sum)
+
+    def _neutral_informative(self, x_body: float | None) -> bool:
         """Does this tick's motion tell the neutral position (eq. 10 near a hover, under
-        control)? Not while the brain asks for full buoyancy, not faster than
-        `estimation.neutral_max_speed_m_s` until the body and its drag are known (drag grows
-        with the square of the speed, eq. 10 is linear, and a K_b off reads as x_n), nor
+        control), speed aside (`_estimate`: not faster than `estimation.neutral_max_speed_m_s`
+        until the body and its drag are known: drag grows with the square of the speed, eq. 10
+        is linear, and a K_b off reads as x_n)? Not while the brain asks for full buoyancy, nor
         with the piston within `estimation.neutral_stop_margin_mm` of a stop."""
-        if self._full_buoyancy or (abs(w_m_s) > self._neutral_max_speed_m_s and not self._drag_known):
+        if self._full_buoyancy:
             return False
         if x_body is None:
             return True

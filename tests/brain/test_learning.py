@@ -120,6 +120,42 @@ def test_a_fast_move_on_a_body_far_from_the_configuration_is_not_read_as_a_neutr
     assert np.sqrt(np.mean(hold ** 2)) < 0.003
 
 
+DIVE_1M = """name: dive-1m
+segments:
+  - dive: {depth_m: 1.0}
+  - hold: {duration_s: 30}
+"""
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_first_dive_takes_the_weight_it_was_not_told_of_as_weight(seed):
+    # A float 5 mm heavier than configured, its first dive from the surface: until the piston
+    # crosses neutral to brake, the extra acceleration may be weight or body gain. Learnt as
+    # neither at speed, the body fit read it as a body 36 % stronger and the dive braked for
+    # neutral at 0 mm: 6.7, 5.8, 7.1 % past 1 m (seeds 0-2). Read one way, as the weight that
+    # brakes sooner (estimation.first_move_one_way): 3.1, 2.6, 3.3 %.
+    outcome, brain, depths = fly_mission(DIVE_1M, {"neutral_offset_mm": 5.0}, seed=seed)
+    assert outcome.completed
+    overshoot = depths[0].max() - 1.0
+    assert overshoot < 0.04, f"{100 * overshoot:.1f} %"
+
+
+def test_the_first_moves_neutral_is_summed_and_taken_one_way_only():
+    from profiler.brain.mission import parse_mission
+    from common.yamlfile import parse
+    from profiler.brain.tick import Brain
+    config = FloatConfig()
+    brain = Brain(parse_mission(parse(DIVE_1M), config), config)
+    b, seen = 0.0, []
+    for step in (1.0, -0.5, 0.2, -2.0, 1.5):  # the filter's updates, a dive (w > 0)
+        b = brain._first_move_neutral(b, b + step, 0.05)
+        seen.append(round(b, 6))
+    # the sum (1, 0.5, 0.7, -1.3, 0.2), never below where it started: noise is not rectified
+    assert seen == [1.0, 0.5, 0.7, 0.0, 0.2]
+    brain._first_sign = 0.0  # the first move is over: nothing more at speed
+    assert brain._first_move_neutral(0.2, 3.0, 0.05) == 0.2
+
+
 def _hover_fit(slope_mm_per_m: float, hovering: bool = True, seed: int = 0):
     """A DriftFit fed ten minutes of hovers at 0.5, 1.5 and 2.5 m, its neutral read with the
     filter's noise; the slopes it offered, in order."""
