@@ -32,6 +32,7 @@ estimation:  # the Kalman filters (profiler.brain.estimation): process noise is 
   neutral_stop_margin_mm: 0.0  # the neutral position is learnt only with the piston further than this from an end stop, mm (0: also against a stop, under control)
   neutral_max_speed_m_s: 0.02  # ... and only while the estimated vertical speed is under this, m/s, until the float's own moves confirm the body model
   first_move_one_way: true  # ... except in the float's first move: learnt at speed too, only as the weight that brakes the move sooner
+  first_move_gain: 2.0  # ... and this many times as fast as the filter's design learns it
   gate_sigma: 6.0  # a reading this many innovation sigmas off is an outlier
   reacquire_after: 25  # ... unless this many in a row: then it is followed
 tracking:  # the project's controller (profiler.brain.tracking): a planned move plus feedback

@@ -86,6 +86,11 @@ class Estimation(Params):
             "the weight that brakes the move sooner (heavier in a dive, lighter in an ascent): until the piston has "
             "crossed neutral to brake, a neutral offset and a body gain look alike, and read this way either only "
             "brakes the move earlier (docs/controller.md#learning-its-float-in-flight-profilerbrainlearningpy)"))
+    first_move_gain: float = Field(
+        2.0, ge=1, le=10, description=(
+            "... and this many times as fast as the filter's design learns it (the ballast is what a float's first "
+            "move knows least; docs/controller.md: on a float 5 mm heavy, the first 1 m dive 2.6-3.3 % past its "
+            "target at 1, 0.8-1.9 % at 2)"))
     gate_sigma: float = Field(6.0, gt=2, le=100, description="a reading this many innovation sigmas off is an outlier")
     reacquire_after: int = Field(25, ge=1, le=10000, description="... unless this many in a row: then it is followed")
 

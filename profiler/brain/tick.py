@@ -116,7 +116,7 @@ class Brain:
         self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
         # the first move's one-way neutral learning: the move's direction (None: not begun, 0:
         # over), the estimate when it began and what the filter would have learnt since
-        self._first_move_one_way = est.first_move_one_way
+        self._first_move_one_way, self._first_move_gain = est.first_move_one_way, est.first_move_gain
         self._first_sign: float | None = None
         self._first_base = self._first_sum = 0.0
         self._full_buoyancy = False  # the last tick asked for full buoyancy (surface, abort)
@@ -194,7 +194,8 @@ class Brain:
         acceleration toward the target may be weight or body gain, and either way braking
         sooner is right; read as weight, less acceleration than believed (a weaker body)
         would brake the move later. The sum, not each tick, is clipped: the filter's noise is
-        not rectified."""
+        not rectified; times `estimation.first_move_gain`, fed back to the filter, it learns
+        that many times as fast as its design (the same estimate at rest, sooner)."""
         sign = self._first_sign
         if sign == 0.0 or not self._first_move_one_way:
             return b_before
@@ -202,7 +203,7 @@ class Brain:
             sign = self._first_sign = 1.0 if w_m_s > 0 else -1.0
             self._first_base, self._first_sum = b_before, 0.0
         self._first_sum += b - b_before
-        return self._first_base + sign * max(0.0, sign * self._first_sum)
+        return self._first_base + self._first_move_gain * sign * max(0.0, sign * self._first_sum)
 
     def _neutral_informative(self, x_body: float | None) -> bool:
         """Does this tick's motion tell the neutral position (eq. 10 near a hover, under

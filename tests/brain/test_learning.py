@@ -133,18 +133,19 @@ def test_a_first_dive_takes_the_weight_it_was_not_told_of_as_weight(seed):
     # crosses neutral to brake, the extra acceleration may be weight or body gain. Learnt as
     # neither at speed, the body fit read it as a body 36 % stronger and the dive braked for
     # neutral at 0 mm: 6.7, 5.8, 7.1 % past 1 m (seeds 0-2). Read one way, as the weight that
-    # brakes sooner (estimation.first_move_one_way): 3.1, 2.6, 3.3 %.
+    # brakes sooner (estimation.first_move_one_way): 3.1, 2.6, 3.3 %; learnt twice as fast as
+    # the filter's design (estimation.first_move_gain): 1.9, 0.8, 1.1 %.
     outcome, brain, depths = fly_mission(DIVE_1M, {"neutral_offset_mm": 5.0}, seed=seed)
     assert outcome.completed
     overshoot = depths[0].max() - 1.0
-    assert overshoot < 0.04, f"{100 * overshoot:.1f} %"
+    assert overshoot < 0.025, f"{100 * overshoot:.1f} %"
 
 
 def test_the_first_moves_neutral_is_summed_and_taken_one_way_only():
     from profiler.brain.mission import parse_mission
     from common.yamlfile import parse
     from profiler.brain.tick import Brain
-    config = FloatConfig()
+    config = FloatConfig.model_validate({"estimation": {"first_move_gain": 1.0}})
     brain = Brain(parse_mission(parse(DIVE_1M), config), config)
     b, seen = 0.0, []
     for step in (1.0, -0.5, 0.2, -2.0, 1.5):  # the filter's updates, a dive (w > 0)
@@ -154,6 +155,10 @@ def test_the_first_moves_neutral_is_summed_and_taken_one_way_only():
     assert seen == [1.0, 0.5, 0.7, 0.0, 0.2]
     brain._first_sign = 0.0  # the first move is over: nothing more at speed
     assert brain._first_move_neutral(0.2, 3.0, 0.05) == 0.2
+    # ascending, the sum is taken only as a lighter float; the default, twice the filter's rate
+    brain = Brain(parse_mission(parse(DIVE_1M), FloatConfig()), FloatConfig())
+    assert brain._first_move_neutral(0.0, 0.5, -0.05) == 0.0
+    assert brain._first_move_neutral(0.0, -1.0, -0.05) == -1.0  # (0.5 - 1.0) * 2
 
 
 def _hover_fit(slope_mm_per_m: float, hovering: bool = True, seed: int = 0):
