@@ -174,6 +174,10 @@ def two_depths(model: str, seed: int, rng: np.random.Generator) -> dict:
     return row
 
 
+#: the Figure 11 trial's seeds (seed 0 is the table of the trial; docs/calibrate.md)
+FIGURE_11_SEEDS = 4
+
+
 def figure_11(model: str, seed: int, calibration: CalibrationFile | None, controller: str,
               plant: PlantConfig) -> dict:
     """At rest at 3.7 m, hold 1.5 m for 300 s: overshoot, settling, final error on the truth."""
@@ -238,6 +242,9 @@ def run_model(out: dict, mi: int, model: str, seeds: int) -> None:
             row = figure_11(model, 0, cal, controller, plant)
             out["figure_11"].append(row)
             _log("fig 11  ", model, row, ("model",))
+            # one trial is one sample of the sensors' noise: the same trial on more seeds
+            for seed in range(1, FIGURE_11_SEEDS):
+                out["figure_11_seeds"].append({**figure_11(model, seed, cal, controller, plant), "seed": seed})
 
 
 def one_depth_summary(rows: list[dict]) -> dict:
@@ -283,7 +290,7 @@ def main(argv: list[str] | None = None) -> int:
                  "config": "default float configuration (believes x_n = 0, no drift); default sensor noise",
                  "draws": "neutral_offset_mm ~ U(-5, 5), neutral_drift_mm_per_m ~ U(-0.5, 0.5), numpy "
                           "default_rng(2023 + model index)", "one_depth": [], "two_depths": [],
-                 "figure_11": []}
+                 "figure_11": [], "figure_11_seeds": []}
     for mi, model in enumerate(PLANTS):
         run_model(out, mi, model, args.seeds)
     sm: dict = {}
@@ -335,6 +342,20 @@ def _figure_11_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _figure_11_seeds_table(out: dict) -> str:
+    lines = ["| plant | controller | start | overshoot: median / worst | 5 % settling: median / worst |",
+             "|---|---|---|---|---|"]
+    for r0 in out["figure_11"]:
+        key = (r0["model"], r0["controller"], r0["calibrated"])
+        same = [r0] + [r for r in out.get("figure_11_seeds", [])
+                       if (r["model"], r["controller"], r["calibrated"]) == key]
+        o = [r["overshoot_pct"] for r in same]
+        t = [r["settling_s"] for r in same]
+        lines.append(f"| {r0['model']} | {r0['controller']} | {'calibrated' if r0['calibrated'] else 'uncalibrated'} | "
+                     f"{np.median(o):.1f} / {max(o):.1f} % | {np.median(t):.1f} / {max(t):.1f} s |")
+    return "\n".join(lines)
+
+
 def markdown(out: dict) -> str:
     """benchmarks/results/calibration.md (docs/calibrate.md's tables), from the results alone."""
     sm = out["summary"]
@@ -342,7 +363,9 @@ def markdown(out: dict) -> str:
                     f"{out['config']}; {out['draws']}. One depth (2 m):", _one_depth_table(sm),
                     "Two depths (1 m and 4 m), the fitted drift against the truth:", _two_depths_table(sm),
                     "The paper's Figure 11 trial (at rest at 3.7 m, the target 1.5 m held 300 s):",
-                    _figure_11_table(out["figure_11"]))
+                    _figure_11_table(out["figure_11"]),
+                    f"The same trial over seeds 0-{FIGURE_11_SEEDS - 1} (the sensors' noise):",
+                    _figure_11_seeds_table(out))
 
 if __name__ == "__main__":
     sys.exit(main())
