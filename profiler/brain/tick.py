@@ -181,7 +181,7 @@ class Brain:
         elif abs(w) > self._neutral_max_speed_m_s and not self._drag_known:
             b = self._first_move_neutral(b_before, b, w)
         elif self._first_sign is not None:
-            self._first_sign = 0.0  # the first move has slowed down: it is over
+            self._first_sign = 0.0  # slowed down (or its drag known): the first move is over
         df.x = [z, w, b]
         return z, w, b, x, v
 
