@@ -229,3 +229,45 @@ def _predictor(f: list[list[float]], b: list[float]):
     def predict(x: list[float], u: float) -> list[float]:
         return [sum(fi[j] * x[j] for j in range(n)) + b[i] * u for i, fi in enumerate(f)]
     return predict
+
+
+def rebuilt(old: LinearFilter, design: FilterDesign, **still) -> LinearFilter:
+    """A filter on a new design that goes on from `old`'s state and counters."""
+    new = LinearFilter(design, old.gate_sigma, old.reacquire_after, **still)
+    new.x = None if old.x is None else list(old.x)
+    new.rejected, new.reacquired, new._in_a_row = old.rejected, old.reacquired, old._in_a_row
+    return new
+
+
+class FirstMoveNeutral:
+    """The depth filter's neutral estimate (mm at the surface) on ticks too fast to learn it
+    from (profiler.brain.tick): kept, except in the float's first move
+    (`estimation.first_move_one_way`). There what the filter learns is summed over the move
+    and taken only as far as it makes the float heavier in a dive (lighter in an ascent), the
+    move's direction the sign of its speed when it began: extra acceleration toward the target
+    may be weight or body gain, and either way braking sooner is right; read as weight, less
+    acceleration than believed (a weaker body) would brake the move later. The sum, not each
+    tick, is clipped: the filter's noise is not rectified; times `gain`
+    (`estimation.first_move_gain`), fed back to the filter, it learns that many times as fast
+    as its design (the same estimate at rest, sooner)."""
+
+    def __init__(self, enabled: bool, gain: float):
+        self.enabled, self.gain = enabled, gain
+        self.sign: float | None = None  # the move's direction; None: not begun, 0: over
+        self._base = self._sum = 0.0
+
+    def fast(self, b_before: float, b: float, w_m_s: float) -> float:
+        """The estimate on a fast tick, the filter's update `b` from `b_before`, at speed w (m/s)."""
+        sign = self.sign
+        if sign == 0.0 or not self.enabled:
+            return b_before
+        if sign is None:
+            sign = self.sign = 1.0 if w_m_s > 0 else -1.0
+            self._base, self._sum = b_before, 0.0
+        self._sum += b - b_before
+        return self._base + self.gain * sign * max(0.0, sign * self._sum)
+
+    def end(self) -> None:
+        """The first move is over, if it had begun."""
+        if self.sign is not None:
+            self.sign = 0.0

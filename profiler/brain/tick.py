@@ -11,7 +11,7 @@ from typing import NamedTuple
 from hal.types import Sample, make_record
 from profiler.brain.config import FloatConfig
 from profiler.brain.control import PidState, clamp, inner_voltage, pid_step
-from profiler.brain.estimation import LinearFilter, depth_design, piston_design
+from profiler.brain.estimation import FirstMoveNeutral, LinearFilter, depth_design, piston_design, rebuilt
 from profiler.brain.executive import ABORTING, Decision, Executive, ExecutiveInput, State
 from profiler.brain.learning import DriftFit, ModelLearner, differs, planning_body
 from profiler.brain.mission import Mission, planned_moves
@@ -114,11 +114,8 @@ class Brain:
         self._experiment = False
         self._stop_margin_mm = est.neutral_stop_margin_mm
         self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
-        # the first move's one-way neutral learning: the move's direction (None: not begun, 0:
-        # over), the estimate when it began and what the filter would have learnt since
-        self._first_move_one_way, self._first_move_gain = est.first_move_one_way, est.first_move_gain
-        self._first_sign: float | None = None
-        self._first_base = self._first_sum = 0.0
+        # the neutral estimate at speed in the first move (one way, profiler.brain.estimation)
+        self._first_move = FirstMoveNeutral(est.first_move_one_way, est.first_move_gain)
         self._full_buoyancy = False  # the last tick asked for full buoyancy (surface, abort)
 
     @property
@@ -176,34 +173,14 @@ class Brain:
             # full buoyancy (surfacing, aborting): the climb is far outside the linear model's
             # range (quadratic drag), and what eq. 10 would read from it is not x_n.
             b = b_before
-            if self._full_buoyancy and self._first_sign is not None:
-                self._first_sign = 0.0
+            if self._full_buoyancy:
+                self._first_move.end()
         elif abs(w) > self._neutral_max_speed_m_s and not self._drag_known:
-            b = self._first_move_neutral(b_before, b, w)
-        elif self._first_sign is not None:
-            self._first_sign = 0.0  # slowed down (or its drag known): the first move is over
+            b = self._first_move.fast(b_before, b, w)
+        else:
+            self._first_move.end()  # slowed down (or its drag known): the first move is over
         df.x = [z, w, b]
         return z, w, b, x, v
-
-    def _first_move_neutral(self, b_before: float, b: float, w_m_s: float) -> float:
-        """The neutral estimate (mm at the surface) on a tick too fast to learn it from, the
-        filter's update `b` from `b_before`: kept, except in the first move
-        (`estimation.first_move_one_way`). There what the filter learns is summed over the
-        move and taken only as far as it makes the float heavier in a dive (lighter in an
-        ascent), the move's direction the sign of its speed when this started: extra
-        acceleration toward the target may be weight or body gain, and either way braking
-        sooner is right; read as weight, less acceleration than believed (a weaker body)
-        would brake the move later. The sum, not each tick, is clipped: the filter's noise is
-        not rectified; times `estimation.first_move_gain`, fed back to the filter, it learns
-        that many times as fast as its design (the same estimate at rest, sooner)."""
-        sign = self._first_sign
-        if sign == 0.0 or not self._first_move_one_way:
-            return b_before
-        if sign is None:
-            sign = self._first_sign = 1.0 if w_m_s > 0 else -1.0
-            self._first_base, self._first_sum = b_before, 0.0
-        self._first_sum += b - b_before
-        return self._first_base + self._first_move_gain * sign * max(0.0, sign * self._first_sum)
 
     def _neutral_informative(self, x_body: float | None) -> bool:
         """Does this tick's motion tell the neutral position (eq. 10 near a hover, under
@@ -435,7 +412,7 @@ class Brain:
         cfg, est = self.config, self.config.estimation
         # the same neutral here, referred to the surface with the new drift
         z, w, b = self.depth_filter.x
-        self.depth_filter = _rebuilt(self.depth_filter, depth_design(
+        self.depth_filter = rebuilt(self.depth_filter, depth_design(
             self.body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s))
         self.depth_filter.x = [z, w, b - slope * z]
         if self._tracking is not None:
@@ -480,11 +457,11 @@ class Brain:
         self.model_updates += 1
         self.model_update_times_s.append(self._last_t)
         cfg, est = self.config, self.config.estimation
-        self.piston_filter = _rebuilt(self.piston_filter, piston_design(
+        self.piston_filter = rebuilt(self.piston_filter, piston_design(
             actuator, cfg.sensors, est.piston_accel_psd_mm2_s3, est.piston_load_psd_v2_s),
             still=piston_design(actuator, cfg.sensors, est.piston_still_psd_mm2_s3,
                                 est.piston_load_psd_v2_s), still_below=est.still_below_v)
-        self.depth_filter = _rebuilt(self.depth_filter, depth_design(
+        self.depth_filter = rebuilt(self.depth_filter, depth_design(
             body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3,
             est.neutral_psd_mm2_s))
         assert self._tracking is not None
@@ -521,11 +498,3 @@ class Brain:
         lo, hi = act.travel_mm
         full_travel_s = 1.5 * (hi - lo) / act.max_speed_mm_s
         return (act.max_voltage_v if t_s - self._abort_t < full_travel_s else 0.0), hi
-
-
-def _rebuilt(old: LinearFilter, design, **still) -> LinearFilter:
-    """A filter on a new design that goes on from `old`'s state and counters."""
-    new = LinearFilter(design, old.gate_sigma, old.reacquire_after, **still)
-    new.x = None if old.x is None else list(old.x)
-    new.rejected, new.reacquired, new._in_a_row = old.rejected, old.reacquired, old._in_a_row
-    return new

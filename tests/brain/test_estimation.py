@@ -123,3 +123,24 @@ def test_the_piston_filter_learns_the_load_the_water_pressure_puts_on_the_piston
         {**soft, "estimation": {"piston_load_psd_v2_s": 0.0}}))
     rms = lambda z: float(np.sqrt(np.mean((z - 2.0) ** 2)))  # noqa: E731
     assert rms(physical) < 0.6 * rms(without)
+
+
+def test_the_first_moves_neutral_is_summed_and_taken_one_way_only():
+    from profiler.brain.estimation import FirstMoveNeutral
+    first, b, seen = FirstMoveNeutral(True, 1.0), 0.0, []
+    for step in (1.0, -0.5, 0.2, -2.0, 1.5):  # the filter's updates, a dive (w > 0)
+        b = first.fast(b, b + step, 0.05)
+        seen.append(round(b, 6))
+    # the sum (1, 0.5, 0.7, -1.3, 0.2), never below where it started: noise is not rectified
+    assert seen == [1.0, 0.5, 0.7, 0.0, 0.2]
+    first.end()  # the first move is over: nothing more at speed
+    assert first.fast(0.2, 3.0, 0.05) == 0.2
+    # ascending, the sum is taken only as a lighter float; twice the filter's rate
+    first = FirstMoveNeutral(True, 2.0)
+    assert first.fast(0.0, 0.5, -0.05) == 0.0
+    assert first.fast(0.0, -1.0, -0.05) == -1.0  # (0.5 - 1.0) * 2
+    # not begun, a slow tick does not end it; off, nothing is learnt at speed
+    first = FirstMoveNeutral(True, 1.0)
+    first.end()
+    assert first.sign is None and first.fast(0.0, 1.0, 0.05) == 1.0
+    assert FirstMoveNeutral(False, 1.0).fast(0.0, 1.0, 0.05) == 0.0

@@ -141,26 +141,6 @@ def test_a_first_dive_takes_the_weight_it_was_not_told_of_as_weight(seed):
     assert overshoot < 0.025, f"{100 * overshoot:.1f} %"
 
 
-def test_the_first_moves_neutral_is_summed_and_taken_one_way_only():
-    from profiler.brain.mission import parse_mission
-    from common.yamlfile import parse
-    from profiler.brain.tick import Brain
-    config = FloatConfig.model_validate({"estimation": {"first_move_gain": 1.0}})
-    brain = Brain(parse_mission(parse(DIVE_1M), config), config)
-    b, seen = 0.0, []
-    for step in (1.0, -0.5, 0.2, -2.0, 1.5):  # the filter's updates, a dive (w > 0)
-        b = brain._first_move_neutral(b, b + step, 0.05)
-        seen.append(round(b, 6))
-    # the sum (1, 0.5, 0.7, -1.3, 0.2), never below where it started: noise is not rectified
-    assert seen == [1.0, 0.5, 0.7, 0.0, 0.2]
-    brain._first_sign = 0.0  # the first move is over: nothing more at speed
-    assert brain._first_move_neutral(0.2, 3.0, 0.05) == 0.2
-    # ascending, the sum is taken only as a lighter float; the default, twice the filter's rate
-    brain = Brain(parse_mission(parse(DIVE_1M), FloatConfig()), FloatConfig())
-    assert brain._first_move_neutral(0.0, 0.5, -0.05) == 0.0
-    assert brain._first_move_neutral(0.0, -1.0, -0.05) == -1.0  # (0.5 - 1.0) * 2
-
-
 def _hover_fit(slope_mm_per_m: float, hovering: bool = True, seed: int = 0):
     """A DriftFit fed ten minutes of hovers at 0.5, 1.5 and 2.5 m, its neutral read with the
     filter's noise; the slopes it offered, in order."""
