@@ -364,7 +364,8 @@ def markdown(out: dict) -> str:
                     "Two depths (1 m and 4 m), the fitted drift against the truth:", _two_depths_table(sm),
                     "The paper's Figure 11 trial (at rest at 3.7 m, the target 1.5 m held 300 s):",
                     _figure_11_table(out["figure_11"]),
-                    f"The same trial over seeds 0-{FIGURE_11_SEEDS - 1} (the sensors' noise):",
+                    f"The same trial over seeds 0-{max((r['seed'] for r in out.get('figure_11_seeds', [])), default=0)}"
+                    " (the sensors' noise):",
                     _figure_11_seeds_table(out))
 
 if __name__ == "__main__":

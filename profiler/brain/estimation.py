@@ -253,7 +253,7 @@ class FirstMoveNeutral:
 
     def __init__(self, enabled: bool, gain: float):
         self.enabled, self.gain = enabled, gain
-        self.sign: float | None = None  # the move's direction; None: not begun, 0: over
+        self.sign: float | None = None  # the move's direction (+-1); None: not begun, 0: over
         self._base = self._sum = 0.0
 
     def fast(self, b_before: float, b: float, w_m_s: float) -> float:

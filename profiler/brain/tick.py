@@ -173,11 +173,11 @@ class Brain:
             # full buoyancy (surfacing, aborting): the climb is far outside the linear model's
             # range (quadratic drag), and what eq. 10 would read from it is not x_n.
             b = b_before
-            if self._full_buoyancy:
+            if self._full_buoyancy and self._first_move.sign:
                 self._first_move.end()
         elif abs(w) > self._neutral_max_speed_m_s and not self._drag_known:
-            b = self._first_move.fast(b_before, b, w)
-        else:
+            b = b_before if self._first_move.sign == 0.0 else self._first_move.fast(b_before, b, w)
+        elif self._first_move.sign:  # (most ticks: an attribute, not a call)
             self._first_move.end()  # slowed down (or its drag known): the first move is over
         df.x = [z, w, b]
         return z, w, b, x, v
