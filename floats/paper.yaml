@@ -24,6 +24,8 @@ neutral_drift_mm_per_m: 0.0  # believed d x_n / dz, mm/m
 estimation:  # the Kalman filters (profiler.brain.estimation): process noise is what the model misses
   depth_accel_psd_m2_s3: 1.0e-6  # white vertical acceleration the body model misses, m²/s³
   neutral_psd_mm2_s: 0.01  # random walk of the neutral piston position, mm²/s: learns an untold offset of a few mm in about 20 s
+  neutral_prior_mm: 1.0  # standard uncertainty of the believed neutral position before the float has moved, mm (a calibration sets its own)
+  neutral_drift_prior_mm_per_m: 0.5  # standard uncertainty of the believed drift, mm/m: a move of dz m leaves x_n there known less well by this times dz
   piston_accel_psd_mm2_s3: 100.0  # white piston acceleration the actuator model misses while driven, mm²/s³
   piston_still_psd_mm2_s3: 0.01  # ... while the voltage is under still_below_v: an undriven piston does not move, mm²/s³
   still_below_v: 0.5  # the piston counts as undriven under this voltage, V

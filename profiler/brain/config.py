@@ -55,6 +55,16 @@ class Estimation(Params):
     neutral_psd_mm2_s: float = Field(
         1e-2, gt=0, description=(
             "random walk of the neutral piston position, mm²/s: learns an untold offset of a few mm in about 20 s"))
+    neutral_prior_mm: float = Field(
+        1.0, ge=0, le=100, description=(
+            "standard uncertainty of the believed neutral position before the float has moved, mm (as "
+            "learning.neutral_prior_mm): until it is known as well as the filter's steady state, the ticks that tell "
+            "it weigh more than that gain (profiler.brain.estimation.NeutralVariance); a calibration sets its own "
+            "uncertainty here (docs/controller.md#learning-its-float-in-flight-profilerbrainlearningpy)"))
+    neutral_drift_prior_mm_per_m: float = Field(
+        0.5, ge=0, le=100, description=(
+            "standard uncertainty of the believed neutral_drift_mm_per_m, mm/m: a move of dz m leaves the neutral "
+            "position at the new depth known less well by this times dz (profiler.brain.estimation.DepthSpread)"))
     piston_accel_psd_mm2_s3: float = Field(
         100.0, gt=0, description="white piston acceleration the actuator model misses while driven, mm²/s³")
     piston_still_psd_mm2_s3: float = Field(

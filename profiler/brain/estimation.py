@@ -271,3 +271,109 @@ class FirstMoveNeutral:
         """The first move is over, if it had begun."""
         if self.sign is not None:
             self.sign = 0.0
+
+
+class NeutralVariance:
+    """The variance of the depth filter's neutral state (mm²), kept beside a filter that runs at
+    its design's steady-state gain: that gain is right for a neutral position that only wanders
+    (`estimation.neutral_psd_mm2_s`), not for one believed to a millimetre before the float has
+    moved (`estimation.neutral_prior_mm`), nor after a move has spread it (`DepthSpread`).
+
+    A scalar Kalman recursion on the neutral state alone: each tick adds the random walk's
+    variance q; a tick that learns the neutral position adds the information j that holds the
+    steady state where it is (1/P_ss = 1/(P_ss + q) + j), and scales the design's update of the
+    neutral state by the variance it leaves over P_ss. At the steady state the scale is 1: the
+    design's filter exactly. A tick that does not learn it (at the surface, at speed) leaves its
+    variance growing, so the readings that do tell weigh the more."""
+
+    def __init__(self, design: FilterDesign, index: int = 2):
+        self._index = index
+        self.redesign(design)
+        self.variance_mm2 = self._steady
+
+    def redesign(self, design: FilterDesign) -> None:
+        """The filter was rebuilt on a new design (a learnt body, a drift): its steady state."""
+        i = self._index
+        self._steady = float(design.P[i, i])
+        self._q = float(design.Q[i, i])
+        self._info = 1.0 / self._steady - 1.0 / (self._steady + self._q)
+
+    def loosen(self, extra_mm2: float) -> None:
+        """The neutral position is known less well by this much variance, mm²."""
+        self.variance_mm2 += extra_mm2
+
+    def step(self, learning: bool) -> float:
+        """One tick: the scale of the design's update of the neutral state this tick (0 when
+        not learning, 1 at the steady state, more while it knows less)."""
+        prior = self.variance_mm2 + self._q
+        if not learning:
+            self.variance_mm2 = prior
+            return 0.0
+        post = 1.0 / (1.0 / prior + self._info)
+        if post <= self._steady:
+            post = self._steady
+        self.variance_mm2 = post
+        return post / self._steady
+
+
+class DepthSpread:
+    """How much less the neutral position is known after a move (`estimation.neutral_drift_prior_mm_per_m`):
+    the believed drift (x_n's change with depth) is itself known to sd mm/m, so a move of dz m
+    from where the float last rested leaves x_n at the new depth uncertain by a further sd dz
+    (one error for the whole move, not one per tick). `step` gives the variance this tick adds
+    (mm², for `NeutralVariance.loosen`)."""
+
+    def __init__(self, sd_mm_per_m: float, rest_below_m_s: float):
+        self.sd_mm_per_m, self.rest_below_m_s = sd_mm_per_m, rest_below_m_s
+        self._anchor_m: float | None = None
+        self._added = 0.0
+
+    def step(self, z_m: float, w_m_s: float) -> float:
+        if self._anchor_m is None or -self.rest_below_m_s < w_m_s < self.rest_below_m_s:
+            self._anchor_m, self._added = z_m, 0.0  # at rest: x_n here is what the filter learns
+            return 0.0
+        total = (self.sd_mm_per_m * (z_m - self._anchor_m)) ** 2
+        extra = total - self._added
+        if extra <= 0.0:
+            return 0.0
+        self._added = total
+        return extra
+
+
+class NeutralLearning:
+    """What the depth filter's neutral state takes from each tick (profiler.brain.tick): the
+    filter's update where the tick tells x_n, scaled by how little it is known yet
+    (`NeutralVariance`, loosened after each move by `DepthSpread`); in the float's first move at
+    speed, one way (`FirstMoveNeutral`); nothing where the tick does not tell it."""
+
+    def __init__(self, design: FilterDesign, prior_mm: float, drift_prior_mm_per_m: float,
+                 max_speed_m_s: float, rest_below_m_s: float, one_way: bool, first_move_gain: float):
+        self.first_move = FirstMoveNeutral(one_way, first_move_gain)
+        self.variance = NeutralVariance(design)
+        self.variance.loosen(prior_mm ** 2)
+        self.spread = DepthSpread(drift_prior_mm_per_m, rest_below_m_s)
+        self.max_speed_m_s = max_speed_m_s
+
+    def take(self, b_before: float, b: float, z_m: float, w_m_s: float, informative: bool,
+             drag_known: bool, full_buoyancy: bool) -> float:
+        """The neutral estimate after this tick (mm at the surface): `b` is the filter's update
+        from `b_before`; `informative`: the tick's motion tells x_n, speed aside; `drag_known`:
+        the body and its drag are known (until then a fast move's acceleration that the model
+        misses may be the body's, not x_n)."""
+        fast = not -self.max_speed_m_s <= w_m_s <= self.max_speed_m_s
+        first = self.first_move
+        if not informative:
+            b = b_before
+            if full_buoyancy and first.sign:
+                first.end()
+        elif fast and not drag_known:
+            b = b_before if first.sign == 0.0 else first.fast(b_before, b, w_m_s)
+        elif first.sign:  # (most ticks: an attribute, not a call)
+            first.end()  # slowed down (or its drag known): the first move is over
+        # Slow, x_n is learnt as fast as a Kalman filter knowing it that well would; at speed
+        # (eq. 10 least right there) at the design's rate at most, and known no better after.
+        scale = self.variance.step(not fast and b != b_before)
+        if scale:
+            b = b_before + scale * (b - b_before)
+        self.variance.loosen(self.spread.step(z_m, w_m_s))
+        return b

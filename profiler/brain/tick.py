@@ -11,7 +11,7 @@ from typing import NamedTuple
 from hal.types import Sample, make_record
 from profiler.brain.config import FloatConfig
 from profiler.brain.control import PidState, clamp, inner_voltage, pid_step
-from profiler.brain.estimation import FirstMoveNeutral, LinearFilter, depth_design, piston_design, rebuilt
+from profiler.brain.estimation import LinearFilter, NeutralLearning, depth_design, piston_design, rebuilt
 from profiler.brain.executive import ABORTING, Decision, Executive, ExecutiveInput, State
 from profiler.brain.learning import DriftFit, ModelLearner, differs, planning_body
 from profiler.brain.mission import Mission, planned_moves
@@ -113,9 +113,11 @@ class Brain:
         self._known_from = self._known_body = None
         self._experiment = False
         self._stop_margin_mm = est.neutral_stop_margin_mm
-        self._neutral_max_speed_m_s = est.neutral_max_speed_m_s
-        # the neutral estimate at speed in the first move (one way, profiler.brain.estimation)
-        self._first_move = FirstMoveNeutral(est.first_move_one_way, est.first_move_gain)
+        # what each tick teaches of x_n (profiler.brain.estimation): how well it is known, one
+        # way at speed in the first move
+        self._neutral = NeutralLearning(self.depth_filter.design, est.neutral_prior_mm,
+                                        est.neutral_drift_prior_mm_per_m, est.neutral_max_speed_m_s,
+                                        config.settle.max_speed_m_s, est.first_move_one_way, est.first_move_gain)
         self._full_buoyancy = False  # the last tick asked for full buoyancy (surface, abort)
 
     @property
@@ -168,17 +170,11 @@ class Brain:
         if z < 0.0:
             # The float cannot rise above the surface: there it is held, not rising.
             z, w = 0.0, max(w, 0.0)
-        if z < self._neutral_min_depth_m or not self._neutral_informative(x_body):
-            # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n. Nor at
-            # full buoyancy (surfacing, aborting): the climb is far outside the linear model's
-            # range (quadratic drag), and what eq. 10 would read from it is not x_n.
-            b = b_before
-            if self._full_buoyancy and self._first_move.sign:
-                self._first_move.end()
-        elif abs(w) > self._neutral_max_speed_m_s and not self._drag_known:
-            b = b_before if self._first_move.sign == 0.0 else self._first_move.fast(b_before, b, w)
-        elif self._first_move.sign:  # (most ticks: an attribute, not a call)
-            self._first_move.end()  # slowed down (or its drag known): the first move is over
+        # Held up at the surface, buoyancy is not eq. 10's: learn nothing of x_n. Nor at full
+        # buoyancy (surfacing, aborting): the climb is far outside the linear model's range
+        # (quadratic drag), and what eq. 10 would read from it is not x_n.
+        informative = z >= self._neutral_min_depth_m and self._neutral_informative(x_body)
+        b = self._neutral.take(b_before, b, z, w, informative, self._drag_known, self._full_buoyancy)
         df.x = [z, w, b]
         return z, w, b, x, v
 
@@ -414,6 +410,7 @@ class Brain:
         z, w, b = self.depth_filter.x
         self.depth_filter = rebuilt(self.depth_filter, depth_design(
             self.body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s))
+        self._neutral.variance.redesign(self.depth_filter.design)
         self.depth_filter.x = [z, w, b - slope * z]
         if self._tracking is not None:
             self._tracking.set_drift(self._drift_mm_per_m)
@@ -462,8 +459,8 @@ class Brain:
             still=piston_design(actuator, cfg.sensors, est.piston_still_psd_mm2_s3,
                                 est.piston_load_psd_v2_s), still_below=est.still_below_v)
         self.depth_filter = rebuilt(self.depth_filter, depth_design(
-            body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3,
-            est.neutral_psd_mm2_s))
+            body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s))
+        self._neutral.variance.redesign(self.depth_filter.design)
         assert self._tracking is not None
         self._tau_sd = learnt.body_time_constant_uncertainty
         self._tracking.set_model(actuator, planning_body(body, self._tau_sd, cfg.learning, cfg.body))

@@ -144,3 +144,77 @@ def test_the_first_moves_neutral_is_summed_and_taken_one_way_only():
     first.end()
     assert first.sign is None and first.fast(0.0, 1.0, 0.05) == 1.0
     assert FirstMoveNeutral(False, 1.0).fast(0.0, 1.0, 0.05) == 0.0
+
+
+def test_the_neutral_is_learnt_as_fast_as_it_is_unknown_and_at_the_designs_rate_once_known():
+    from profiler.brain.estimation import NeutralVariance
+    design = depth_design(BodyParams(), SensorParams(), 0.0, 1e-6, 1e-2)
+    steady = NeutralVariance(design)
+    assert [steady.step(True) for _ in range(3)] == pytest.approx([1.0] * 3)  # the design's filter
+    # not learning, its variance grows by the random walk's; the next tick that learns weighs more
+    for _ in range(500):
+        assert steady.step(False) == 0.0
+    assert steady.variance_mm2 == pytest.approx(design.P[2, 2] + 500 * design.Q[2, 2])
+    assert steady.step(True) > 1.5
+    # a float 2 mm off the believed neutral, still at first, its neutral known to 1 mm: its first
+    # 2 s teach most of it, the design's gain a small part; the scale falls back towards 1
+    fresh = NeutralVariance(design)
+    fresh.loosen(1.0)
+    ours, theirs = LinearFilter(design, gate_sigma=1e9), LinearFilter(design, gate_sigma=1e9)
+    truth = np.array([1.0, 0.0, 2.0])
+    for f in (ours, theirs):
+        f.initialise([1.0, 0.0, 0.0])
+    scales = []
+    for _ in range(250):
+        truth = design.F @ truth
+        b_before = ours.x[2]
+        ours.update(float(truth[0]), 0.0)
+        scales.append(fresh.step(True))
+        ours.x[2] = b_before + scales[-1] * (ours.x[2] - b_before)
+        theirs.update(float(truth[0]), 0.0)
+    assert ours.x[2] > 1.7 and theirs.x[2] < 1.0, (ours.x[2], theirs.x[2])
+    assert scales[0] > 10 and all(a >= b for a, b in zip(scales, scales[1:])) and scales[-1] < 2
+    # rebuilt on another body, the variance stays and the steady state is the new design's
+    other = depth_design(BodyParams(gain_m_per_s_per_mm=0.03), SensorParams(), 0.0, 1e-6, 1e-2)
+    before = fresh.variance_mm2
+    fresh.redesign(other)
+    assert fresh.variance_mm2 == before
+    for _ in range(50 * 600):
+        fresh.step(True)
+    assert fresh.variance_mm2 == pytest.approx(other.P[2, 2])
+
+
+def test_a_move_spreads_the_neutral_by_the_drifts_uncertainty_times_its_depth():
+    from profiler.brain.estimation import DepthSpread
+    spread = DepthSpread(0.5, 0.01)
+    assert spread.step(0.0, 0.0) == 0.0  # at rest at the surface
+    added = sum(spread.step(0.01 * k, 0.2) for k in range(1, 301))  # down 3 m
+    assert added == pytest.approx((0.5 * 3.0) ** 2)  # one error for the move, not one a tick
+    assert sum(spread.step(3.0 - 0.01 * k, -0.2) for k in range(1, 101)) == 0.0  # back up 1 m
+    assert spread.step(2.0, 0.0) == 0.0  # at rest: x_n at 2 m is learnt there
+    assert sum(spread.step(2.0 + 0.01 * k, 0.2) for k in range(1, 101)) == pytest.approx(0.25)
+
+
+def test_each_tick_teaches_the_neutral_what_it_can():
+    from profiler.brain.estimation import NeutralLearning
+    design = depth_design(BodyParams(), SensorParams(), 0.0, 1e-6, 1e-2)
+
+    def learning():
+        return NeutralLearning(design, 1.0, 0.5, 0.02, 0.01, True, 2.0)
+    # a tick that does not tell x_n (the surface, full buoyancy, a stop): nothing
+    n = learning()
+    assert n.take(0.0, 0.1, 0.0, 0.0, False, False, False) == 0.0
+    # slow: the filter's update, scaled by how little is known yet
+    n = learning()
+    steady_mm2 = float(design.P[2, 2])  # a neutral known to 1 mm, not to the steady state's 0.27
+    assert n.take(0.0, 0.1, 1.0, 0.005, True, False, False) / 0.1 > 0.9 * (1.0 + steady_mm2) / steady_mm2
+    # fast with the body known: the design's rate, and nothing known better
+    n = learning()
+    n.first_move.end()
+    before = n.variance.variance_mm2
+    assert n.take(0.0, 0.1, 1.0, 0.1, True, True, False) == 0.1
+    assert n.variance.variance_mm2 > before
+    # fast in the first move, the body not known: one way (a dive: only heavier, times 2)
+    n = learning()
+    assert n.take(0.0, -0.1, 1.0, 0.1, True, False, False) == 0.0
+    assert n.take(0.0, 0.3, 1.0, 0.1, True, False, False) == pytest.approx(0.4)  # (-0.1 + 0.3) * 2

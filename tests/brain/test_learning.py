@@ -141,6 +141,23 @@ def test_a_first_dive_takes_the_weight_it_was_not_told_of_as_weight(seed):
     assert overshoot < 0.025, f"{100 * overshoot:.1f} %"
 
 
+@pytest.mark.parametrize("plant", [{"neutral_offset_mm": -5.0}, {"neutral_drift_mm_per_m": -1.0}],
+                         ids=["5 mm light", "drift -1 mm per m"])
+@pytest.mark.parametrize("seed", [0, 2])
+def test_the_hold_after_a_first_deep_dive_starts_at_its_target(plant, seed):
+    # A float 5 mm lighter than configured, or whose neutral falls 1 mm per m of depth, dives
+    # 3 m from the surface and holds. At the steady state's gain the neutral estimate was still
+    # 1.7 mm (3 mm at 3 m) off at the end of the dive, the dive stopped 3 cm short and the hold
+    # took it up: 3.3, 4.9 mm RMS (light), 4.6, 4.0 mm (drift), seeds 0 and 2. A neutral known to
+    # 1 mm before the float moves (estimation.neutral_prior_mm), and less after each move by the
+    # drift's uncertainty (neutral_drift_prior_mm_per_m), is learnt as fast as a Kalman filter
+    # learns what it knows that little of: 1.0, 1.0 mm (light), 0.8, 0.5 mm (drift).
+    outcome, brain, depths = fly_mission(DIVE_AND_HOLD, plant, seed=seed)
+    assert outcome.completed
+    rms_mm = 1000 * np.sqrt(np.mean((depths[1] - 3.0) ** 2))
+    assert rms_mm < 2.5, f"{rms_mm:.2f} mm RMS"
+
+
 def _hover_fit(slope_mm_per_m: float, hovering: bool = True, seed: int = 0):
     """A DriftFit fed ten minutes of hovers at 0.5, 1.5 and 2.5 m, its neutral read with the
     filter's noise; the slopes it offered, in order."""

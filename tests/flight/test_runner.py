@@ -13,7 +13,8 @@ from profiler.log.sink import NullSink
 
 
 class FakeHal:
-    """Samples at a fixed depth; raises on a chosen tick."""
+    """Samples at a fixed depth, the piston where the voltages drove it (eq. 9 without its lag);
+    raises on a chosen tick."""
 
     sample_period_s = 0.02
 
@@ -21,17 +22,19 @@ class FakeHal:
         self.k, self.fail_at, self.failsafe_called, self.voltages = 0, fail_at, False, []
         self.rng = np.random.default_rng(0)
         self.dropped = False
+        self.piston_mm = 0.0
 
     def read(self):
         if self.k == self.fail_at:
             raise RuntimeError("boom")
         # HAL time need not start at 0; readings as noisy as the configuration says.
-        s = Sample(10.0 + self.k * 0.02, 1.0 + self.rng.normal(0, 0.002), self.rng.normal(0, 0.3))
+        s = Sample(10.0 + self.k * 0.02, 1.0 + self.rng.normal(0, 0.002), self.piston_mm + self.rng.normal(0, 0.3))
         self.k += 1
         return s
 
     def command(self, voltage_v):
         self.voltages.append(voltage_v)
+        self.piston_mm += 0.444 * voltage_v * self.sample_period_s
 
     def drop_weight(self):
         self.dropped = True

@@ -83,9 +83,12 @@ def load_calibration(path: str | Path) -> tuple[CalibrationFile, str]:
 
 def apply_calibration(config: FloatConfig, calibration: CalibrationFile) -> FloatConfig:
     """The float configuration with the calibrated neutral position: the brain's neutral at
-    the surface and its drift (x_n(z) = offset + drift z)."""
+    the surface and its drift (x_n(z) = offset + drift z), known to the calibration's
+    uncertainty."""
     update: dict = {"neutral_offset_mm": calibration.surface_neutral_mm,
-                    "neutral_drift_mm_per_m": calibration.neutral_drift_mm_per_m}
+                    "neutral_drift_mm_per_m": calibration.neutral_drift_mm_per_m,
+                    "estimation": config.estimation.model_copy(
+                        update={"neutral_prior_mm": calibration.uncertainty_mm})}
     learnt = calibration.learnt
     if learnt is not None:
         # what was learnt in flight replaces what the configuration believed

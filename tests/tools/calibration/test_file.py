@@ -27,6 +27,8 @@ def test_a_calibration_file_round_trips_and_refers_the_neutral_to_the_surface(tm
     assert back.neutral_at(4.0) == pytest.approx(2.33) and back.surface_neutral_mm == pytest.approx(1.33)
     cfg = apply_calibration(FloatConfig(), back)
     assert (cfg.neutral_offset_mm, cfg.neutral_drift_mm_per_m) == (pytest.approx(1.33), 0.25)
+    # the depth filter starts knowing the neutral position as well as the calibration did
+    assert cfg.estimation.neutral_prior_mm == 0.05
     assert os.listdir(tmp_path) == ["cal.yaml"]   # no temporary file left
 
 

@@ -73,12 +73,13 @@ def test_no_convergence_exits_4_and_leaves_the_old_file(tmp_path, capsys):
 
 
 def test_a_float_that_cannot_hold_the_depth_exits_4(tmp_path, capsys):
-    # a float pushed about by a depth sensor much noisier than configured, against a
-    # tolerance tighter than that noise: the hold is lost, not aborted
+    # a float pushed about by a depth sensor ten times noisier than configured, against a
+    # tolerance tighter than that noise: the depth is not held (or, its estimated speed never
+    # under 1 cm/s for 10 s, not even settled at), and the calibration fails, not aborted
     plant = "neutral_offset_mm: 1.0\nsensors: {depth_noise_m: 0.02}\n"
     assert calibrate(tmp_path, plant, config="calibrate: {hold_tolerance_m: 0.002, hold_lost_s: 1}\n") == 4
     err = capsys.readouterr().err
-    assert "FAILED: could not hold 2 m" in err
+    assert "FAILED: could not hold 2 m" in err or "FAILED: could not reach 2 m" in err, err
     assert not (tmp_path / "cal.yaml").exists()
 
 
