@@ -370,10 +370,15 @@ class NeutralLearning:
             b = b_before if first.sign == 0.0 else first.fast(b_before, b, w_m_s)
         elif first.sign:  # (most ticks: an attribute, not a call)
             first.end()  # slowed down (or its drag known): the first move is over
-        # Slow, x_n is learnt as fast as a Kalman filter knowing it that well would; at speed
-        # (eq. 10 least right there) at the design's rate at most, and known no better after.
-        scale = self.variance.step(not fast and b != b_before)
-        if scale:
-            b = b_before + scale * (b - b_before)
+        # Slow on a body its own moves have confirmed, x_n is learnt as fast as a Kalman filter
+        # knowing it that well would. At speed (eq. 10 least right there), or before the body is
+        # known (what the model misses may be the body's), at the design's rate, which holds the
+        # variance where it is (the steady state's balance of the random walk and the readings):
+        # learnt faster there, the paper's PI on a body twice as strong read its turns as x_n and
+        # lost its depth estimate to the jumps.
+        if not fast and drag_known:
+            scale = self.variance.step(b != b_before)
+            if scale:
+                b = b_before + scale * (b - b_before)
         self.variance.loosen(self.spread.step(z_m, w_m_s))
         return b

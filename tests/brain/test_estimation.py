@@ -204,16 +204,17 @@ def test_each_tick_teaches_the_neutral_what_it_can():
     # a tick that does not tell x_n (the surface, full buoyancy, a stop): nothing
     n = learning()
     assert n.take(0.0, 0.1, 0.0, 0.0, False, False, False) == 0.0
-    # slow: the filter's update, scaled by how little is known yet
+    # slow on a confirmed body: the filter's update, scaled by how little is known yet
     n = learning()
     steady_mm2 = float(design.P[2, 2])  # a neutral known to 1 mm, not to the steady state's 0.27
-    assert n.take(0.0, 0.1, 1.0, 0.005, True, False, False) / 0.1 > 0.9 * (1.0 + steady_mm2) / steady_mm2
-    # fast with the body known: the design's rate, and nothing known better
-    n = learning()
-    n.first_move.end()
-    before = n.variance.variance_mm2
-    assert n.take(0.0, 0.1, 1.0, 0.1, True, True, False) == 0.1
-    assert n.variance.variance_mm2 > before
+    assert n.take(0.0, 0.1, 1.0, 0.005, True, True, False) / 0.1 > 0.9 * (1.0 + steady_mm2) / steady_mm2
+    # fast, or before the body is confirmed: the design's rate, the variance held where it is
+    for w_m_s, drag_known in ((0.1, True), (0.005, False)):
+        n = learning()
+        n.first_move.end()
+        before = n.variance.variance_mm2
+        assert n.take(0.0, 0.1, 1.0, w_m_s, True, drag_known, False) == 0.1
+        assert n.variance.variance_mm2 == before
     # fast in the first move, the body not known: one way (a dive: only heavier, times 2)
     n = learning()
     assert n.take(0.0, -0.1, 1.0, 0.1, True, False, False) == 0.0
