@@ -151,7 +151,7 @@ def test_the_hold_after_a_first_deep_dive_starts_at_its_target(plant, seed):
     # took it up: 3.3, 4.9 mm RMS (light), 4.6, 4.0 mm (drift), seeds 0 and 2. A neutral known to
     # 1 mm before the float moves (estimation.neutral_prior_mm), and less after each move by the
     # drift's uncertainty (neutral_drift_prior_mm_per_m), is learnt as fast as a Kalman filter
-    # learns what it knows that little of: 1.0, 1.0 mm (light), 0.8, 0.5 mm (drift).
+    # learns what it knows that little of: 0.4, 0.9 mm (light), 0.9, 0.7 mm (drift).
     outcome, brain, depths = fly_mission(DIVE_AND_HOLD, plant, seed=seed)
     assert outcome.completed
     rms_mm = 1000 * np.sqrt(np.mean((depths[1] - 3.0) ** 2))
