@@ -283,8 +283,9 @@ class NeutralVariance:
     variance q; a tick that learns the neutral position adds the information j that holds the
     steady state where it is (1/P_ss = 1/(P_ss + q) + j), and scales the design's update of the
     neutral state by the variance it leaves over P_ss. At the steady state the scale is 1: the
-    design's filter exactly. A tick that does not learn it (at the surface, at speed) leaves its
-    variance growing, so the readings that do tell weigh the more."""
+    design's filter exactly. A tick stepped without learning (`NeutralLearning`: the surface,
+    full buoyancy, a stop, once the body is confirmed) leaves its variance growing, so the
+    readings that do tell weigh the more."""
 
     def __init__(self, design: FilterDesign, index: int = 2):
         self._index = index
@@ -342,9 +343,10 @@ class DepthSpread:
 
 class NeutralLearning:
     """What the depth filter's neutral state takes from each tick (profiler.brain.tick): the
-    filter's update where the tick tells x_n, scaled by how little it is known yet
-    (`NeutralVariance`, loosened after each move by `DepthSpread`); in the float's first move at
-    speed, one way (`FirstMoveNeutral`); nothing where the tick does not tell it."""
+    filter's update where the tick tells x_n, scaled on slow ticks of a confirmed body by how
+    little it is known yet (`NeutralVariance`, loosened after each move by `DepthSpread`); in the
+    float's first move at speed, one way (`FirstMoveNeutral`); nothing where the tick does not
+    tell it."""
 
     def __init__(self, design: FilterDesign, prior_mm: float, drift_prior_mm_per_m: float,
                  max_speed_m_s: float, rest_below_m_s: float, one_way: bool, first_move_gain: float):
@@ -380,5 +382,7 @@ class NeutralLearning:
             scale = self.variance.step(b != b_before)
             if scale:
                 b = b_before + scale * (b - b_before)
-        self.variance.loosen(self.spread.step(z_m, w_m_s))
+        spread = self.spread.step(z_m, w_m_s)
+        if spread:  # (a move away from where the float rested: most ticks add nothing)
+            self.variance.loosen(spread)
         return b

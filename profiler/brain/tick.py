@@ -405,15 +405,20 @@ class Brain:
         self._drift_fit.shift(slope)
         self._drift_mm_per_m += slope
         self.drift_updates += 1
-        cfg, est = self.config, self.config.estimation
         # the same neutral here, referred to the surface with the new drift
         z, w, b = self.depth_filter.x
-        self.depth_filter = rebuilt(self.depth_filter, depth_design(
-            self.body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s))
-        self._neutral.variance.redesign(self.depth_filter.design)
+        self._rebuild_depth_filter(self.body)
         self.depth_filter.x = [z, w, b - slope * z]
         if self._tracking is not None:
             self._tracking.set_drift(self._drift_mm_per_m)
+
+    def _rebuild_depth_filter(self, body) -> None:
+        """The depth filter on `body` and the drift flown, its state kept; its neutral's variance
+        measured against the new design's steady state."""
+        est = self.config.estimation
+        self.depth_filter = rebuilt(self.depth_filter, depth_design(
+            body, self.config.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s))
+        self._neutral.variance.redesign(self.depth_filter.design)
 
     def _consider_plan(self, learnt) -> None:
         """A first estimate of the actuator or the body, good enough to replan the move under
@@ -458,9 +463,7 @@ class Brain:
             actuator, cfg.sensors, est.piston_accel_psd_mm2_s3, est.piston_load_psd_v2_s),
             still=piston_design(actuator, cfg.sensors, est.piston_still_psd_mm2_s3,
                                 est.piston_load_psd_v2_s), still_below=est.still_below_v)
-        self.depth_filter = rebuilt(self.depth_filter, depth_design(
-            body, cfg.sensors, self._drift_mm_per_m, est.depth_accel_psd_m2_s3, est.neutral_psd_mm2_s))
-        self._neutral.variance.redesign(self.depth_filter.design)
+        self._rebuild_depth_filter(body)
         assert self._tracking is not None
         self._tau_sd = learnt.body_time_constant_uncertainty
         self._tracking.set_model(actuator, planning_body(body, self._tau_sd, cfg.learning, cfg.body))
