@@ -247,7 +247,7 @@ class Brain:
             b_est = self.depth_filter.x[2]
         neutral = (b_est + self._drift_mm_per_m * z_est
                    if b_est is not None and z_est is not None else None)
-        faults = self._supervise(t_s, depth, piston, neutral, x_est, out_of_range)
+        faults = self._supervise(t_s, depth, piston, neutral, x_est, out_of_range, w_est)
         # ExecutiveInput's fields, in its order (t_s, depth_m, velocity_m_s, depth_valid, ...):
         # a reading flagged frozen is not a valid one (it cannot confirm a surfacing)
         now = make_record(ExecutiveInput, (t_s, z_est, w_est, depth is not None and self.supervisor.depth_trusted,
@@ -469,7 +469,7 @@ class Brain:
         self._tracking.set_model(actuator, planning_body(body, self._tau_sd, cfg.learning, cfg.body))
 
     def _supervise(self, t_s: float, depth: float | None, piston: float | None, neutral: float | None,
-                   x_est: float | None, out_of_range: str) -> list:
+                   x_est: float | None, out_of_range: str, w_est: float | None) -> list:
         """Run the supervisor on this tick; its aborts reach the executive this very tick."""
         state = self.executive.state
         if state == _HOLD:
@@ -478,10 +478,10 @@ class Brain:
             self._hold_since = None
         holding = self._hold_since is not None and t_s - self._hold_since > 60.0
         # SupervisorInput's fields in order: t_s, depth_m, piston_mm, voltage_v, state, holding,
-        # depth_rejected, piston_rejected, neutral_mm, piston_est_mm, out_of_range
+        # depth_rejected, piston_rejected, neutral_mm, piston_est_mm, out_of_range, speed_m_s
         faults = self.supervisor.check(make_record(SupervisorInput, (
             t_s, depth, piston, self._last_u, state, holding, self.depth_filter.rejected,
-            self.piston_filter.rejected, neutral, x_est, out_of_range)))
+            self.piston_filter.rejected, neutral, x_est, out_of_range, w_est)))
         for f in faults:
             if f.abort:
                 self.executive.request_abort(f"{f.kind}: {f.reason}")

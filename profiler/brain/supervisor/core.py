@@ -31,6 +31,7 @@ class SupervisorInput(NamedTuple):
     neutral_mm: float | None    # the neutral piston position's estimate, mm (None: none yet)
     piston_est_mm: float | None  # the piston position's estimate, mm (None: none yet)
     out_of_range: str = ""      # what was impossible in this tick's readings ("": nothing)
+    speed_m_s: float | None = None  # the estimated depth rate, m/s (None: none yet)
 
 
 class Supervisor:
@@ -75,7 +76,7 @@ class Supervisor:
             out.append(f)
         if (f := self._outliers.check(t_s, tick.depth_rejected, tick.piston_rejected)) is not None:
             out.append(f)
-        if (f := self._depth_frozen.check(depth_m)) is not None:
+        if (f := self._depth_frozen.check(depth_m, tick.speed_m_s)) is not None:
             out.append(f)
         self.ascent.reading(t_s, depth_m, not self._depth_frozen.frozen)
         # the piston's sensor: the timer first (a valid reading resets it), then the reading

@@ -77,9 +77,10 @@ class FrozenReading:
             return max(float(self._min_ticks), recent)
         return max(self._min_ticks, recent, math.log(FROZEN_FALSE_ALARM) / math.log(1.0 - p))
 
-    def check(self, reading: float | None) -> Fault | None:
+    def check(self, reading: float | None, still: bool = True) -> Fault | None:
         """The fault (aborting) on the tick the run of equal readings becomes one; a missing
-        reading (None) is not judged."""
+        reading (None) is not judged. The change rate is learnt only on `still` ticks: a
+        moving float's readings change with its motion, far more often than a still one's."""
         if reading is None:
             return None
         last = self._last
@@ -104,7 +105,7 @@ class FrozenReading:
             self._block_left = self._block_len
             self._block_max.append(0)
         if run < self._min_ticks:
-            if last is None:
+            if last is None or not still:
                 return None
             # outside long runs: what this sensor does when it works (a running mean until
             # the memory is full, so that the configuration's prior gives way quickly)
@@ -131,16 +132,32 @@ def frozen_after_ticks(config: FloatConfig) -> int:
     return max(2, round(config.safety.frozen_after_s / config.sensors.dt_s))
 
 
+#: A float is still, for the depth sensor's change rate, while its motion crosses at most
+#: this fraction of a quantisation step per tick.
+STILL_STEP_FRACTION = 0.05
+
+
 class DepthFrozen(FrozenReading):
     """`depth_frozen`: the depth reading has stopped changing. The sensor starts believed to
-    change as its configured noise and quantisation step say; what it is seen to do takes
-    over. Aborts; while `frozen`, the readings are not believed (the ascent's judgement)."""
+    change as its configured noise and quantisation step say; what it is seen to do while the
+    float is still takes over (a dive crosses a 2 mm step every few ticks: its rate says
+    nothing of how long a quiet sensor repeats itself at the hold that follows). Aborts;
+    while `frozen`, the readings are not believed (the ascent's judgement)."""
 
     def __init__(self, config: FloatConfig):
         sensors = config.sensors
         super().__init__(frozen_after_ticks(config), sensors.dt_s,
                          prior_rate=change_probability(sensors.depth_noise_m, sensors.depth_resolution_m),
                          kind="depth_frozen", describe="depth reading frozen at {reading:.3f} m for {run_s:.2f} s")
+        # the estimated speed under which the float is still, m/s (inf: no quantiser, any
+        # motion is within the noise)
+        res = sensors.depth_resolution_m
+        self._still_below_m_s = STILL_STEP_FRACTION * res / sensors.dt_s if res > 0 else math.inf
+
+    def check(self, reading: float | None, speed_m_s: float | None = None) -> Fault | None:
+        """As FrozenReading.check, the float still when its estimated speed `speed_m_s` (m/s;
+        None: no estimate yet) is under a twentieth of a quantisation step per tick."""
+        return super().check(reading, speed_m_s is None or abs(speed_m_s) < self._still_below_m_s)
 
 
 class PistonFrozen(FrozenReading):

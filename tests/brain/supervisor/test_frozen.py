@@ -75,3 +75,40 @@ def test_a_noisy_piston_reading_held_still_is_not_frozen():
     rng = np.random.default_rng(9)
     detector = PistonFrozen(FloatConfig())
     assert not any(detector.check(float(r)) for r in rng.normal(3.0, 0.3, int(600 / DT)))
+
+
+
+def dive_then_hold(rng, noise_m: float, hold_s: float = 60.0, speed_m_s: float = 0.1, ramp_s: float = 2.0):
+    """A dive at `speed_m_s` (speeding up and braking over `ramp_s`), then a hold with a slow
+    wander inside one quantisation step: the readings and the true speeds."""
+    t = np.arange(int((30.0 + hold_s) / DT)) * DT
+    end_s = 2.5 / speed_m_s
+    speed = speed_m_s * np.clip(np.minimum(t / ramp_s, (end_s - t) / ramp_s), 0.0, 1.0)
+    depth = np.cumsum(speed) * DT
+    depth = np.where(t > end_s, depth[int(end_s / DT)] + 0.0003 * np.sin((t - end_s) / 20.0), depth)
+    return quantised(depth, rng, noise_m), np.gradient(depth, DT)
+
+
+def test_a_quiet_depth_sensor_still_after_a_dive_is_not_frozen():
+    # 0.5 mm of noise on 2 mm steps, configured as 2 mm: the dive crosses a step every ticks or
+    # two, the hold then repeats one reading for seconds; what the dive taught is not what a
+    # still float's readings do (the campaign's "depth noise 0.5 mm" float aborted so after
+    # its first dive; learnt on every tick, 2 of these 40 seeds abort within 5 s of arriving)
+    alarms = []
+    for seed in range(40):
+        readings, speed = dive_then_hold(np.random.default_rng(seed), 0.0005)
+        detector = DepthFrozen(FloatConfig())
+        alarms += [(seed, k) for k, (r, w) in enumerate(zip(readings, speed)) if detector.check(float(r), float(w))]
+    assert alarms == []
+
+
+def test_a_depth_reading_frozen_in_a_dive_is_found_within_3_s():
+    # judged at the rate learnt still, before the dive (the dive's own changes are its motion):
+    # 2.8 s here, where the rate learnt on every tick found it in 1.84 s
+    readings, speed = dive_then_hold(np.random.default_rng(30), 0.002, hold_s=0.0)
+    k0 = round(15.0 / DT)   # mid-dive, at 10 cm/s; the filter's speed falls as it believes the reading
+    readings[k0:] = readings[k0]
+    detector = DepthFrozen(FloatConfig())
+    alarms = [k for k, (r, w) in enumerate(zip(readings, speed))
+              if detector.check(float(r), float(w) if k < k0 else 0.0)]
+    assert len(alarms) == 1 and k0 <= alarms[0] <= k0 + round(3.0 / DT)
