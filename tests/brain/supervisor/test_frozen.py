@@ -93,7 +93,7 @@ def test_a_quiet_depth_sensor_still_after_a_dive_is_not_frozen():
     # 0.5 mm of noise on 2 mm steps, configured as 2 mm: the dive crosses a step every ticks or
     # two, the hold then repeats one reading for seconds; what the dive taught is not what a
     # still float's readings do (the campaign's "depth noise 0.5 mm" float aborted so after
-    # its first dive; learnt on every tick, 2 of these 40 seeds abort within 5 s of arriving)
+    # its first dive; learnt on every tick, 5 of these 40 seeds abort, 4.7-9.7 s after arriving)
     alarms = []
     for seed in range(40):
         readings, speed = dive_then_hold(np.random.default_rng(seed), 0.0005)
