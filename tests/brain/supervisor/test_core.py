@@ -132,3 +132,5 @@ def test_the_brain_gives_the_supervisor_its_readings_by_name():
     assert first.piston_est_mm is not None and abs(first.piston_est_mm + 3.5) < 1.0
     assert second.piston_mm is None and "piston reading 30.00 mm" in second.out_of_range
     assert second.voltage_v == voltage_after_first
+    # the depth filter's speed, by which the depth sensor's change rate is learnt only still
+    assert second.speed_m_s is not None and second.speed_m_s == brain.depth_filter.x[1]
