@@ -287,16 +287,14 @@ class NeutralVariance:
     full buoyancy, a stop, once the body is confirmed) leaves its variance growing, so the
     readings that do tell weigh the more."""
 
-    def __init__(self, design: FilterDesign, index: int = 2):
-        self._index = index
+    def __init__(self, design: FilterDesign):
         self.redesign(design)
         self.variance_mm2 = self._steady
 
     def redesign(self, design: FilterDesign) -> None:
         """The filter was rebuilt on a new design (a learnt body, a drift): its steady state."""
-        i = self._index
-        self._steady = float(design.P[i, i])
-        self._q = float(design.Q[i, i])
+        self._steady = float(design.P[2, 2])   # the depth filter's state: (z, w, x_n)
+        self._q = float(design.Q[2, 2])
         self._info = 1.0 / self._steady - 1.0 / (self._steady + self._q)
 
     def loosen(self, extra_mm2: float) -> None:

@@ -41,13 +41,16 @@ class FrozenReading:
     of noise) and the average lags the float's slow wander; a run of equal readings is a fault once it is longer than
     `min_ticks` and so long that, at that rate, it would happen by chance less than
     FROZEN_FALSE_ALARM of the time. A sensor that has never been seen to change (no noise
-    configured and none seen) is never judged.
+    configured and none seen) is never judged. The rate is learnt only while the measured
+    quantity is still, its estimated rate under `still_below` (inf: always): a moving one's
+    readings change with its motion, far more often than a still one's.
     """
 
     def __init__(self, min_ticks: int, dt_s: float, memory_s: float = 30.0, prior_rate: float = 0.0,
                  margin: float = 0.35, kind: str = "frozen",
-                 describe: str = "reading frozen at {reading:g} for {run_s:.2f} s"):
+                 describe: str = "reading frozen at {reading:g} for {run_s:.2f} s", still_below: float = math.inf):
         self.kind = kind
+        self._still_below = still_below
         self._describe = describe   # the fault's reason, of the reading and the run's length, s
         self._dt_s = dt_s
         self._min_ticks = min_ticks
@@ -77,10 +80,10 @@ class FrozenReading:
             return max(float(self._min_ticks), recent)
         return max(self._min_ticks, recent, math.log(FROZEN_FALSE_ALARM) / math.log(1.0 - p))
 
-    def check(self, reading: float | None, still: bool = True) -> Fault | None:
+    def check(self, reading: float | None, rate: float | None = None) -> Fault | None:
         """The fault (aborting) on the tick the run of equal readings becomes one; a missing
-        reading (None) is not judged. The change rate is learnt only on `still` ticks: a
-        moving float's readings change with its motion, far more often than a still one's."""
+        reading (None) is not judged. `rate`: the quantity's estimated rate of change (None:
+        none, taken as still), for learning the change rate only while still."""
         if reading is None:
             return None
         last = self._last
@@ -105,7 +108,7 @@ class FrozenReading:
             self._block_left = self._block_len
             self._block_max.append(0)
         if run < self._min_ticks:
-            if last is None or not still:
+            if last is None or (rate is not None and not -self._still_below < rate < self._still_below):
                 return None
             # outside long runs: what this sensor does when it works (a running mean until
             # the memory is full, so that the configuration's prior gives way quickly)
@@ -146,18 +149,13 @@ class DepthFrozen(FrozenReading):
 
     def __init__(self, config: FloatConfig):
         sensors = config.sensors
-        super().__init__(frozen_after_ticks(config), sensors.dt_s,
-                         prior_rate=change_probability(sensors.depth_noise_m, sensors.depth_resolution_m),
-                         kind="depth_frozen", describe="depth reading frozen at {reading:.3f} m for {run_s:.2f} s")
-        # the estimated speed under which the float is still, m/s (inf: no quantiser, any
-        # motion is within the noise)
+        # still: the estimated speed under a twentieth of a quantisation step per tick, m/s
+        # (inf: no quantiser, any motion is within the noise)
         res = sensors.depth_resolution_m
-        self._still_below_m_s = STILL_STEP_FRACTION * res / sensors.dt_s if res > 0 else math.inf
-
-    def check(self, reading: float | None, speed_m_s: float | None = None) -> Fault | None:
-        """As FrozenReading.check, the float still when its estimated speed `speed_m_s` (m/s;
-        None: no estimate yet) is under a twentieth of a quantisation step per tick."""
-        return super().check(reading, speed_m_s is None or abs(speed_m_s) < self._still_below_m_s)
+        super().__init__(frozen_after_ticks(config), sensors.dt_s,
+                         prior_rate=change_probability(sensors.depth_noise_m, res),
+                         kind="depth_frozen", describe="depth reading frozen at {reading:.3f} m for {run_s:.2f} s",
+                         still_below=STILL_STEP_FRACTION * res / sensors.dt_s if res > 0 else math.inf)
 
 
 class PistonFrozen(FrozenReading):
