@@ -67,6 +67,7 @@ learning:  # what the brain learns of its float in flight (profiler.brain.learni
   min_body_speed_m_s: 0.01  # a body block counts when the float moved at least this fast, m/s
   prior_uncertainty: 0.5  # before any data the configuration's gains and time constants are believed within this share (one standard deviation): the fits' prior
   neutral_prior_mm: 1.0  # ... and the neutral position within this, mm
+  quadratic_drag_sigmas: 3.0  # the body's drag is taken to grow with its speed (eq. 4's k_d w|w|) once the fit's quadratic term is this many standard deviations below 0; until then eq. 10's drag alone, which a float with linear drag learns sooner (profiler.brain.learning.ModelLearner)
   plan_drag_sigmas: 0.0  # moves are planned on the body with the drag at the low end of what is known: tau_b this many standard deviations longer (profiler.brain.learning.planning_body)
   plan_rel_uncertainty: 0.25  # a body model this well known (the acceleration per mm, K_b / tau_b) replans the move under way, before it is known well enough to filter and hold with
   max_rel_uncertainty: 0.08  # an estimate is used once its standard uncertainty is at most this share of it

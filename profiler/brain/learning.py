@@ -9,9 +9,12 @@ updated recursively, so a tick costs a few additions and a block end a 3x3 updat
   piston takes (a speed, eq. 7's pressure): dx = K_x dm + c T. tau_x (0.09 s) is far shorter
   than a block, so an error in it hardly matters.
 - Body (eq. 10): with D_j the change of the mean depth reading from block j-1 to block j and
-  x_j the mean piston over block j, D_{j+1} = phi D_j + beta x_j + gamma, phi = exp(-T/tau_b),
-  beta = -(1 - phi) T K_b, gamma = -beta x_n (the neutral position, learnt here too but used
-  only to keep the fit unbiased: the depth filter's neutral state is the one the brain uses).
+  x_j the mean piston over block j, D_{j+1} = phi D_j + q D_j|D_j| + beta x_j + gamma,
+  phi = exp(-T/tau_b), beta = -(1 - phi) T K_b, gamma = -beta x_n (the neutral position,
+  learnt here too but used only to keep the fit unbiased: the depth filter's neutral state is
+  the one the brain uses). q is eq. 4's drag k_d w|w| (q about -k_d / m_p): eq. 10 is eq. 4
+  linearised at one speed, and a float's drag grows with its speed. The brain flies with eq. 10,
+  its tau_b the drag over the speed at the RMS speed of the blocks fitted (phi + q |D|).
 
 A block is used only when it tells something about eq. 9 or 10: all its readings valid, deeper
 than `min_depth_m` (at the surface the float is held up), the piston away from the end stops
@@ -59,6 +62,10 @@ class LearningParams(Params):
         "before any data the configuration's gains and time constants are believed within this share (one standard "
         "deviation): the fits' prior"))
     neutral_prior_mm: float = Field(1.0, gt=0, le=100, description="... and the neutral position within this, mm")
+    quadratic_drag_sigmas: float = Field(3.0, gt=0, le=100, description=(
+        "the body's drag is taken to grow with its speed (eq. 4's k_d w|w|) once the fit's quadratic term is this "
+        "many standard deviations below 0; until then eq. 10's drag alone, which a float with linear drag learns "
+        "sooner (profiler.brain.learning.ModelLearner)"))
     plan_drag_sigmas: float = Field(0.0, ge=0, le=10, description=(
         "moves are planned on the body with the drag at the low end of what is known: tau_b this many standard "
         "deviations longer (profiler.brain.learning.planning_body)"))
@@ -165,10 +172,25 @@ class ModelLearner:
         phi0 = math.exp(-tb / body.time_constant_s)
         beta0 = -(1.0 - phi0) * tb * body.gain_m_per_s_per_mm
         z_var = (sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0) / self._nb
+        keep = math.exp(-tb / params.memory_s)
         self._body = _Fit(np.array([phi0, beta0, -beta0 * neutral_mm]),
                           np.diag([(prior * (1.0 - phi0)) ** 2, (prior * beta0) ** 2,
-                                   (beta0 * params.neutral_prior_mm) ** 2]),
-                          6.0 * z_var, math.exp(-tb / params.memory_s))
+                                   (beta0 * params.neutral_prior_mm) ** 2]), 6.0 * z_var, keep)
+        # ... and beside it with a drag that grows with the speed, q D_j|D_j| (eq. 4's k_d w|w|,
+        # q about -k_d / m_p): a float whose drag is quadratic, read with phi alone, has its
+        # drag at speed taken for the drag of a slow float and its acceleration per mm 25-35 %
+        # too high (the physical plant: tau_b 6 s), and moves planned on that brake too late.
+        # q's prior is 0 within the configuration's drag all quadratic at the speed of a move
+        # (K_b over a quarter of the travel, the planner's first guess). Flown with only once q
+        # is plainly there: the extra term costs a float with linear drag time to learn tau_b.
+        move_m = body.gain_m_per_s_per_mm * 0.25 * (self._hi - self._lo) * tb  # D at a move's speed
+        self._body_q = _Fit(np.array([phi0, 0.0, beta0, -beta0 * neutral_mm]),
+                            np.diag([(prior * (1.0 - phi0)) ** 2, (prior * (1.0 - phi0) / move_m) ** 2,
+                                     (prior * beta0) ** 2, (beta0 * params.neutral_prior_mm) ** 2]),
+                            6.0 * z_var, keep)
+        self.quadratic_drag = False  # flying with the quadratic fit (once it shows, for good)
+        self._b_square = 0.0         # the fitted blocks' D_j², weighted as the fits forget, m²
+        self._b_weight = 0.0
         # the believed actuator with unit gain: its speed (mm/s per V) and position (mm/V)
         self._v_unit = 0.0
         self._m_unit = 0.0
@@ -249,9 +271,13 @@ class ModelLearner:
             return
         if max(abs(delta), abs(last)) < self.params.min_body_speed_m_s * self._tb:
             return
-        # D_{j+1} = phi D_j + beta x_j + gamma, with x_j this block's... the block between the
-        # two changes is `prev`
+        # D_{j+1} = phi D_j + q D_j|D_j| + beta x_j + gamma, x_j the mean piston over the block
+        # between the two changes (`prev`)
         self._body.update(np.array([last, prev[1], 1.0]), delta)
+        self._body_q.update(np.array([last, last * abs(last), prev[1], 1.0]), delta)
+        keep = self._body.keep
+        self._b_square = keep * self._b_square + last * last
+        self._b_weight = keep * self._b_weight + 1.0
         self._offer_body()
 
     def _bounded(self, value: float, configured: float) -> float | None:
@@ -290,14 +316,31 @@ class ModelLearner:
         fit = self._body
         if fit.count < 3:
             return
-        phi, beta = float(fit.theta[0]), float(fit.theta[1])
-        if beta >= 0.0:
-            return
         t = self._tb
         limit = self.params.max_rel_uncertainty
-        cov = fit.p[:2, :2]
         tau_known = self.model.body_time_constant_s or self._body0.time_constant_s
         tau_sd = self.model.body_time_constant_uncertainty
+        quad = self._body_q
+        if not self.quadratic_drag and \
+                quad.theta[1] < -self.params.quadratic_drag_sigmas * math.sqrt(max(quad.p[1, 1], 0.0)):
+            # what eq. 10's fit alone said of tau_b is the drag at speed, not the float's: start
+            # again from the configuration's
+            self.quadratic_drag = True
+            tau_known, tau_sd = self._body0.time_constant_s, None
+        if self.quadratic_drag:
+            # the drag as one time constant: both parts at the RMS speed of the blocks fitted,
+            # phi + q |D|, the drag over the speed there (the secant, not eq. 8's tangent, twice
+            # as steep, which would have a move count on drag that is gone once it slows)
+            speed_block_m = math.sqrt(self._b_square / self._b_weight)
+            j = np.array([1.0, speed_block_m])
+            phi, beta = float(j @ quad.theta[:2]), float(quad.theta[2])
+            cov = np.array([[float(j @ quad.p[:2, :2] @ j), float(j @ quad.p[:2, 2])],
+                            [float(j @ quad.p[:2, 2]), float(quad.p[2, 2])]])
+        else:
+            phi, beta = float(fit.theta[0]), float(fit.theta[1])
+            cov = fit.p[:2, :2]
+        if beta >= 0.0:
+            return
         if 0.0 < phi < 1.0:
             tau = -t / math.log(phi)
             # d tau / d phi, to first order (the delta method)
@@ -311,9 +354,14 @@ class ModelLearner:
         a = -beta / scale
         sd_a = math.sqrt(max(cov[1, 1], 0.0)) / scale
         tau_b = self._bounded(tau_known, self._body0.time_constant_s)
-        gain = a * tau_known
+        if tau_b is None:
+            return
+        # K_b on the tau_b flown: with both at their bounds, K_b = a tau_known over the bounded
+        # tau_b would be the configuration's acceleration, not the float's (a float with
+        # quadratic drag, slow: its drag over its speed is small, tau_b long)
+        gain = a * tau_b
         gain_b = self._bounded(gain, self._body0.gain_m_per_s_per_mm)
-        if tau_b is None or gain_b is None:
+        if gain_b is None:
             return
         if tau_sd is None and gain_b != gain:
             # K_b = a tau_b past its bound with tau_b not yet learnt: a is what the data say,
@@ -321,7 +369,7 @@ class ModelLearner:
             # twice the drag believed, a x0.25: K_b at its bound with the believed tau_b would
             # plan on a third more acceleration than it has)
             tau_b = self._bounded(gain_b / a, self._body0.time_constant_s)
-        learnt = dict(body_gain_m_per_s_per_mm=gain_b, body_gain_uncertainty=sd_a * tau_known,
+        learnt = dict(body_gain_m_per_s_per_mm=gain_b, body_gain_uncertainty=sd_a * tau_b,
                       body_time_constant_s=tau_b, body_time_constant_uncertainty=tau_sd)
         if sd_a <= self.params.plan_rel_uncertainty * a and self.model.body_gain_m_per_s_per_mm is None:
             # good enough to plan the move under way with, not yet to filter and hold with

@@ -213,3 +213,27 @@ def test_a_body_gain_at_its_bound_keeps_the_acceleration_the_float_showed(seed):
     assert outcome.segments[0].step.overshoot_pct < 4.0
     body = brain.body
     assert body.gain_m_per_s_per_mm / body.time_constant_s == pytest.approx(0.0078 / 20.2, rel=0.1)
+
+
+THREE_METRES = """name: three-metres
+segments:
+  - dive: {depth_m: 3.0}
+  - hold: {duration_s: 30}
+"""
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_float_whose_drag_grows_with_its_speed_is_learnt_with_its_own_acceleration(seed):
+    # The physical plant: eq. 4's drag k_d w|w|, no linear part. Fitted with a linear drag
+    # alone its first dive read tau_b 6 s and K_b / tau_b 25-35 % above the truth (the drag at
+    # speed taken for the drag at any speed), and the move replanned on that braked too late:
+    # 5.5-5.8 % overshoot. With the quadratic term the acceleration per mm is eq. 4's own.
+    from sim.physical_params import PhysicalParams
+
+    outcome, brain, _ = fly_mission(THREE_METRES, {"model": "physical"}, seed=seed)
+    assert outcome.completed
+    truth = PhysicalParams()
+    accel = truth.volume_gain_n_per_mm / truth.float_mass_kg  # m/s² per mm
+    model = brain.learner.model
+    assert model.body_gain_m_per_s_per_mm / model.body_time_constant_s == pytest.approx(accel, rel=0.05)
+    assert outcome.segments[0].step.overshoot_pct < 4.0
