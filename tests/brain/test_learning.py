@@ -237,3 +237,27 @@ def test_a_float_whose_drag_grows_with_its_speed_is_learnt_with_its_own_accelera
     model = brain.learner.model
     assert model.body_gain_m_per_s_per_mm / model.body_time_constant_s == pytest.approx(accel, rel=0.05)
     assert outcome.segments[0].step.overshoot_pct < 4.0
+
+
+def test_a_slow_float_with_quadratic_drag_keeps_its_own_acceleration_at_the_bounds():
+    # The paper's PI in the Figure 11 trial (physical plant 4 mm light, at rest at 3.7 m, hold
+    # 1.5 m for 300 s) swings slowly about its target, and there the drag over the speed is
+    # small: tau_b past its bound (3 times the configuration's). K_b = a tau_b with the
+    # unbounded tau_b, bounded too, gave the configuration's acceleration exactly; the PI flies
+    # the configuration, so its body was taken as confirmed, the neutral estimate took 2 mm
+    # in one tick, and the supervisor aborted for neutral_drift at 278 s.
+    from sim.physical_params import PhysicalParams
+    from sim.plant import PlantState, make_plant
+    from sim.plant_file import PlantConfig
+
+    plant = {"model": "physical", "neutral_offset_mm": -4.0, "neutral_drift_mm_per_m": 0.3}
+    at_rest = PlantState(0.0, 0.0, 0.0, 0.0, 3.7, 0.0, ("free", "free"))
+    neutral_mm = make_plant(PlantConfig.model_validate(plant)).neutral_piston_mm(at_rest)
+    mission = ("name: fig11\ncontroller: pi\nlimits: {max_depth_m: 4.9}\nsegments:\n"
+               "  - hold: {depth_m: 1.5, duration_s: 300}\n")
+    outcome, brain, _ = fly_mission(mission, {**plant, "initial": {"depth_m": 3.7, "piston_mm": neutral_mm}})
+    assert outcome.completed, outcome.reason
+    truth = PhysicalParams()
+    model = brain.learner.model
+    assert model.body_gain_m_per_s_per_mm / model.body_time_constant_s == pytest.approx(
+        truth.volume_gain_n_per_mm / truth.float_mass_kg, rel=0.06)
