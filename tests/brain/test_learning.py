@@ -195,11 +195,12 @@ def test_the_drift_fit_re_referred_to_a_slope_finds_what_is_left():
     assert slope is not None and abs(slope) < 1e-6
 
 
-ONE_METRE = """name: one-metre
-segments:
-  - dive: {depth_m: 1.0}
-  - hold: {duration_s: 30}
-"""
+def dive_and_hold(depth_m: float) -> str:
+    """A mission: one dive from the surface to depth_m, then a 30 s hold."""
+    return f"name: dive-and-hold\nsegments:\n  - dive: {{depth_m: {depth_m}}}\n  - hold: {{duration_s: 30}}\n"
+
+
+ONE_METRE = dive_and_hold(1.0)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -215,11 +216,7 @@ def test_a_body_gain_at_its_bound_keeps_the_acceleration_the_float_showed(seed):
     assert body.gain_m_per_s_per_mm / body.time_constant_s == pytest.approx(0.0078 / 20.2, rel=0.1)
 
 
-THREE_METRES = """name: three-metres
-segments:
-  - dive: {depth_m: 3.0}
-  - hold: {duration_s: 30}
-"""
+THREE_METRES = dive_and_hold(3.0)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
