@@ -2,7 +2,7 @@
 time constant, from its own moves.
 
 Both are least-squares fits on block means of the readings (the noise averages out in a block),
-updated recursively, so a tick costs a few additions and a block end a 3x3 update:
+updated recursively, so a tick costs a few additions and a block end a few small updates:
 
 - Actuator (eq. 9): over a block the piston moves K_x times what the believed actuator model
   with unit gain moves it (driven by the same applied voltages), plus what a steady load on the
@@ -106,6 +106,10 @@ class LearntModel:
         return actuator, body
 
 
+#: eq. 10's body fit among the quadratic one's parameters (phi, q, beta, gamma): all but q
+_EQ10 = [0, 2, 3]
+
+
 class _Fit:
     """Bayesian linear regression y = h theta + e, e ~ N(0, r), from a prior N(theta0, p0),
     updated recursively. The covariance grows by 1/keep per update (older data counts less),
@@ -168,26 +172,25 @@ class ModelLearner:
         # Body: D_{j+1} = phi D_j + beta x_j + gamma, gamma = -beta x_n. The prior on gamma is
         # the believed neutral position within neutral_prior_mm: with the piston held still
         # (at a stop, early in a move) the data tell beta x + gamma, and that pins beta.
+        # Beside it the same fit with a drag that grows with the speed, q D_j|D_j| (eq. 4's
+        # k_d w|w|, q about -k_d / m_p): a float whose drag is quadratic, read with phi alone,
+        # has its drag at speed taken for the drag of a slow float and its acceleration per mm
+        # 25-35 % too high (the physical plant: tau_b 6 s), and moves planned on that brake too
+        # late. q's prior is 0 within the configuration's drag all quadratic at the speed of a
+        # move (K_b over a quarter of the travel, the planner's first guess). Flown with only
+        # once q is plainly there: the extra term costs a float with linear drag time to learn
+        # tau_b. Eq. 10's fit is the quadratic one without q (`_EQ10` of its parameters).
         tb = self._tb
         phi0 = math.exp(-tb / body.time_constant_s)
         beta0 = -(1.0 - phi0) * tb * body.gain_m_per_s_per_mm
         z_var = (sensors.depth_noise_m ** 2 + sensors.depth_resolution_m ** 2 / 12.0) / self._nb
         keep = math.exp(-tb / params.memory_s)
-        self._body = _Fit(np.array([phi0, beta0, -beta0 * neutral_mm]),
-                          np.diag([(prior * (1.0 - phi0)) ** 2, (prior * beta0) ** 2,
-                                   (beta0 * params.neutral_prior_mm) ** 2]), 6.0 * z_var, keep)
-        # ... and beside it with a drag that grows with the speed, q D_j|D_j| (eq. 4's k_d w|w|,
-        # q about -k_d / m_p): a float whose drag is quadratic, read with phi alone, has its
-        # drag at speed taken for the drag of a slow float and its acceleration per mm 25-35 %
-        # too high (the physical plant: tau_b 6 s), and moves planned on that brake too late.
-        # q's prior is 0 within the configuration's drag all quadratic at the speed of a move
-        # (K_b over a quarter of the travel, the planner's first guess). Flown with only once q
-        # is plainly there: the extra term costs a float with linear drag time to learn tau_b.
         move_m = body.gain_m_per_s_per_mm * 0.25 * (self._hi - self._lo) * tb  # D at a move's speed
-        self._body_q = _Fit(np.array([phi0, 0.0, beta0, -beta0 * neutral_mm]),
-                            np.diag([(prior * (1.0 - phi0)) ** 2, (prior * (1.0 - phi0) / move_m) ** 2,
-                                     (prior * beta0) ** 2, (beta0 * params.neutral_prior_mm) ** 2]),
-                            6.0 * z_var, keep)
+        theta0 = np.array([phi0, 0.0, beta0, -beta0 * neutral_mm])
+        sd0 = np.array([prior * (1.0 - phi0), prior * (1.0 - phi0) / move_m, prior * beta0,
+                        beta0 * params.neutral_prior_mm])
+        self._body_q = _Fit(theta0, np.diag(sd0 ** 2), 6.0 * z_var, keep)
+        self._body = _Fit(theta0[_EQ10], np.diag(sd0[_EQ10] ** 2), 6.0 * z_var, keep)
         self.quadratic_drag = False  # flying with the quadratic fit (once it shows, for good)
         self._b_square = 0.0         # the fitted blocks' D_j², weighted as the fits forget, m²
         self._b_weight = 0.0
@@ -273,8 +276,9 @@ class ModelLearner:
             return
         # D_{j+1} = phi D_j + q D_j|D_j| + beta x_j + gamma, x_j the mean piston over the block
         # between the two changes (`prev`)
-        self._body.update(np.array([last, prev[1], 1.0]), delta)
-        self._body_q.update(np.array([last, last * abs(last), prev[1], 1.0]), delta)
+        h = np.array([last, last * abs(last), prev[1], 1.0])
+        self._body_q.update(h, delta)
+        self._body.update(h[_EQ10], delta)
         keep = self._body.keep
         self._b_square = keep * self._b_square + last * last
         self._b_weight = keep * self._b_weight + 1.0
